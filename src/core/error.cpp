@@ -1,0 +1,36 @@
+#include "cdpm/core/error.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+
+namespace cdpm {
+namespace {
+std::string Compose(const std::string& file, int line, const std::string& key,
+                    const std::string& expected, const std::string& found) {
+  std::string msg;
+  if (!file.empty()) {
+    msg += file;
+    if (line > 0) msg += ":" + std::to_string(line);
+    msg += ": ";
+  }
+  if (!key.empty()) msg += "key '" + key + "': ";
+  if (!expected.empty()) msg += "expected " + expected;
+  if (!found.empty()) msg += (expected.empty() ? "found " : ", found ") + found;
+  return msg;
+}
+}  // namespace
+
+Error::Error(std::string file, int line, std::string key, std::string expected, std::string found)
+    : std::runtime_error(Compose(file, line, key, expected, found)),
+      file_(std::move(file)),
+      line_(line),
+      key_(std::move(key)) {}
+
+namespace internal {
+void DemandFailed(const char* condition, const char* file, int line, const std::string& message) {
+  std::fprintf(stderr, "cdpm internal error at %s:%d: %s (%s)\n", file, line, message.c_str(),
+               condition);
+  std::abort();
+}
+}  // namespace internal
+}  // namespace cdpm

@@ -1,0 +1,36 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+add_library(cdpm_catch_main STATIC catch_main.cpp)
+target_link_libraries(cdpm_catch_main PUBLIC Catch2::Catch2)
+
+# One test program per module folder: tests/<module>/*_test.cpp (tagged [<module>]).
+foreach(module core geometry model cables statics io apps)
+  file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT module_sources)
+    continue()
+  endif()
+  add_executable(test_${module} ${module_sources})
+  target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${module} PRIVATE cdpm::cdpm cdpm_catch_main cdpm_warnings)
+  target_compile_definitions(test_${module} PRIVATE
+    CDPM_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+    CDPM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES LABELS "${module}")
+endforeach()
+
+if(TARGET test_apps)
+  add_dependencies(test_apps cdpm_static)
+  target_compile_definitions(test_apps PRIVATE CDPM_STATIC_EXE="$<TARGET_FILE:cdpm_static>")
+endif()
+
+# The installed package works for a consumer: install to a scratch prefix, then configure and
+# build tests/package against it with find_package(cdpm CONFIG REQUIRED), then run it.
+add_test(NAME "package: install and consume"
+  COMMAND ${CMAKE_COMMAND}
+    -DCDPM_BINARY_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package
+    -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test
+    -DDATA_DIR=${PROJECT_SOURCE_DIR}/data
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)
+set_tests_properties("package: install and consume" PROPERTIES LABELS "package")
