@@ -312,6 +312,23 @@ CableSolution SolveCatenary(const CableSpan& sp, const CatenaryGuess& guess) {
       converged = r <= tol;
     }
   }
+  if (converged) {
+    // One more Newton step polishes the answer to rounding level: quadratic convergence makes
+    // it nearly free, and statics built on top (differences of end forces) need the digits.
+    const double a11 = e.x_H * H, a21 = e.z_H * H;
+    const double det = a11 * e.z_V - e.x_V * a21;
+    const double fx = e.x - X, fz = e.z - Z;
+    if (std::abs(det) > 0.0 && std::isfinite(det)) {
+      const double du = -(e.z_V * fx - e.x_V * fz) / det;
+      const double dV = -(-a21 * fx + a11 * fz) / det;
+      const Eval trial = Evaluate(sp, H * std::exp(du), V + dV);
+      if (residual_norm(trial) <= residual_norm(e)) {
+        H *= std::exp(du);
+        V += dV;
+        e = trial;
+      }
+    }
+  }
   sol.iterations = it;
   if (!converged || !(H > 0.0)) {
     sol.status = CableStatus::kNoConvergence;

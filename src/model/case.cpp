@@ -1,0 +1,528 @@
+#include "cdpm/model/case.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "case_validation.hpp"
+#include "cdpm/core/error.hpp"
+
+namespace cdpm {
+
+// ---------------------------------------------------------------- enum names
+
+const char* ToString(EndEffectorType t) {
+  switch (t) {
+    case EndEffectorType::kRigidBody: return "rigid_body";
+    case EndEffectorType::kPointMass: return "point_mass";
+  }
+  return "unknown";
+}
+
+const char* ToString(CableModel m) {
+  switch (m) {
+    case CableModel::kStraight: return "straight";
+    case CableModel::kParabolic: return "parabolic";
+    case CableModel::kCatenary: return "catenary";
+  }
+  return "unknown";
+}
+
+const char* ToString(Scheme s) {
+  switch (s) {
+    case Scheme::kDu2012: return "du2012";
+    case Scheme::kLumped: return "lumped";
+  }
+  return "unknown";
+}
+
+namespace {
+// One table of names per enum: FromString inverts ToString, so the two cannot drift apart.
+template <class Enum, std::size_t N>
+std::optional<Enum> ParseEnum(const std::string& s, const Enum (&values)[N]) {
+  for (const Enum v : values) {
+    if (s == ToString(v)) return v;
+  }
+  return std::nullopt;
+}
+}  // namespace
+
+std::optional<EndEffectorType> EndEffectorTypeFromString(const std::string& s) {
+  static constexpr EndEffectorType kAll[] = {EndEffectorType::kRigidBody,
+                                             EndEffectorType::kPointMass};
+  return ParseEnum(s, kAll);
+}
+
+std::optional<CableModel> CableModelFromString(const std::string& s) {
+  static constexpr CableModel kAll[] = {CableModel::kStraight, CableModel::kParabolic,
+                                        CableModel::kCatenary};
+  return ParseEnum(s, kAll);
+}
+
+std::optional<Scheme> SchemeFromString(const std::string& s) {
+  static constexpr Scheme kAll[] = {Scheme::kDu2012, Scheme::kLumped};
+  return ParseEnum(s, kAll);
+}
+
+// ---------------------------------------------------------------- lookups
+
+int Case::FindCable(const std::string& cable_name) const {
+  for (int j = 0; j < num_cables(); ++j) {
+    if (cables[j].name == cable_name) return j;
+  }
+  return -1;
+}
+
+CableEffects ResolveCableEffects(const Case& c, int j) {
+  CDPM_DEMAND(j >= 0 && j < c.num_cables(), "cable index out of range");
+  const CableEffects& all = c.effects.cable;
+  const CableEffects& own = c.type_of(j).effects;
+  CableEffects e;
+  e.cable_damping = own.cable_damping.listed ? own.cable_damping : all.cable_damping;
+  e.aero_drag = own.aero_drag.listed ? own.aero_drag : all.aero_drag;
+  // body_cda belongs to the end-effector: a per-type aero_drag never overrides it.
+  e.aero_drag.body_cda = all.aero_drag.body_cda;
+  e.pulley = own.pulley.listed ? own.pulley : all.pulley;
+  e.extra_length = own.extra_length.listed ? own.extra_length : all.extra_length;
+  e.cable_sag = own.cable_sag.listed ? own.cable_sag : all.cable_sag;
+  return e;
+}
+
+// ---------------------------------------------------------------- validation
+
+namespace {
+
+std::string FormatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+template <class Derived>
+std::string FormatNumbers(const Eigen::DenseBase<Derived>& v) {
+  std::string s = "[";
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    if (k > 0) s += ", ";
+    s += FormatNumber(static_cast<double>(v(k)));
+  }
+  return s + "]";
+}
+
+std::string Index(const std::string& list, std::size_t k) {
+  return list + "[" + std::to_string(k) + "]";
+}
+
+constexpr double kUnitTolerance = 1e-9;  // |norm - 1| allowed for a direction
+
+/// Walks a Case and throws at the first problem, naming the key path of the case file.
+class Checker {
+ public:
+  Checker(const Case& c, const internal::LineOfKey& line_of_key)
+      : c_(c), line_of_key_(line_of_key) {}
+
+  void Run() const {
+    if (c_.format != "cdpm-case/1") Fail("format", "'cdpm-case/1'", "'" + c_.format + "'");
+    Finite("gravity", c_.gravity);
+    CheckEndEffector();
+    if (c_.discretization.nodes < 3) {
+      Fail("discretization.nodes", "an integer >= 3 (nodes per cable, both ends included)",
+           std::to_string(c_.discretization.nodes));
+    }
+    CheckCableTypes();
+    CheckCables();
+    CheckEffects();
+    CheckDrive();
+    CheckInitialState();
+    if (c_.simulation.listed) CheckSimulation();
+    if (c_.workspace.listed) CheckWorkspace();
+  }
+
+ private:
+  [[noreturn]] void Fail(const std::string& key, const std::string& expected,
+                         const std::string& found) const {
+    throw Error(c_.path, line_of_key_ ? line_of_key_(key) : 0, key, expected, found);
+  }
+
+  void Finite(const std::string& key, double v) const {
+    if (!std::isfinite(v)) Fail(key, "a finite number", FormatNumber(v));
+  }
+  template <class Derived>
+  void Finite(const std::string& key, const Eigen::DenseBase<Derived>& v) const {
+    for (Eigen::Index k = 0; k < v.size(); ++k) {
+      if (!std::isfinite(v(k))) {
+        Fail(key, "finite numbers",
+             "the non-finite value " + FormatNumber(v(k)) + " at index " + std::to_string(k));
+      }
+    }
+  }
+  void Positive(const std::string& key, double v, const std::string& unit) const {
+    Finite(key, v);
+    if (!(v > 0.0)) Fail(key, "a positive number (" + unit + ")", FormatNumber(v));
+  }
+  void NonNegative(const std::string& key, double v, const std::string& unit) const {
+    Finite(key, v);
+    if (v < 0.0) Fail(key, "a number >= 0 (" + unit + ")", FormatNumber(v));
+  }
+  void Fraction(const std::string& key, double v) const {
+    Finite(key, v);
+    if (v < 0.0 || v > 1.0) Fail(key, "a number in [0, 1]", FormatNumber(v));
+  }
+  void UnitVector(const std::string& key, const Eigen::Vector3d& v) const {
+    Finite(key, v);
+    if (std::abs(v.norm() - 1.0) > kUnitTolerance) {
+      Fail(key, "a unit vector", FormatNumbers(v) + " of norm " + FormatNumber(v.norm()));
+    }
+  }
+  /// A point mass has no orientation: the angle part of a 6-vector must stay zero.
+  void NoAngles(const std::string& key, const Vector6d& v, const char* what) const {
+    if (c_.end_effector.type == EndEffectorType::kPointMass && !v.tail<3>().isZero(0.0)) {
+      Fail(key, std::string("zero ") + what + " for a point_mass", FormatNumbers(v));
+    }
+  }
+  bool IsPointMass() const { return c_.end_effector.type == EndEffectorType::kPointMass; }
+
+  void CheckEndEffector() const {
+    const EndEffector& ee = c_.end_effector;
+    Positive("end_effector.mass", ee.mass, "kg");
+    Finite("end_effector.pose", ee.pose);
+    NoAngles("end_effector.pose", ee.pose, "angles");
+    if (IsPointMass()) return;
+
+    const std::string key = "end_effector.inertia";
+    const Eigen::Matrix3d& I = ee.inertia_B;
+    Finite(key, I.reshaped());
+    const double scale = std::max(1.0, I.cwiseAbs().maxCoeff());
+    if ((I - I.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
+      Fail(key, "a symmetric matrix (kg m^2)", "Ixy, Ixz or Iyz differing from its transpose");
+    }
+    const Eigen::Vector3d lambda = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(
+                                       I, Eigen::EigenvaluesOnly).eigenvalues();  // ascending
+    if (!(lambda(0) > 0.0)) {
+      Fail(key, "a positive definite matrix (kg m^2)",
+           "principal moments " + FormatNumbers(lambda));
+    }
+    // A real mass distribution has I1 + I2 >= I3 for its principal moments.
+    if (lambda(0) + lambda(1) < lambda(2) * (1.0 - 1e-9)) {
+      Fail(key, "principal moments with I1 + I2 >= I3 (any real rigid body)",
+           "principal moments " + FormatNumbers(lambda));
+    }
+  }
+
+  void CheckCableTypes() const {
+    if (c_.cable_types.empty()) Fail("cable_types", "at least one cable type", "none");
+    std::set<std::string> names;
+    for (const CableType& t : c_.cable_types) {
+      if (t.name.empty()) Fail("cable_types", "a non-empty cable type name", "an empty name");
+      if (!names.insert(t.name).second) {
+        Fail("cable_types", "unique cable type names", "'" + t.name + "' twice");
+      }
+      const std::string key = "cable_types." + t.name;
+      Positive(key + ".EA", t.EA, "N");
+      NonNegative(key + ".rho", t.rho, "kg/m");
+      if (t.diameter) Positive(key + ".diameter", *t.diameter, "m");
+      if (t.breaking_load) Positive(key + ".breaking_load", *t.breaking_load, "N");
+      CheckCableEffects(key + ".effects", t.effects, /*per_type=*/true);
+    }
+  }
+
+  void CheckCables() const {
+    if (c_.cables.empty()) Fail("cables", "at least one cable", "none");
+    const Pose pose = IsPointMass() ? Pose::FromPosition(c_.end_effector.pose.head<3>())
+                                    : Pose::FromVector(c_.end_effector.pose);
+    std::set<std::string> names;
+    for (std::size_t j = 0; j < c_.cables.size(); ++j) {
+      const Cable& cable = c_.cables[j];
+      const std::string key = Index("cables", j);
+      if (cable.name.empty()) Fail(key + ".name", "a non-empty cable name", "an empty name");
+      if (!names.insert(cable.name).second) {
+        Fail(key + ".name", "a cable name not used before", "'" + cable.name + "' again");
+      }
+      if (cable.type < 0 || cable.type >= static_cast<int>(c_.cable_types.size())) {
+        Fail(key + ".type", "an index into cable_types", std::to_string(cable.type));
+      }
+      Finite(key + ".anchor", cable.anchor_W);
+      Finite(key + ".attachment", cable.attachment_B);
+      if (IsPointMass() && !cable.attachment_B.isZero(0.0)) {
+        Fail(key + ".attachment", "no attachment for a point_mass (the cable ends at the mass)",
+             FormatNumbers(cable.attachment_B));
+      }
+      if (cable.length) Positive(key + ".length", *cable.length, "m");
+      if (cable.nodes < 3) {
+        Fail(key + ".nodes", "an integer >= 3 (nodes per cable, both ends included)",
+             std::to_string(cable.nodes));
+      }
+      // A zero-length chord has no direction: no cable model is defined there.
+      const Eigen::Vector3d p_W = pose.Transform(cable.attachment_B);
+      const double chord = (p_W - cable.anchor_W).norm();
+      if (chord <= 1e-9 * (1.0 + cable.anchor_W.norm())) {
+        if (IsPointMass()) {
+          Fail(key + ".anchor", "an anchor away from the point mass at end_effector.pose",
+               "the anchor at the mass position " + FormatNumbers(p_W));
+        }
+        Fail(key + ".attachment",
+             "an attachment away from the anchor at end_effector.pose (p + R d != anchor)",
+             "the attachment at the anchor " + FormatNumbers(cable.anchor_W) + " (distance " +
+                 FormatNumber(chord) + " m)");
+      }
+    }
+  }
+
+  void CheckCableEffects(const std::string& key, const CableEffects& e, bool per_type) const {
+    NonNegative(key + ".cable_damping.coefficient", e.cable_damping.coefficient, "N s");
+    NonNegative(key + ".aero_drag.air_density", e.aero_drag.air_density, "kg/m^3");
+    Finite(key + ".aero_drag.wind", e.aero_drag.wind);
+    NonNegative(key + ".aero_drag.cable_cd", e.aero_drag.cable_cd, "-");
+    if (!per_type) {
+      Finite(key + ".aero_drag.body_cda", e.aero_drag.body_cda);
+      if (e.aero_drag.body_cda.minCoeff() < 0.0) {
+        Fail(key + ".aero_drag.body_cda", "areas >= 0 (m^2)", FormatNumbers(e.aero_drag.body_cda));
+      }
+    }
+    NonNegative(key + ".pulley.radius", e.pulley.radius, "m");
+    if (e.pulley.axis) UnitVector(key + ".pulley.axis", *e.pulley.axis);
+    NonNegative(key + ".extra_length.length", e.extra_length.length, "m");
+    Fraction(key + ".cable_sag.weight_factor", e.cable_sag.weight_factor);
+  }
+
+  void CheckEffects() const {
+    const Effects& e = c_.effects;
+    CheckCableEffects("effects", e.cable, /*per_type=*/false);
+    Finite("effects.external_wrench.force", e.external_wrench.force);
+    Finite("effects.external_wrench.torque", e.external_wrench.torque);
+    Fraction("effects.geometric_stiffness.factor", e.geometric_stiffness.factor);
+    NonNegative("effects.sensor_latency.seconds", e.sensor_latency.seconds, "s");
+
+    const int n = c_.num_cables();
+    std::set<int> offset_cables;
+    for (const auto& [j, offset] : e.length_offset) {
+      const std::string key = "effects.length_offset.L" + std::to_string(j + 1);
+      if (j < 0 || j >= n) {
+        Fail(key, "a cable column L1..L" + std::to_string(n), "'L" + std::to_string(j + 1) + "'");
+      }
+      if (!offset_cables.insert(j).second) Fail(key, "one offset per cable", "a second one");
+      Finite(key, offset);
+    }
+
+    std::set<std::string> columns = {"x", "y", "z"};
+    if (!IsPointMass()) columns.insert({"alpha", "beta", "gamma"});
+    for (int j = 1; j <= n; ++j) {
+      columns.insert("T" + std::to_string(j));
+      columns.insert("P" + std::to_string(j));
+    }
+    std::set<std::string> biased;
+    for (const auto& [column, offset] : e.sensor_bias) {
+      const std::string key = "effects.sensor_bias." + column;
+      if (columns.count(column) == 0) {
+        Fail(key,
+             std::string("a measured column (x, y, z") +
+                 (IsPointMass() ? "" : ", alpha, beta, gamma") + ", T1..T" + std::to_string(n) +
+                 ", P1..P" + std::to_string(n) + ")",
+             "'" + column + "'");
+      }
+      if (!biased.insert(column).second) Fail(key, "one bias per column", "a second one");
+      Finite(key, offset);
+    }
+
+    // Drag on the cable nodes acts on the projected area: it needs the diameter.
+    for (int j = 0; j < n; ++j) {
+      const AeroDragEffect drag = ResolveCableEffects(c_, j).aero_drag;
+      const CableType& type = c_.type_of(j);
+      if (drag.air_density > 0.0 && drag.cable_cd > 0.0 && !type.diameter) {
+        Fail("cable_types." + type.name + ".diameter",
+             "a diameter (aero_drag on cable " + c_.cables[j].name + " needs it)", "none");
+      }
+    }
+  }
+
+  void CheckStrictlyIncreasing(const std::string& key, double t, double t_before) const {
+    Finite(key, t);
+    if (!(t > t_before)) {
+      Fail(key, "strictly increasing times",
+           "t = " + FormatNumber(t) + " after t = " + FormatNumber(t_before));
+    }
+  }
+
+  void CheckDrive() const {
+    const Drive& d = c_.drive;
+    const int n = c_.num_cables();
+    switch (d.kind) {
+      case Drive::Kind::kNone:
+        return;
+      case Drive::Kind::kLengths: {
+        const std::string key = "drive.lengths";
+        const LengthTable& table = d.lengths;
+        if (table.L.cols() != n) {
+          Fail(key, "a table with " + std::to_string(n) + " length columns (one per cable)",
+               std::to_string(table.L.cols()) + " columns in " + table.path);
+        }
+        if (table.t.size() != table.L.rows()) {
+          Fail(key, "one time per row", std::to_string(table.t.size()) + " times for " +
+                                            std::to_string(table.L.rows()) + " rows");
+        }
+        if (table.t.size() < 2) {
+          Fail(key, "at least 2 samples", std::to_string(table.t.size()) + " in " + table.path);
+        }
+        Finite(key, table.t(0));
+        for (Eigen::Index k = 1; k < table.t.size(); ++k) {
+          CheckStrictlyIncreasing(key, table.t(k), table.t(k - 1));
+        }
+        Finite(key, table.L.reshaped());
+        if (table.L.minCoeff() <= 0.0) {
+          Fail(key, "positive lengths (m)", "the length " + FormatNumber(table.L.minCoeff()));
+        }
+        return;
+      }
+      case Drive::Kind::kPosePath: {
+        const auto& waypoints = d.pose_path.waypoints;
+        const std::string key = "drive.pose_path.waypoints";
+        if (waypoints.size() < 2) {
+          Fail(key, "at least 2 waypoints", std::to_string(waypoints.size()));
+        }
+        for (std::size_t k = 0; k < waypoints.size(); ++k) {
+          const std::string item = Index(key, k);
+          if (k == 0) {
+            Finite(item, waypoints[k].first);
+          } else {
+            CheckStrictlyIncreasing(item, waypoints[k].first, waypoints[k - 1].first);
+          }
+          Finite(item, waypoints[k].second);
+          NoAngles(item, waypoints[k].second, "angles");
+        }
+        return;
+      }
+      case Drive::Kind::kSine: {
+        if (d.sine.empty()) Fail("drive.sine", "at least one sine term", "none");
+        std::set<int> driven;
+        for (std::size_t k = 0; k < d.sine.size(); ++k) {
+          const SineDrive& s = d.sine[k];
+          const std::string key = Index("drive.sine", k);
+          if (s.cable < 0 || s.cable >= n) {
+            Fail(key + ".cable", "a cable index 0.." + std::to_string(n - 1),
+                 std::to_string(s.cable));
+          }
+          if (!driven.insert(s.cable).second) {
+            Fail(key + ".cable", "one sine term per cable",
+                 "a second term for cable " + c_.cables[s.cable].name);
+          }
+          Finite(key + ".amplitude", s.amplitude);
+          Positive(key + ".frequency", s.frequency, "Hz");
+          Finite(key + ".phase", s.phase);
+        }
+        return;
+      }
+    }
+  }
+
+  void CheckInitialState() const {
+    const InitialState& s = c_.initial_state;
+    Finite("initial_state.pose_offset", s.pose_offset);
+    NoAngles("initial_state.pose_offset", s.pose_offset, "angle offsets");
+    Finite("initial_state.velocity", s.velocity);
+    NoAngles("initial_state.velocity", s.velocity, "angular velocity");
+  }
+
+  void CheckSimulation() const {
+    const Simulation& s = c_.simulation;
+    Positive("simulation.t_end", s.t_end, "s");
+    Positive("simulation.output_dt", s.output_dt, "s");
+    if (s.integrator.empty()) Fail("simulation.integrator", "an integrator name", "''");
+    Positive("simulation.rtol", s.rtol, "-");
+    Positive("simulation.atol", s.atol, "-");
+  }
+
+  void CheckWorkspace() const {
+    const Workspace& w = c_.workspace;
+    const WorkspaceRegion& r = w.region;
+    const std::string key = "workspace.region";
+    Finite(key + ".center", r.center);
+    using Type = WorkspaceRegion::Type;
+    if (r.type != Type::kBox) Positive(key + ".radius", r.radius, "m");
+    if (r.type == Type::kCrown || r.type == Type::kCylinder) {
+      Finite(key + ".z_range", r.z_range);
+      if (!(r.z_range(0) < r.z_range(1))) {
+        Fail(key + ".z_range", "[z_min, z_max] with z_min < z_max (m)", FormatNumbers(r.z_range));
+      }
+    }
+    if (r.type == Type::kCrown &&
+        (r.z_range(0) >= r.center.z() + r.radius || r.z_range(1) <= r.center.z() - r.radius)) {
+      Fail(key + ".z_range", "heights that cut the sphere (between center z -+ radius)",
+           FormatNumbers(r.z_range));
+    }
+    if (r.type == Type::kBox) {
+      Finite(key + ".size", r.size);
+      if (!(r.size.minCoeff() > 0.0)) {
+        Fail(key + ".size", "positive edge lengths (m)", FormatNumbers(r.size));
+      }
+    }
+    if (r.surface && r.type != Type::kSphere && r.type != Type::kCrown) {
+      Fail(key + ".surface", "surface sampling only for a sphere or a crown", "true");
+    }
+
+    if (!w.orientation_fixed) {
+      if (IsPointMass()) Fail("workspace.orientation", "'fixed' for a point_mass", "angle ranges");
+      static const char* const kAngles[] = {"alpha", "beta", "gamma"};
+      for (int k = 0; k < 3; ++k) {
+        const std::string angle_key = std::string("workspace.orientation.") + kAngles[k];
+        Finite(angle_key, w.angle_ranges.col(k));
+        if (w.angle_ranges(0, k) > w.angle_ranges(1, k)) {
+          Fail(angle_key, "[min, max] with min <= max (rad)",
+               FormatNumbers(w.angle_ranges.col(k)));
+        }
+      }
+    }
+
+    const WorkspaceCriteria& cr = w.criteria;
+    const std::string ck = "workspace.criteria";
+    if (cr.min_tension) NonNegative(ck + ".min_tension", *cr.min_tension, "N");
+    if (cr.max_tension_ratio) {
+      Finite(ck + ".max_tension_ratio", *cr.max_tension_ratio);
+      if (*cr.max_tension_ratio < 1.0) {
+        Fail(ck + ".max_tension_ratio", "a ratio >= 1 (max/min tension)",
+             FormatNumber(*cr.max_tension_ratio));
+      }
+    }
+    if (cr.max_tension) {
+      Positive(ck + ".max_tension", *cr.max_tension, "N");
+      if (cr.min_tension && *cr.max_tension <= *cr.min_tension) {
+        Fail(ck + ".max_tension", "a tension above min_tension (N)",
+             FormatNumber(*cr.max_tension));
+      }
+    }
+    if (cr.safety_factor) {
+      Positive(ck + ".safety_factor", *cr.safety_factor, "-");
+      for (const CableType& t : c_.cable_types) {
+        if (!t.breaking_load) {
+          Fail("cable_types." + t.name + ".breaking_load",
+               "a breaking load (workspace.criteria.safety_factor needs it)", "none");
+        }
+      }
+    }
+    if (cr.min_stiffness) NonNegative(ck + ".min_stiffness", *cr.min_stiffness, "N/m");
+    if (cr.stiffness_direction) UnitVector(ck + ".stiffness_direction", *cr.stiffness_direction);
+
+    static const std::set<std::string> kSampling = {"random", "sobol", "halton", "grid"};
+    if (kSampling.count(w.sampling) == 0) {
+      Fail("workspace.sampling", "one of random, sobol, halton, grid", "'" + w.sampling + "'");
+    }
+    if (w.samples <= 0) {
+      Fail("workspace.samples", "a positive number of samples", std::to_string(w.samples));
+    }
+  }
+
+  const Case& c_;
+  const internal::LineOfKey& line_of_key_;
+};
+
+}  // namespace
+
+void internal::ValidateCase(const Case& c, const LineOfKey& line_of_key) {
+  Checker(c, line_of_key).Run();
+}
+
+void Validate(const Case& c) { internal::ValidateCase(c, nullptr); }
+
+}  // namespace cdpm

@@ -1,0 +1,207 @@
+// Manipulator statics against the seed tables and physics: Yao Table IV, FAST 50 m feasibility,
+// round trips pose -> lengths -> pose, stiffness against finite differences.
+#include <cmath>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "cdpm/io/case_reader.hpp"
+#include "cdpm/statics/inverse_statics.hpp"
+#include "cdpm/statics/stiffness.hpp"
+
+using namespace cdpm;
+
+namespace {
+
+std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
+
+const Vector6d kQ1 = (Vector6d() << 1.00, 1.00, 15.00, 0.0816, -0.0813, 3.108).finished();
+const Vector6d kQ2 = (Vector6d() << 2.00, 2.00, 16.00, 0.176, -0.174, 3.120).finished();
+const Vector6d kQ3 = (Vector6d() << 2.50, 1.50, 16.2, 0.135, -0.263, 3.121).finished();
+const Vector6d kQ10 = (Vector6d() << 1.02, 1.02, 15.02, 0.0816, -0.0813, 3.108).finished();
+
+Pose At(const Case& c, double z) {
+  (void)c;
+  return Pose::FromPosition(Eigen::Vector3d(0.0, 0.0, z));
+}
+
+}  // namespace
+
+TEST_CASE("Yao Table IV: theoretical vertical stiffness of the prototype and the 1:400 model", "[statics]") {
+  // K = J0^T diag(EA / l_i) J0 with straight elastic cables (Yao Eq. 20): the elastic term only.
+  const double proto[9] = {4.7872e5, 4.1929e5, 3.6172e5, 3.0529e5, 2.5134e5,
+                           2.0067e5, 1.5414e5, 1.1252e5, 0.76561e5};
+  const double model[9] = {1196.6, 1049.3, 904.19, 763.16, 628.35, 501.65, 385.32, 281.28, 191.4};
+  const Case cp = LoadCase(Data("fast4.yaml"));
+  const Case cm = LoadCase(Data("fast4_model.yaml"));
+  const StaticSettings sp = StaticSettingsFromCase(cp, CableModel::kStraight);
+  const StaticSettings sm = StaticSettingsFromCase(cm, CableModel::kStraight);
+  for (int k = 0; k < 9; ++k) {
+    const double z = 140.0 + 10.0 * k;
+    const StaticsResult rp = SolveInverseStatics(cp, sp, At(cp, z));
+    const StaticsResult rm = SolveInverseStatics(cm, sm, At(cm, z / 400.0));
+    REQUIRE(rp.ok());
+    REQUIRE(rm.ok());
+    const double kp = CalcStiffness(cp, At(cp, z), rp.cables, {true, 0.0}).K(2, 2);
+    const double km = CalcStiffness(cm, At(cm, z / 400.0), rm.cables, {true, 0.0}).K(2, 2);
+    INFO("z " << z << " prototype " << kp << " vs " << proto[k] << ", model " << km << " vs " << model[k]);
+    CHECK(std::abs(kp / proto[k] - 1.0) < 0.005);
+    CHECK(std::abs(km / model[k] - 1.0) < 0.005);
+  }
+}
+
+TEST_CASE("FAST 50 m inverse statics at q1, q2, q3, q10: straight and catenary", "[statics]") {
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  for (const Vector6d& q : {kQ1, kQ2, kQ3, kQ10}) {
+    const Pose pose = Pose::FromVector(q);
+    const StaticsResult rs = SolveInverseStatics(c, StaticSettingsFromCase(c, CableModel::kStraight), pose);
+    const StaticsResult rc = SolveInverseStatics(c, StaticSettingsFromCase(c, CableModel::kCatenary), pose);
+    REQUIRE(rs.ok());
+    REQUIRE(rc.ok());
+    for (int j = 0; j < 6; ++j) {
+      CHECK(rs.cables[j].tension_B > 0.0);
+      CHECK(rc.cables[j].tension_B > 0.0);
+      // Along a hanging cable dT = w dz / (1 + eps): the anchor end, higher up, carries more.
+      const double dz = c.cables[j].anchor_W.z() - pose.Transform(c.cables[j].attachment_B).z();
+      const double w = c.type_of(j).rho * 9.8;
+      CHECK(rc.cables[j].tension_A - rc.cables[j].tension_B == Approx(w * dz).epsilon(1e-3));
+      // The sag is real (~0.1 m on 25 m) and changes the lengths by millimetres only.
+      CHECK(rc.cables[j].sag > 0.05);
+      CHECK(std::abs(rc.lengths(j) - rs.lengths(j)) < 2e-3);
+    }
+    // The catenary attachment forces balance the load exactly.
+    Vector6d w = Vector6d::Zero();
+    for (int j = 0; j < 6; ++j) {
+      const Eigen::Vector3d r = pose.Transform(c.cables[j].attachment_B) - pose.p_W;
+      w.head<3>() += rc.cables[j].f_B;
+      w.tail<3>() += r.cross(rc.cables[j].f_B);
+    }
+    w.head<3>() += c.end_effector.mass * c.gravity;
+    CHECK(w.norm() < 1e-8 * c.end_effector.mass * 9.8);
+  }
+}
+
+TEST_CASE("Table 3 verbatim is infeasible at q1 with cables 1, 3, 5 slack", "[statics]") {
+  const Case c = LoadCase(Data("fast50m_table3_verbatim.yaml"));
+  for (CableModel m : {CableModel::kStraight, CableModel::kCatenary}) {
+    const StaticsResult r = SolveInverseStatics(c, StaticSettingsFromCase(c, m), Pose::FromVector(kQ1));
+    CHECK(r.status == StaticsStatus::kInfeasible);
+    CHECK(r.slack == std::vector<int>{0, 2, 4});
+    CHECK_THAT(r.message, Catch::Matchers::Contains("1 (c1), 3 (c3), 5 (c5)"));
+    // cases.md: straight tensions of cables 1, 3 and 5 near -1.3 kN.
+    for (int j : {0, 2, 4}) CHECK(r.tensions_straight(j) < -1000.0);
+  }
+}
+
+TEST_CASE("round trip pose -> lengths -> pose within 1e-9 m and 1e-9 rad", "[statics]") {
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  for (CableModel m : {CableModel::kStraight, CableModel::kCatenary, CableModel::kParabolic}) {
+    const StaticSettings s = StaticSettingsFromCase(c, m);
+    for (const Vector6d& q : {kQ1, kQ3}) {
+      const Pose pose = Pose::FromVector(q);
+      const StaticsResult inv = SolveInverseStatics(c, s, pose);
+      REQUIRE(inv.ok());
+      Vector6d offset;
+      offset << 0.05, -0.03, 0.04, 0.02, -0.01, 0.03;
+      const StaticsResult fwd = SolveForwardStatics(c, s, inv.lengths, pose.Perturbed(offset));
+      INFO("model " << ToString(m) << " " << fwd.message);
+      REQUIRE(fwd.ok());
+      CHECK((fwd.pose.p_W - pose.p_W).norm() < 1e-9);
+      CHECK(LogSO3(fwd.pose.R_WB * pose.R_WB.transpose()).norm() < 1e-9);
+    }
+  }
+  // Redundant point mass (four cables, Yao's prototype) with sag: least-norm lengths and back.
+  const Case c4 = LoadCase(Data("fast4.yaml"));
+  for (CableModel m : {CableModel::kStraight, CableModel::kCatenary}) {
+    const StaticSettings s = StaticSettingsFromCase(c4, m);
+    const Pose pose = Pose::FromPosition(Eigen::Vector3d(40.0, -25.0, 190.0));
+    const StaticsResult inv = SolveInverseStatics(c4, s, pose);
+    REQUIRE(inv.ok());
+    const StaticsResult fwd =
+        SolveForwardStatics(c4, s, inv.lengths, Pose::FromPosition(pose.p_W + Eigen::Vector3d(1.0, 2.0, -1.0)));
+    INFO(fwd.message);
+    REQUIRE(fwd.ok());
+    CHECK((fwd.pose.p_W - pose.p_W).norm() < 1e-9);
+  }
+}
+
+TEST_CASE("redundant sagging cables: tensions are least-norm for their own directions", "[statics]") {
+  const Case c4 = LoadCase(Data("fast4.yaml"));
+  const StaticSettings s = StaticSettingsFromCase(c4, CableModel::kCatenary);
+  const Pose pose = Pose::FromPosition(Eigen::Vector3d(60.0, 30.0, 200.0));
+  const StaticsResult r = SolveInverseStatics(c4, s, pose);
+  REQUIRE(r.ok());
+  Eigen::MatrixXd Ab(3, 4);
+  Eigen::VectorXd tau(4);
+  for (int j = 0; j < 4; ++j) {
+    tau(j) = r.cables[j].tension_B;
+    Ab.col(j) = r.cables[j].f_B / tau(j);
+  }
+  const Eigen::VectorXd F = -c4.end_effector.mass * c4.gravity;
+  const Eigen::VectorXd tau_ln = Ab.completeOrthogonalDecomposition().solve(F);
+  CHECK((tau - tau_ln).norm() < 1e-8 * tau.norm());
+  // The sag changes the tensions against Yao's straight least-norm ones: the cables weigh
+  // ~1/5 of the feed (Yao Sec. III) and part of that weight hangs on the attachment.
+  CHECK((tau - r.tensions_straight).norm() < 0.3 * tau.norm());
+  CHECK((tau - r.tensions_straight).norm() > 1e-6 * tau.norm());
+}
+
+TEST_CASE("manipulator stiffness matches finite differences of the cable wrench", "[statics]") {
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  for (CableModel m : {CableModel::kStraight, CableModel::kCatenary}) {
+    const StaticSettings s = StaticSettingsFromCase(c, m);
+    const Pose pose = Pose::FromVector(kQ2);
+    const StaticsResult inv = SolveInverseStatics(c, s, pose);
+    REQUIRE(inv.ok());
+    const Stiffness K = CalcStiffness(c, pose, inv.cables, {true, 1.0});
+    Matrix6d K_fd;
+    const double h = 1e-6;
+    for (int k = 0; k < 6; ++k) {
+      Vector6d d = Vector6d::Zero();
+      d(k) = h;
+      const Vector6d wp = CalcCableWrench(c, s, pose.Perturbed(d), inv.lengths).wrench;
+      const Vector6d wm = CalcCableWrench(c, s, pose.Perturbed(-d), inv.lengths).wrench;
+      K_fd.col(k) = -(wp - wm) / (2.0 * h);
+    }
+    INFO("model " << ToString(m) << "\nK\n" << K.K << "\nK_fd\n" << K_fd);
+    CHECK((K.K - K_fd).norm() < 1e-6 * K_fd.norm());
+    // At equilibrium the stiffness is symmetric and positive definite.
+    CHECK((K.K - K.K.transpose()).norm() < 1e-8 * K.K.norm());
+    CHECK(K.eigenvalues(0) > 0.0);
+    // Geometric part: switched off, the stiffness drops (tension stiffens a cable robot).
+    const Stiffness Ke = CalcStiffness(c, pose, inv.cables, {true, 0.0});
+    CHECK(Ke.K.trace() < K.K.trace());
+  }
+}
+
+TEST_CASE("tension distribution: determined, least-norm and bounded", "[statics]") {
+  // Point mass hanging from four symmetric cables: least-norm gives equal tensions.
+  Eigen::MatrixXd A(3, 4);
+  const double s = std::sqrt(0.5);
+  A << s, 0, -s, 0, 0, s, 0, -s, s, s, s, s;
+  const Eigen::Vector3d F(0, 0, 100.0);
+  TensionDistribution t = DistributeTensions(A, F, DistributionMethod::kLeastNorm);
+  CHECK(t.feasible);
+  CHECK((t.tensions - Eigen::VectorXd::Constant(4, 25.0 / s)).norm() < 1e-10);
+  // Bounded: a sideways load drives cable 3 below t_min = 30 N in the least-norm solution
+  // (28.3 N); the bounded method holds it at 30 N and rebalances the others exactly.
+  const Eigen::Vector3d G(10.0, 0.0, 100.0);
+  t = DistributeTensions(A, G, DistributionMethod::kLeastNorm, 30.0);
+  CHECK_FALSE(t.feasible);
+  CHECK(t.violating == std::vector<int>{2});
+  t = DistributeTensions(A, G, DistributionMethod::kBounded, 30.0, 200.0);
+  CHECK(t.feasible);
+  CHECK((A * t.tensions - G).norm() < 1e-9);
+  CHECK(t.tensions(2) == Approx(30.0));
+  CHECK(t.tensions(0) == Approx(30.0 + 10.0 / s));
+  CHECK(t.tensions.maxCoeff() <= 200.0);
+  // Infeasible bounds are a verdict, not a crash.
+  t = DistributeTensions(A, F, DistributionMethod::kBounded, 0.0, 20.0);
+  CHECK_FALSE(t.feasible);
+  // Determined 3-cable case with one cable pushing: infeasible, the cable named.
+  Eigen::Matrix3d B;
+  B << 1, 0, -1, 0, 1, 0, 0, 0, 1;
+  t = DistributeTensions(B, Eigen::Vector3d(2.0, 1.0, -1.0), DistributionMethod::kAuto);
+  CHECK_FALSE(t.feasible);
+  CHECK(t.violating == std::vector<int>{2});
+}
