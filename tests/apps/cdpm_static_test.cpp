@@ -1,0 +1,64 @@
+// cdpm_static as a user runs it: exit status, JSON keys, the infeasible verdict, bad input.
+#include <array>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+
+namespace {
+
+struct Run {
+  int status = -1;
+  std::string out;  // stdout and stderr
+};
+
+Run Exec(const std::string& args) {
+  Run r;
+  const std::string cmd = std::string(CDPM_STATIC_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::array<char, 4096> buf{};
+  size_t got;
+  while ((got = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), got);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
+
+}  // namespace
+
+TEST_CASE("cdpm_static solves FAST 50 m and prints JSON with the contract keys", "[apps]") {
+  const Run r = Exec(Data("fast50m.yaml") + " --json");
+  INFO(r.out);
+  CHECK(r.status == 0);
+  for (const char* key : {"\"pose\"", "\"cables\"", "\"name\"", "\"chord\"", "\"unstretched_length\"",
+                          "\"tension_anchor\"", "\"tension_attachment\"", "\"stiffness\"", "\"feasible\":true"}) {
+    CHECK_THAT(r.out, Catch::Matchers::Contains(key));
+  }
+  const Run t = Exec(Data("fast50m.yaml") + " --cable-model straight --pose 2,2,16,0.176,-0.174,3.120");
+  CHECK(t.status == 0);
+  CHECK_THAT(t.out, Catch::Matchers::Contains("eigenvalues"));
+}
+
+TEST_CASE("cdpm_static: the verbatim Table 3 case fails naming cables 1, 3 and 5", "[apps]") {
+  const Run r = Exec(Data("fast50m_table3_verbatim.yaml"));
+  CHECK(r.status == 1);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("1 (c1), 3 (c3), 5 (c5)"));
+  CHECK_THAT(r.out, Catch::Matchers::Contains("feasible: no"));
+}
+
+TEST_CASE("cdpm_static: bad input exits 2 with a message naming the problem", "[apps]") {
+  Run r = Exec(Data("fast50m.yaml") + " --pose 1,2");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("--pose"));
+  r = Exec(Data("fast50m.yaml") + " --cable-model wobbly");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("straight, parabolic or catenary"));
+  r = Exec(Data("does_not_exist.yaml"));
+  CHECK(r.status == 2);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("does_not_exist.yaml"));
+}
