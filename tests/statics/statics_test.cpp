@@ -205,3 +205,39 @@ TEST_CASE("tension distribution: determined, least-norm and bounded", "[statics]
   CHECK_FALSE(t.feasible);
   CHECK(t.violating == std::vector<int>{2});
 }
+
+TEST_CASE("static effects vary continuously: cable_sag weight factor and extra length", "[statics]") {
+  Case c = LoadCase(Data("fast50m.yaml"));
+  const Pose pose = Pose::FromVector(kQ1);
+  // weight_factor 0 (straight) -> 1 (catenary): tensions move monotonically, no jump at 0+.
+  double previous = -1.0;
+  for (double wf : {0.0, 1e-6, 0.25, 0.5, 1.0}) {
+    c.effects.cable.cable_sag.listed = true;
+    c.effects.cable.cable_sag.weight_factor = wf;
+    StaticSettings s = StaticSettingsFromCase(c);
+    if (wf == 0.0) s = StaticSettingsFromCase(c, CableModel::kStraight);
+    const StaticsResult r = SolveInverseStatics(c, s, pose);
+    REQUIRE(r.ok());
+    const double t = r.cables[0].tension_B;
+    if (previous > 0.0) CHECK(t > previous - 1e-9);
+    if (wf == 1e-6) CHECK(std::abs(t - previous) < 1e-3);
+    previous = t;
+  }
+  // extra_length: a longer series cable behind the anchor softens the manipulator, by the
+  // series-spring rule along each cable: 1/k = L_f/EA + length/EA.
+  Case c4 = LoadCase(Data("fast4.yaml"));
+  const Pose p4 = Pose::FromPosition(Eigen::Vector3d(0.0, 0.0, 160.0));
+  const StaticsResult r0 = SolveInverseStatics(c4, StaticSettingsFromCase(c4), p4);
+  c4.effects.cable.extra_length = {true, 100.0};
+  const StaticsResult r1 = SolveInverseStatics(c4, StaticSettingsFromCase(c4), p4);
+  REQUIRE(r0.ok());
+  REQUIRE(r1.ok());
+  const double k0 = CalcStiffness(c4, p4, r0.cables, {true, 0.0}).K(2, 2);
+  const double k1 = CalcStiffness(c4, p4, r1.cables, {true, 0.0}).K(2, 2);
+  const double Lf = r1.cables[0].L_free, T = r1.cables[0].tension_B;
+  // Straight elastic axial stiffness with extra length: EA / (L + l + 2 l T / EA).
+  const double EA = c4.type_of(0).EA;
+  CHECK(k1 / k0 == Approx((EA / (r1.lengths(0) + 100.0 + 200.0 * T / EA)) / (EA / r0.cables[0].L_free)).epsilon(1e-9));
+  CHECK(k1 < 0.8 * k0);
+  CHECK(Lf > r1.lengths(0));
+}
