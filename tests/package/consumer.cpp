@@ -2,8 +2,7 @@
 #include <cstdio>
 #include <string>
 
-#include "cdpm/io/case_reader.hpp"
-#include "cdpm/statics/inverse_statics.hpp"
+#include "cdpm/cdpm.hpp"  // the umbrella header must compile stand-alone for a consumer
 
 int main(int argc, char** argv) {
   if (argc != 2) return 2;
