@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "cdpm/core/error.hpp"
+#include "test_support.hpp"
 #include "cdpm/io/case_reader.hpp"
 
 namespace {
@@ -104,19 +105,7 @@ cdpm::Case Parse(const std::string& text, const std::string& base_dir = ".") {
                       Contains(std::string(kFile) + ":" + std::to_string(line) + ": ") && \
                           Contains(std::string("key '") + (key) + "'"))
 
-/// A scratch directory, removed at the end of the test.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name)
-      : path(fs::temp_directory_path() / ("cdpm_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  void Write(const std::string& file, const std::string& text) const {
-    std::ofstream(path / file) << text;
-  }
-};
+using cdpm::testing::TempDir;
 
 Eigen::Vector3d V(double x, double y, double z) { return {x, y, z}; }
 

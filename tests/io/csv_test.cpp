@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "cdpm/core/error.hpp"
+#include "test_support.hpp"
 #include "cdpm/io/csv.hpp"
 
 namespace {
@@ -19,20 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
 
-/// A scratch directory, removed at the end of the test.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name)
-      : path(fs::temp_directory_path() / ("cdpm_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string Write(const std::string& file, const std::string& text) const {
-    std::ofstream(path / file, std::ios::binary) << text;
-    return (path / file).string();
-  }
-};
+using cdpm::testing::TempDir;
 
 }  // namespace
 
