@@ -5,7 +5,7 @@ add_library(cdpm_catch_main STATIC catch_main.cpp)
 target_link_libraries(cdpm_catch_main PUBLIC Catch2::Catch2)
 
 # One test program per module folder: tests/<module>/*_test.cpp (tagged [<module>]).
-foreach(module core geometry model cables statics io apps)
+foreach(module core geometry model cables statics workspace dynamics compare io apps)
   file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(NOT module_sources)
     continue()
