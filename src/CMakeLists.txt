@@ -12,5 +12,8 @@ target_include_directories(cdpm PUBLIC
 target_link_libraries(cdpm
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::kinsol_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared yaml-cpp
+          SUNDIALS::sunlinsoldense_shared
+          SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::sunmatrixsparse_shared
+          SUNDIALS::sunlinsolklu_shared
+          yaml-cpp
           $<BUILD_INTERFACE:cdpm_warnings>)

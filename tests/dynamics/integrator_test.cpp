@@ -1,0 +1,656 @@
+// The time-integrator wrapper: every kind against closed-form solutions, RK4's order, stiff
+// efficiency of the implicit methods, the coloured sparse finite-difference Jacobian, and the
+// failure paths (non-finite or rejected states, exceptions, early stop, invalid options).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "cdpm/dynamics/integrator.hpp"
+// Test hook: the Jacobian builder is private to src/ (it is plain Eigen, no SUNDIALS).
+#include "../../src/dynamics/sparse_fd_jacobian.hpp"
+
+namespace {
+
+using cdpm::IntegrationOutcome;
+using cdpm::IntegratorKind;
+using cdpm::IntegratorOptions;
+using Eigen::Ref;
+using Eigen::VectorXd;
+
+constexpr IntegratorKind kAdaptive[] = {IntegratorKind::kArkodeErk, IntegratorKind::kCvodeBdf,
+                                        IntegratorKind::kArkodeDirk};
+constexpr IntegratorKind kAll[] = {IntegratorKind::kArkodeErk, IntegratorKind::kCvodeBdf,
+                                   IntegratorKind::kArkodeDirk, IntegratorKind::kRk4};
+
+struct Run {
+  IntegrationOutcome outcome;
+  std::vector<double> t;
+  std::vector<VectorXd> y;
+  long rhs_calls = 0;
+};
+
+Run Integrate(const cdpm::RhsFunction& f, double t0, const VectorXd& y0, const std::vector<double>& times,
+              const IntegratorOptions& opt, const Eigen::SparseMatrix<double>* pattern) {
+  Run r;
+  const cdpm::RhsFunction counted = [&](double t, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ++r.rhs_calls;
+    return f(t, y, ydot);
+  };
+  r.outcome = cdpm::Integrate(
+      counted, t0, y0, times,
+      [&](double t, const VectorXd& y) {
+        r.t.push_back(t);
+        r.y.push_back(y);
+        return true;
+      },
+      opt, pattern);
+  return r;
+}
+
+std::vector<double> Grid(double t0, double t1, int n) {
+  std::vector<double> g;
+  for (int i = 1; i <= n; ++i) g.push_back(t0 + (t1 - t0) * i / n);
+  return g;
+}
+
+Eigen::SparseMatrix<double> Dense(int n) {
+  Eigen::MatrixXd ones = Eigen::MatrixXd::Ones(n, n);
+  return ones.sparseView();
+}
+
+IntegratorOptions Options(IntegratorKind kind, double rtol, double atol, double rk4_step) {
+  IntegratorOptions o;
+  o.kind = kind;
+  o.rtol = rtol;
+  o.atol = atol;
+  if (kind == IntegratorKind::kRk4) o.max_step = rk4_step;
+  return o;
+}
+
+// y_i' = -lambda_i y_i
+const VectorXd kLambda = (VectorXd(3) << 1.0, 0.5, 3.0).finished();
+bool Decay(double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+  ydot = -kLambda.cwiseProduct(y);
+  return true;
+}
+
+// x'' = -omega^2 x as y = (x, v)
+constexpr double kOmega = 2.0;
+bool Oscillator(double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+  ydot[0] = y[1];
+  ydot[1] = -kOmega * kOmega * y[0];
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("integrator kinds have round-trip names", "[dynamics]") {
+  for (const IntegratorKind k : kAll) {
+    REQUIRE(cdpm::IntegratorKindFromString(cdpm::ToString(k)) == k);
+  }
+  CHECK(std::string(cdpm::ToString(IntegratorKind::kCvodeBdf)) == "cvode_bdf");
+  CHECK(std::string(cdpm::ToString(IntegratorKind::kArkodeErk)) == "arkode_erk");
+  CHECK(std::string(cdpm::ToString(IntegratorKind::kArkodeDirk)) == "arkode_dirk");
+  CHECK(std::string(cdpm::ToString(IntegratorKind::kRk4)) == "rk4");
+  CHECK_FALSE(cdpm::IntegratorKindFromString("auto").has_value());
+}
+
+TEST_CASE("every integrator follows exponential decay and a harmonic oscillator", "[dynamics]") {
+  // rtol = 1e-10: the global error of a well-conditioned problem stays within a few hundred
+  // times the local tolerance over these spans (a decay contracts errors; the oscillator,
+  // 3 periods, accumulates them linearly). RK4 with h = 1e-3: C h^4 with C ~ (omega^5 T)/120.
+  const double rtol = 1e-10, atol = 1e-12;
+  for (const IntegratorKind kind : kAll) {
+    DYNAMIC_SECTION(cdpm::ToString(kind)) {
+      const IntegratorOptions opt = Options(kind, rtol, atol, 1e-3);
+      const double tol = kind == IntegratorKind::kRk4 ? 1e-10 : 1e-7;
+      {
+        const VectorXd y0 = (VectorXd(3) << 1.0, -2.0, 0.5).finished();
+        const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
+        const std::vector<double> times = Grid(0.0, 3.0, 30);
+        const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
+        REQUIRE(r.outcome.ok());
+        INFO(r.outcome.message);
+        REQUIRE(r.t.size() == times.size());
+        CHECK(r.outcome.t_reached == times.back());
+        double err = 0.0;
+        for (std::size_t k = 0; k < times.size(); ++k) {
+          REQUIRE(r.t[k] == times[k]);  // output exactly at the requested times
+          const VectorXd exact = y0.cwiseProduct((-kLambda * times[k]).array().exp().matrix());
+          err = std::max(err, (r.y[k] - exact).cwiseAbs().maxCoeff());
+        }
+        INFO("decay max error " << err << ", steps " << r.outcome.stats.steps << ", rhs evals "
+                                << r.outcome.stats.rhs_evals);
+        CHECK(err < tol);
+        CHECK(r.outcome.stats.steps > 0);
+        // The reported count includes the finite-difference Jacobian's evaluations.
+        CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
+      }
+      {
+        const VectorXd y0 = (VectorXd(2) << 1.0, 0.0).finished();
+        Eigen::SparseMatrix<double> pattern(2, 2);
+        pattern.insert(0, 1) = 1.0;
+        pattern.insert(1, 0) = 1.0;
+        const double period = 2.0 * M_PI / kOmega;
+        const std::vector<double> times = Grid(0.0, 3.0 * period, 60);
+        const Run r = Integrate(Oscillator, 0.0, y0, times, opt, &pattern);
+        REQUIRE(r.outcome.ok());
+        REQUIRE(r.t.size() == times.size());
+        double err = 0.0;
+        for (std::size_t k = 0; k < times.size(); ++k) {
+          err = std::max({err, std::abs(r.y[k][0] - std::cos(kOmega * times[k])),
+                          std::abs(r.y[k][1] + kOmega * std::sin(kOmega * times[k])) / kOmega});
+        }
+        INFO("oscillator max error " << err << ", steps " << r.outcome.stats.steps << ", rhs evals "
+                                     << r.outcome.stats.rhs_evals);
+        CHECK(err < tol);
+        CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
+      }
+    }
+  }
+}
+
+TEST_CASE("RK4 converges with order 4 and lands exactly on output times", "[dynamics]") {
+  // y' = -y on [0, 1]: halving h divides the error by 2^4 = 16 (the leading term dominates:
+  // the next one is O(h) smaller, ~5% at h = 0.1).
+  const VectorXd y0 = VectorXd::Ones(1);
+  auto f = [](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot = -y;
+    return true;
+  };
+  std::vector<double> errors;
+  for (const double h : {0.1, 0.05, 0.025, 0.0125}) {
+    IntegratorOptions opt = Options(IntegratorKind::kRk4, 0, 0, h);
+    const Run r = Integrate(f, 0.0, y0, {1.0}, opt, nullptr);
+    REQUIRE(r.outcome.ok());
+    CHECK(r.outcome.stats.steps == std::lround(1.0 / h));  // multiples of h: no extra step
+    CHECK(r.outcome.stats.rhs_evals == 4 * r.outcome.stats.steps);
+    errors.push_back(std::abs(r.y.back()[0] - std::exp(-1.0)));
+  }
+  for (std::size_t i = 1; i < errors.size(); ++i) {
+    const double ratio = errors[i - 1] / errors[i];
+    INFO("h = " << 0.1 / std::pow(2.0, i - 1) << ": error " << errors[i - 1] << ", ratio " << ratio);
+    CHECK(ratio == Approx(16.0).margin(1.0));
+  }
+
+  // Output times that are not multiples of h: the last step before each one is shortened.
+  IntegratorOptions opt = Options(IntegratorKind::kRk4, 0, 0, 0.1);
+  const std::vector<double> times = {0.0, 0.25, 0.7, 1.0};
+  const Run r = Integrate(f, 0.0, y0, times, opt, nullptr);
+  REQUIRE(r.outcome.ok());
+  REQUIRE(r.t == times);
+  CHECK(r.y[0][0] == 1.0);  // the t0 sample is the initial state
+  CHECK(r.outcome.stats.steps == 3 + 5 + 3);
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    CHECK(r.y[k][0] == Approx(std::exp(-times[k])).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("implicit methods need far fewer RHS evaluations than ERK on a stiff system", "[dynamics]") {
+  // y' = A y with eigenvalues -1 and -1e5 (eigenvectors (1, 1) and (1, -1)). An explicit method
+  // is held to h ~ 3.3 / 1e5 by stability over the whole span; BDF and DIRK are not.
+  const double l1 = -1.0, l2 = -1e5;
+  Eigen::Matrix2d A;
+  A << l1 + l2, l1 - l2, l1 - l2, l1 + l2;
+  A *= 0.5;
+  auto f = [A](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot.noalias() = A * y;
+    return true;
+  };
+  const VectorXd y0 = (VectorXd(2) << 2.0, 0.0).finished();  // = (1, 1) + (1, -1)
+  auto exact = [&](double t) {
+    return VectorXd((VectorXd(2) << std::exp(l1 * t) + std::exp(l2 * t), std::exp(l1 * t) - std::exp(l2 * t))
+                        .finished());
+  };
+  const std::vector<double> times = Grid(0.0, 10.0, 100);
+  const Eigen::SparseMatrix<double> pattern = Dense(2);
+  long evals[3] = {0, 0, 0};
+  for (int i = 0; i < 3; ++i) {
+    const IntegratorKind kind = kAdaptive[i];
+    const Run r = Integrate(f, 0.0, y0, times, Options(kind, 1e-6, 1e-9, 0.0), &pattern);
+    INFO(cdpm::ToString(kind) << ": " << r.outcome.message);
+    REQUIRE(r.outcome.ok());
+    double err = 0.0;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      err = std::max(err, (r.y[k] - exact(times[k])).cwiseAbs().maxCoeff());
+    }
+    INFO("max error " << err << ", steps " << r.outcome.stats.steps << ", rhs evals "
+                      << r.outcome.stats.rhs_evals << ", jacobians " << r.outcome.stats.jac_evals);
+    CHECK(err < 1e-4);  // 100 x rtol relative to the O(1) solution
+    CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
+    if (kind != IntegratorKind::kArkodeErk) {
+      CHECK(r.outcome.stats.jac_evals > 0);
+      CHECK(r.outcome.stats.linear_setups > 0);
+    }
+    evals[i] = r.outcome.stats.rhs_evals;
+  }
+  INFO("RHS evaluations: ERK " << evals[0] << ", CVODE BDF " << evals[1] << ", ARKODE DIRK " << evals[2]);
+  CHECK(evals[0] > 100'000);  // the stability limit: ~3e5 steps of 6-7 stages
+  CHECK(100 * evals[1] < evals[0]);
+  CHECK(100 * evals[2] < evals[0]);
+}
+
+// ---------------------------------------------------------------- the coloured FD Jacobian
+
+namespace {
+
+// f_i = sum over the pattern's row i of c_ij * g(y_j) with a nonlinear g, so the FD Jacobian is
+// only approximate and any wrong attribution of a difference to a column shows.
+struct PatternRhs {
+  Eigen::SparseMatrix<double> C;  // same structure as the pattern, random coefficients
+  bool operator()(const Ref<const VectorXd>& y, Ref<VectorXd> fy) const {
+    const VectorXd g = (y.array().sin() + 0.3 * y.array().square()).matrix();
+    fy = C * g;
+    return true;
+  }
+  Eigen::MatrixXd Exact(const VectorXd& y) const {
+    const VectorXd dg = (y.array().cos() + 0.6 * y.array()).matrix();
+    return Eigen::MatrixXd(C) * dg.asDiagonal();
+  }
+};
+
+// Dense reference: one column at a time, with the same increments as the builder.
+Eigen::MatrixXd DenseFd(const PatternRhs& f, const VectorXd& y) {
+  const Eigen::Index n = y.size();
+  const double sqrt_eps = std::sqrt(std::numeric_limits<double>::epsilon());
+  VectorXd f0(n), f1(n), yp = y;
+  f(y, f0);
+  Eigen::MatrixXd J(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double yj = y[j] + sqrt_eps * std::max(std::abs(y[j]), 1.0);
+    yp[j] = yj;
+    f(yp, f1);
+    J.col(j) = (f1 - f0) / (yj - y[j]);
+    yp[j] = y[j];
+  }
+  return J;
+}
+
+PatternRhs RandomCoefficients(const Eigen::SparseMatrix<double>& pattern, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  PatternRhs f;
+  f.C = pattern;
+  for (int j = 0; j < f.C.outerSize(); ++j) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(f.C, j); it; ++it) it.valueRef() = u(rng);
+  }
+  return f;
+}
+
+void CheckColouringValid(const cdpm::internal::SparseFdJacobian& jac) {
+  // No two columns of one colour may share a row.
+  const Eigen::Index n = jac.n();
+  std::vector<int> owner(static_cast<std::size_t>(n * jac.num_colours()), -1);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (std::int64_t p = jac.col_ptr()[j]; p < jac.col_ptr()[j + 1]; ++p) {
+      int& o = owner[static_cast<std::size_t>(jac.row_idx()[p] * jac.num_colours() + jac.colour()[j])];
+      INFO("row " << jac.row_idx()[p] << ", colour " << jac.colour()[j] << ": columns " << o << " and " << j);
+      REQUIRE(o == -1);
+      o = static_cast<int>(j);
+    }
+  }
+}
+
+void CheckAgainstDense(const Eigen::SparseMatrix<double>& pattern, std::mt19937& rng, int expected_colours) {
+  const Eigen::Index n = pattern.rows();
+  const PatternRhs f = RandomCoefficients(pattern, rng);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  VectorXd y(n);
+  for (Eigen::Index i = 0; i < n; ++i) y[i] = u(rng);
+  y[0] = 0.0;  // exercises the typical-scale floor of the increment
+  y[1] = 40.0;
+  VectorXd f0(n);
+  f(y, f0);
+
+  cdpm::internal::SparseFdJacobian jac(pattern);
+  CheckColouringValid(jac);
+  if (expected_colours > 0) CHECK(jac.num_colours() == expected_colours);
+  std::vector<double> values(static_cast<std::size_t>(jac.nnz()));
+  int calls = 0;
+  REQUIRE(jac.Fill(y, f0,
+                   [&](const Ref<const VectorXd>& yp, Ref<VectorXd> fp) {
+                     ++calls;
+                     return f(yp, fp);
+                   },
+                   values.data()));
+  CHECK(calls == jac.num_colours());  // one RHS evaluation per colour
+
+  const Eigen::MatrixXd J = Eigen::MatrixXd(jac.ToSparse(values.data()));
+  const Eigen::MatrixXd ref = DenseFd(f, y);
+  // The coloured differences perturb only columns a row does not depend on: the same numbers
+  // as the one-column-at-a-time reference, up to rounding in the sums.
+  const double scale = ref.cwiseAbs().maxCoeff();
+  INFO("n = " << n << ", nnz = " << jac.nnz() << ", colours = " << jac.num_colours());
+  CHECK((J - ref).cwiseAbs().maxCoeff() <= 1e-12 * scale);
+  // And both approximate the analytic Jacobian to the forward-difference accuracy ~ sqrt(eps).
+  CHECK((J - f.Exact(y)).cwiseAbs().maxCoeff() <= 1e-6 * scale);
+  // Structural zeros outside the pattern stay zero in the reference, so nothing was dropped.
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (J(i, j) == 0.0 && ref(i, j) != 0.0) FAIL("entry (" << i << ", " << j << ") missing");
+    }
+  }
+}
+
+Eigen::SparseMatrix<double> Banded(int n, int half_width) {
+  Eigen::SparseMatrix<double> p(n, n);
+  for (int j = 0; j < n; ++j) {
+    for (int i = std::max(0, j - half_width); i <= std::min(n - 1, j + half_width); ++i) p.insert(i, j) = 1.0;
+  }
+  p.makeCompressed();
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("the coloured sparse FD Jacobian equals a dense FD reference", "[dynamics]") {
+  std::mt19937 rng(20240611);
+  SECTION("tridiagonal: 3 colours") { CheckAgainstDense(Banded(12, 1), rng, 3); }
+  SECTION("pentadiagonal: 5 colours") { CheckAgainstDense(Banded(30, 2), rng, 5); }
+  SECTION("diagonal missing from the pattern is added") {
+    Eigen::SparseMatrix<double> p(4, 4);
+    p.insert(1, 0) = 1.0;
+    p.insert(2, 3) = 1.0;
+    cdpm::internal::SparseFdJacobian jac(p);
+    CHECK(jac.nnz() == 6);
+    CheckColouringValid(jac);
+    CheckAgainstDense(p, rng, 0);
+  }
+  SECTION("arrow: cable chains coupled to a body") {
+    // Three chains of 8 states each (tridiagonal blocks), each chain's end coupled to 6 body
+    // states in the last rows and columns: the shape of the coupled cable-plus-body system.
+    const int chain = 8, chains = 3, body = 6, n = chain * chains + body;
+    Eigen::SparseMatrix<double> p(n, n);
+    std::vector<Eigen::Triplet<double>> t;
+    for (int c = 0; c < chains; ++c) {
+      for (int i = 0; i < chain; ++i) {
+        for (int j = std::max(0, i - 1); j <= std::min(chain - 1, i + 1); ++j) {
+          t.emplace_back(c * chain + i, c * chain + j, 1.0);
+        }
+      }
+      for (int b = 0; b < body; ++b) {
+        t.emplace_back(c * chain + chain - 1, chain * chains + b, 1.0);
+        t.emplace_back(chain * chains + b, c * chain + chain - 1, 1.0);
+      }
+    }
+    for (int a = 0; a < body; ++a) {
+      for (int b = 0; b < body; ++b) t.emplace_back(chain * chains + a, chain * chains + b, 1.0);
+    }
+    p.setFromTriplets(t.begin(), t.end());
+    cdpm::internal::SparseFdJacobian jac(p);
+    CHECK(jac.num_colours() < n / 2);  // far fewer evaluations than the n of a dense FD
+    CheckAgainstDense(p, rng, 0);
+  }
+  SECTION("random sparse pattern") {
+    const int n = 40;
+    std::bernoulli_distribution b(0.08);
+    Eigen::SparseMatrix<double> p(n, n);
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        if (b(rng)) p.insert(i, j) = 1.0;
+      }
+    }
+    CheckAgainstDense(p, rng, 0);
+  }
+}
+
+TEST_CASE("CVODE with the sparse Jacobian solves a stiff banded chain", "[dynamics]") {
+  // A diffusion chain y_i' = k (y_{i-1} - 2 y_i + y_{i+1}) - y_i^3 with k = 1e4: stiff
+  // (eigenvalues down to -4e4) and tridiagonal; the implicit methods, through KLU and the
+  // coloured Jacobian (3 RHS evaluations each), must agree with a tightly solved ERK reference.
+  const int n = 20;
+  const double kd = 1e4;
+  auto f = [&](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    for (int i = 0; i < n; ++i) {
+      const double left = i > 0 ? y[i - 1] : 0.0, right = i + 1 < n ? y[i + 1] : 0.0;
+      ydot[i] = kd * (left - 2.0 * y[i] + right) - y[i] * y[i] * y[i];
+    }
+    return true;
+  };
+  VectorXd y0(n);  // the slowest mode plus the fastest, which decays within ~1e-4 s
+  for (int i = 0; i < n; ++i) y0[i] = std::sin(M_PI * (i + 1) / (n + 1)) + 0.5 * (i % 2 == 0 ? 1.0 : -1.0);
+  const Eigen::SparseMatrix<double> pattern = Banded(n, 1);
+  const std::vector<double> times = {1e-3, 0.01, 0.5};
+  const Run ref = Integrate(f, 0.0, y0, times, Options(IntegratorKind::kArkodeErk, 1e-10, 1e-13, 0), nullptr);
+  REQUIRE(ref.outcome.ok());
+  for (const IntegratorKind kind : {IntegratorKind::kCvodeBdf, IntegratorKind::kArkodeDirk}) {
+    const Run r = Integrate(f, 0.0, y0, times, Options(kind, 1e-8, 1e-12, 0), &pattern);
+    INFO(cdpm::ToString(kind) << ": " << r.outcome.message << " steps " << r.outcome.stats.steps << " rhs "
+                              << r.outcome.stats.rhs_evals << " jac " << r.outcome.stats.jac_evals);
+    REQUIRE(r.outcome.ok());
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      CHECK((r.y[k] - ref.y[k]).cwiseAbs().maxCoeff() < 1e-6 * ref.y[k].cwiseAbs().maxCoeff() + 1e-10);
+    }
+    CHECK(r.outcome.stats.rhs_evals < ref.outcome.stats.rhs_evals);
+  }
+}
+
+// ---------------------------------------------------------------- failures and control flow
+
+TEST_CASE("a derivative that turns NaN after t = 1 ends the run there", "[dynamics]") {
+  auto f = [](double t, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot = -y;
+    if (t > 1.0) ydot[1] = std::numeric_limits<double>::quiet_NaN();
+    return true;
+  };
+  const VectorXd y0 = VectorXd::Ones(2);
+  const Eigen::SparseMatrix<double> pattern = Dense(2);
+  for (const IntegratorKind kind : kAll) {
+    DYNAMIC_SECTION(cdpm::ToString(kind)) {
+      const Run r = Integrate(f, 0.0, y0, Grid(0.0, 2.0, 40), Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+      INFO(r.outcome.message);
+      CHECK(r.outcome.status == cdpm::IntegratorStatus::kFailed);
+      CHECK(r.outcome.t_reached <= 1.0 + 1e-9);
+      CHECK(r.outcome.t_reached >= 0.95);  // the steps closed in on t = 1
+      CHECK_THAT(r.outcome.message, Catch::Contains("non-finite derivative at t = "));
+      REQUIRE(!r.t.empty());
+      CHECK(r.t.back() <= r.outcome.t_reached);  // nothing after t_reached is output
+      CHECK(r.t.back() >= 0.95);
+      for (const VectorXd& y : r.y) CHECK(y.allFinite());
+    }
+  }
+}
+
+TEST_CASE("a right-hand side that keeps rejecting the state fails with the cause", "[dynamics]") {
+  auto f = [](double t, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot = -y;
+    return t <= 0.5;
+  };
+  const VectorXd y0 = VectorXd::Ones(1);
+  const Eigen::SparseMatrix<double> pattern = Dense(1);
+  for (const IntegratorKind kind : kAll) {
+    DYNAMIC_SECTION(cdpm::ToString(kind)) {
+      const Run r = Integrate(f, 0.0, y0, {0.25, 1.0}, Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+      INFO(r.outcome.message);
+      CHECK_FALSE(r.outcome.ok());
+      CHECK(r.outcome.t_reached <= 0.5 + 1e-9);
+      CHECK(r.outcome.t_reached >= 0.25);
+      CHECK_THAT(r.outcome.message, Catch::Contains("rejected the state") && Catch::Contains("t = "));
+      CHECK(r.t == std::vector<double>{0.25});
+    }
+  }
+}
+
+TEST_CASE("exceptions from the RHS and the output callback propagate out of Integrate", "[dynamics]") {
+  const VectorXd y0 = VectorXd::Ones(2);
+  const Eigen::SparseMatrix<double> pattern = Dense(2);
+  for (const IntegratorKind kind : kAll) {
+    DYNAMIC_SECTION(cdpm::ToString(kind)) {
+      const IntegratorOptions opt = Options(kind, 1e-6, 1e-9, 0.01);
+      auto throwing_rhs = [](double t, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) -> bool {
+        if (t > 0.5) throw std::runtime_error("cable model exploded");
+        ydot = -y;
+        return true;
+      };
+      int outputs = 0;
+      auto count = [&](double, const VectorXd&) {
+        ++outputs;
+        return true;
+      };
+      CHECK_THROWS_WITH(cdpm::Integrate(throwing_rhs, 0.0, y0, Grid(0, 1, 10), count, opt, &pattern),
+                        "cable model exploded");
+      CHECK(outputs <= 5);  // none after the last good time
+
+      auto throwing_out = [](double t, const VectorXd&) -> bool {
+        if (t > 0.3) throw std::logic_error("writer failed");
+        return true;
+      };
+      const Eigen::SparseMatrix<double> pattern3 = Eigen::MatrixXd::Identity(3, 3).sparseView();
+      CHECK_THROWS_AS(
+          cdpm::Integrate(Decay, 0.0, VectorXd::Ones(3), Grid(0, 1, 10), throwing_out, opt, &pattern3),
+          std::logic_error);
+    }
+  }
+}
+
+TEST_CASE("an output callback returning false stops the run early, successfully", "[dynamics]") {
+  const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
+  for (const IntegratorKind kind : kAll) {
+    DYNAMIC_SECTION(cdpm::ToString(kind)) {
+      std::vector<double> seen;
+      const IntegrationOutcome o = cdpm::Integrate(
+          Decay, 0.0, VectorXd::Ones(3), Grid(0.0, 1.0, 10),
+          [&](double t, const VectorXd&) {
+            seen.push_back(t);
+            return seen.size() < 3;
+          },
+          Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+      CHECK(o.ok());
+      CHECK(o.message.empty());
+      CHECK(o.t_reached == Approx(0.3).margin(1e-15));
+      CHECK(seen.size() == 3);
+    }
+  }
+}
+
+TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dynamics]") {
+  const VectorXd y0 = VectorXd::Ones(3);
+  const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
+  const std::vector<double> times = Grid(0.0, 1.0, 4);
+
+  SECTION("RK4 without a step") {
+    IntegratorOptions opt;
+    opt.kind = IntegratorKind::kRk4;
+    const Run r = Integrate(Decay, 0.0, y0, times, opt, nullptr);
+    CHECK(r.outcome.status == cdpm::IntegratorStatus::kFailed);
+    CHECK(r.outcome.t_reached == 0.0);
+    CHECK_THAT(r.outcome.message, Catch::Contains("max_step must be > 0"));
+    CHECK(r.rhs_calls == 0);
+    CHECK(r.t.empty());
+  }
+  SECTION("implicit methods without a pattern") {
+    for (const IntegratorKind kind : {IntegratorKind::kCvodeBdf, IntegratorKind::kArkodeDirk}) {
+      const Run r = Integrate(Decay, 0.0, y0, times, Options(kind, 1e-6, 1e-9, 0), nullptr);
+      CHECK_FALSE(r.outcome.ok());
+      CHECK_THAT(r.outcome.message, Catch::Contains("sparsity pattern"));
+    }
+  }
+  SECTION("decreasing output times, bad atol_vector") {
+    const Run r =
+        Integrate(Decay, 0.0, y0, {0.5, 0.2}, Options(IntegratorKind::kArkodeErk, 1e-6, 1e-9, 0), nullptr);
+    CHECK_FALSE(r.outcome.ok());
+    CHECK_THAT(r.outcome.message, Catch::Contains("output_times must increase"));
+    IntegratorOptions opt = Options(IntegratorKind::kCvodeBdf, 1e-6, 1e-9, 0);
+    opt.atol_vector = VectorXd::Constant(2, 1e-9);
+    CHECK_THAT(Integrate(Decay, 0.0, y0, times, opt, &pattern).outcome.message,
+               Catch::Contains("atol_vector"));
+  }
+  SECTION("max_step bounds the adaptive steps") {
+    for (const IntegratorKind kind : kAdaptive) {
+      IntegratorOptions opt = Options(kind, 1e-6, 1e-9, 0);
+      opt.max_step = 0.01;
+      const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
+      REQUIRE(r.outcome.ok());
+      CHECK(r.outcome.stats.steps >= 100);
+      CHECK(r.outcome.stats.last_step <= 0.01 * (1 + 1e-12));
+    }
+  }
+  SECTION("max_steps limits the whole run") {
+    for (const IntegratorKind kind : kAll) {
+      IntegratorOptions opt = Options(kind, 1e-10, 1e-12, 0.001);
+      opt.max_steps = 20;
+      const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
+      INFO(cdpm::ToString(kind) << ": " << r.outcome.message);
+      CHECK_FALSE(r.outcome.ok());
+      CHECK_THAT(r.outcome.message, Catch::Contains("max_steps = 20") && Catch::Contains("t = "));
+      CHECK(r.outcome.t_reached > 0.0);
+      CHECK(r.outcome.t_reached < 1.0);
+      CHECK(r.outcome.stats.steps <= 20);
+    }
+  }
+  SECTION("a per-component atol_vector and an initial step are accepted") {
+    for (const IntegratorKind kind : kAdaptive) {
+      IntegratorOptions opt = Options(kind, 1e-8, 0.0, 0);
+      opt.atol_vector = (VectorXd(3) << 1e-12, 1e-10, 1e-11).finished();
+      opt.initial_step = 1e-6;
+      const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
+      REQUIRE(r.outcome.ok());
+      CHECK(r.y.back()[0] == Approx(std::exp(-1.0)).epsilon(1e-6));
+    }
+  }
+  SECTION("an output at t0 reports the initial state; no output times is a no-op") {
+    for (const IntegratorKind kind : kAll) {
+      const Run r = Integrate(Decay, 0.0, y0, {0.0, 0.5}, Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+      REQUIRE(r.outcome.ok());
+      REQUIRE(r.t == std::vector<double>{0.0, 0.5});
+      CHECK(r.y[0] == y0);
+      const Run none = Integrate(Decay, 0.0, y0, {}, Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+      CHECK(none.outcome.ok());
+      CHECK(none.rhs_calls == 0);
+    }
+  }
+}
+
+// ---------------------------------------------------------------- no allocation in the hot loop
+
+// Counts every malloc in the process (Eigen, std::function, SUNDIALS and KLU all allocate
+// through it) by interposing glibc's malloc in this test program. Not under AddressSanitizer,
+// which interposes malloc itself.
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+#include <atomic>
+namespace {
+std::atomic<long> g_mallocs{0};
+}
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* malloc(std::size_t size) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+
+TEST_CASE("no heap allocation between right-hand side calls once a run is set up", "[dynamics]") {
+  // Covers the RHS wrapper, the driver loop and dense output, the coloured FD Jacobian and the
+  // KLU refactorisations: nothing may allocate from the 10th RHS call to the last one.
+  const int n = 30;
+  const Eigen::SparseMatrix<double> pattern = Banded(n, 1);
+  const VectorXd y0 = VectorXd::LinSpaced(n, 0.0, 1.0);
+  const std::vector<double> times = Grid(0.0, 1.0, 100);
+  for (const IntegratorKind kind : kAll) {
+    long calls = 0, mallocs_at_10 = 0, mallocs_at_last = 0;
+    auto f = [&](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+      if (++calls == 10) mallocs_at_10 = g_mallocs.load();
+      mallocs_at_last = g_mallocs.load();
+      for (int i = 0; i < n; ++i) {
+        const double left = i > 0 ? y[i - 1] : 0.0, right = i + 1 < n ? y[i + 1] : 0.0;
+        ydot[i] = 1e3 * (left - 2.0 * y[i] + right) - y[i] * y[i] * y[i];
+      }
+      return true;
+    };
+    const IntegrationOutcome o =
+        cdpm::Integrate(f, 0.0, y0, times, [](double, const VectorXd&) { return true; },
+                        Options(kind, 1e-6, 1e-9, 1e-4), &pattern);
+    INFO(cdpm::ToString(kind) << ": " << o.message << " rhs " << o.stats.rhs_evals << " jac "
+                              << o.stats.jac_evals);
+    REQUIRE(o.ok());
+    CHECK(calls > 100);
+    if (kind == IntegratorKind::kCvodeBdf || kind == IntegratorKind::kArkodeDirk) {
+      CHECK(o.stats.jac_evals > 1);
+    }
+    CHECK(mallocs_at_last - mallocs_at_10 == 0);
+  }
+}
+#endif
