@@ -1,3 +1,10 @@
 add_executable(bench_statics bench_statics.cpp)
 target_link_libraries(bench_statics PRIVATE cdpm::cdpm benchmark::benchmark cdpm_warnings)
 target_compile_definitions(bench_statics PRIVATE CDPM_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+add_executable(bench_dynamics bench_dynamics.cpp)
+target_link_libraries(bench_dynamics PRIVATE cdpm::cdpm benchmark::benchmark_main cdpm_warnings)
+target_compile_definitions(bench_dynamics PRIVATE CDPM_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+add_executable(bench_workspace bench_workspace.cpp)
+target_link_libraries(bench_workspace PRIVATE cdpm::cdpm benchmark::benchmark cdpm_warnings)
+target_compile_definitions(bench_workspace PRIVATE CDPM_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

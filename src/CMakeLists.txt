@@ -12,7 +12,7 @@ target_include_directories(cdpm PUBLIC
 target_link_libraries(cdpm
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::kinsol_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared
+          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsolband_shared
           SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::sunmatrixsparse_shared
           SUNDIALS::sunlinsolklu_shared
           yaml-cpp

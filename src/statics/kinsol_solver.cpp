@@ -5,7 +5,9 @@
 #include <kinsol/kinsol.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_band.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_band.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "cdpm/core/error.hpp"
@@ -14,6 +16,7 @@ namespace cdpm::internal {
 
 struct KinsolSolver::Impl {
   int n = 0;
+  bool band = false;
   SUNContext ctx = nullptr;
   N_Vector u = nullptr, scale = nullptr;
   SUNMatrix J = nullptr;
@@ -72,7 +75,7 @@ void ErrorHandler(int, const char*, const char* function, char* msg, void* user_
 
 }  // namespace
 
-KinsolSolver::KinsolSolver(int n) : impl_(std::make_unique<Impl>()) {
+KinsolSolver::KinsolSolver(int n, int bandwidth) : impl_(std::make_unique<Impl>()) {
   Impl& im = *impl_;
   im.n = n;
   Check(SUNContext_Create(nullptr, &im.ctx), "SUNContext_Create");
@@ -81,16 +84,23 @@ KinsolSolver::KinsolSolver(int n) : impl_(std::make_unique<Impl>()) {
   im.scale = N_VNew_Serial(n, im.ctx);
   CheckPtr(im.scale, "N_VNew_Serial");
   N_VConst(1.0, im.scale);
-  im.J = SUNDenseMatrix(n, n, im.ctx);
-  CheckPtr(im.J, "SUNDenseMatrix");
-  im.LS = SUNLinSol_Dense(im.u, im.J, im.ctx);
-  CheckPtr(im.LS, "SUNLinSol_Dense");
+  if (bandwidth >= 0) {
+    im.band = true;
+    im.J = SUNBandMatrix(n, bandwidth, bandwidth, im.ctx);
+    CheckPtr(im.J, "SUNBandMatrix");
+    im.LS = SUNLinSol_Band(im.u, im.J, im.ctx);
+    CheckPtr(im.LS, "SUNLinSol_Band");
+  } else {
+    im.J = SUNDenseMatrix(n, n, im.ctx);
+    CheckPtr(im.J, "SUNDenseMatrix");
+    im.LS = SUNLinSol_Dense(im.u, im.J, im.ctx);
+    CheckPtr(im.LS, "SUNLinSol_Dense");
+  }
   im.mem = KINCreate(im.ctx);
   CheckPtr(im.mem, "KINCreate");
   Check(KINInit(im.mem, ResidualCallback, im.u), "KINInit");
   Check(KINSetUserData(im.mem, &im), "KINSetUserData");
   Check(KINSetLinearSolver(im.mem, im.LS, im.J), "KINSetLinearSolver");
-  Check(KINSetJacFn(im.mem, JacobianCallback), "KINSetJacFn");
   Check(KINSetErrHandlerFn(im.mem, ErrorHandler, &im), "KINSetErrHandlerFn");
   Check(KINSetMaxSetupCalls(im.mem, 1), "KINSetMaxSetupCalls");  // exact Newton
   im.x.resize(n);
@@ -115,6 +125,8 @@ KinsolOutcome KinsolSolver::Solve(Eigen::VectorXd& x, const Residual& f, const J
   CDPM_DEMAND(x.size() == im.n, "KinsolSolver: wrong vector size");
   im.f = &f;
   im.jac = &J;
+  CDPM_DEMAND(!(im.band && J), "KinsolSolver: a band solver takes no user Jacobian");
+  Check(KINSetJacFn(im.mem, J ? JacobianCallback : nullptr), "KINSetJacFn");
   im.error = nullptr;
   im.kinsol_message.clear();
   Check(KINSetFuncNormTol(im.mem, fnorm_tol), "KINSetFuncNormTol");

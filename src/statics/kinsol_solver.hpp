@@ -22,10 +22,12 @@ class KinsolSolver {
  public:
   /// residual(x, f) fills f; returns false when x is not admissible (KINSOL then backtracks).
   using Residual = std::function<bool(const Eigen::VectorXd& x, Eigen::VectorXd& f)>;
-  /// jacobian(x, J) fills the dense n x n Jacobian df/dx.
+  /// jacobian(x, J) fills the dense n x n Jacobian df/dx. An empty function lets KINSOL build
+  /// it by difference quotients (dense or band, as constructed).
   using Jacobian = std::function<bool(const Eigen::VectorXd& x, Eigen::MatrixXd& J)>;
 
-  explicit KinsolSolver(int n);
+  /// Dense direct solver; with `bandwidth` >= 0 a band solver of that upper/lower bandwidth.
+  explicit KinsolSolver(int n, int bandwidth = -1);
   ~KinsolSolver();
   KinsolSolver(const KinsolSolver&) = delete;
   KinsolSolver& operator=(const KinsolSolver&) = delete;

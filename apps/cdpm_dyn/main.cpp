@@ -1,0 +1,189 @@
+// cdpm_dyn: dynamic run of a case (Du et al.'s coupled cable-plus-body model).
+//
+//   cdpm_dyn CASE.yaml [--out DIR] [--t-end T] [--integrator NAME] [--nodes N]
+//            [--scheme du2012|lumped] [--rtol R] [--profiles-every K]
+//
+// Writes DIR/trajectory.csv (formats.md column names, then the static pose along the path and
+// the vibration about it), DIR/summary.json, optionally DIR/profiles.csv, and prints a summary.
+// A failed run writes DIR/failed.json with the time and cause instead of any result file and
+// exits 1. Bad input exits 2.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "cdpm/core/error.hpp"
+#include "cdpm/dynamics/simulation.hpp"
+#include "cdpm/io/case_reader.hpp"
+#include "cdpm/io/csv.hpp"
+#include "cdpm/io/json.hpp"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: cdpm_dyn CASE.yaml [--out DIR] [--t-end T] [--integrator auto|arkode_erk|cvode_bdf|arkode_dirk|rk4]\n"
+    "                [--nodes N] [--scheme du2012|lumped] [--rtol R] [--profiles-every K]\n";
+
+double Number(const std::string& opt, const std::string& v) {
+  size_t used = 0;
+  double x = 0.0;
+  try {
+    x = std::stod(v, &used);
+  } catch (...) {
+    used = 0;
+  }
+  if (used != v.size() || !std::isfinite(x)) throw cdpm::Error("", 0, opt, "a number", "'" + v + "'");
+  return x;
+}
+
+void WriteAtomically(const std::filesystem::path& p, const std::string& text) {
+  const std::filesystem::path tmp = p.string() + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << text;
+    if (!f) throw cdpm::Error(p.string(), 0, "", "a writable file", "a write error");
+  }
+  std::filesystem::rename(tmp, p);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace cdpm;
+  std::string case_path, out_dir = "out";
+  std::optional<double> t_end, rtol;
+  std::optional<std::string> integrator;
+  int nodes = 0, profiles_every = 0;
+  std::optional<Scheme> scheme;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto next = [&]() -> std::string {
+        if (i + 1 >= argc) throw Error("", 0, a, "a value after it", "nothing");
+        return argv[++i];
+      };
+      if (a == "--out") out_dir = next();
+      else if (a == "--t-end") t_end = Number(a, next());
+      else if (a == "--rtol") rtol = Number(a, next());
+      else if (a == "--integrator") integrator = next();
+      else if (a == "--nodes") {
+        const double v = Number(a, next());
+        if (v < 3 || v != std::floor(v)) throw Error("", 0, a, "a whole number >= 3", std::to_string(v));
+        nodes = static_cast<int>(v);
+      } else if (a == "--profiles-every") {
+        const double v = Number(a, next());
+        if (v < 1 || v != std::floor(v)) throw Error("", 0, a, "a whole number >= 1", std::to_string(v));
+        profiles_every = static_cast<int>(v);
+      } else if (a == "--scheme") {
+        const std::string v = next();
+        scheme = SchemeFromString(v);
+        if (!scheme) throw Error("", 0, a, "du2012 or lumped", "'" + v + "'");
+      } else if (a == "-h" || a == "--help") {
+        std::cout << kUsage;
+        return 0;
+      } else if (!a.empty() && a[0] == '-') {
+        throw Error("", 0, a, "a known option", "an unknown option");
+      } else if (case_path.empty()) {
+        case_path = a;
+      } else {
+        throw Error("", 0, "", "one case file", "a second one, '" + a + "'");
+      }
+    }
+    if (case_path.empty()) {
+      std::cerr << kUsage;
+      return 2;
+    }
+    const Case c = LoadCase(case_path);
+    SimulationSettings s = SimulationSettingsFromCase(c);
+    if (t_end) s.t_end = *t_end;
+    if (rtol) s.rtol = *rtol;
+    if (integrator) s.integrator = *integrator;
+    s.model.nodes = nodes;
+    s.model.scheme = scheme;
+    s.profile_every = profiles_every;
+    if (!(s.t_end > 0.0)) throw Error(case_path, 0, "simulation.t_end", "a positive end time (or --t-end)", "none");
+    const bool tty = isatty(STDERR_FILENO);
+    if (tty) {
+      s.progress = [&](double t) {
+        const int w = 40, done = static_cast<int>(w * t / s.t_end);
+        std::fprintf(stderr, "\r[%s%s] t = %7.3f / %.3f s", std::string(done, '#').c_str(),
+                     std::string(w - done, ' ').c_str(), t, s.t_end);
+      };
+    }
+    std::filesystem::create_directories(out_dir);
+    const std::filesystem::path dir(out_dir);
+    for (const char* f : {"trajectory.csv", "summary.json", "profiles.csv", "failed.json"}) {
+      std::filesystem::remove(dir / f);  // never leave an old result next to a new run
+    }
+    const Trajectory tr = Simulate(c, s);
+    if (tty) std::fprintf(stderr, "\n");
+
+    const IntegratorStats& st = tr.outcome.stats;
+    if (!tr.outcome.ok()) {
+      JsonWriter w;
+      w.BeginObject().Key("case").Value(case_path).Key("status").Value("failed");
+      w.Key("t_reached").Value(tr.outcome.t_reached).Key("message").Value(tr.outcome.message);
+      w.Key("integrator").Value(tr.integrator).EndObject();
+      WriteAtomically(dir / "failed.json", w.str() + "\n");
+      std::fprintf(stderr, "cdpm_dyn: %s: the run FAILED at t = %.6g s: %s (no trajectory written; see %s)\n",
+                   case_path.c_str(), tr.outcome.t_reached, tr.outcome.message.c_str(),
+                   (dir / "failed.json").string().c_str());
+      return 1;
+    }
+    WriteCsvAtomically((dir / "trajectory.csv").string(), TrajectoryColumns(c), TrajectoryTable(c, tr));
+    if (!tr.profiles.empty()) {
+      Eigen::Index rows = 0;
+      for (const auto& pr : tr.profiles)
+        for (const auto& m : pr) rows += m.cols();
+      Eigen::MatrixXd P(rows, 6);
+      Eigen::Index r = 0;
+      for (size_t k = 0; k < tr.profiles.size(); ++k)
+        for (size_t j = 0; j < tr.profiles[k].size(); ++j)
+          for (Eigen::Index i = 0; i < tr.profiles[k][j].cols(); ++i, ++r)
+            P.row(r) << tr.profile_t[k], static_cast<double>(j + 1), static_cast<double>(i),
+                tr.profiles[k][j].col(i).transpose();
+      WriteCsvAtomically((dir / "profiles.csv").string(), {"t", "cable", "node", "x", "y", "z"}, P);
+    }
+    const double max_trans = tr.vib_trans.size() ? tr.vib_trans.maxCoeff() : NAN;
+    const double max_rot = tr.vib_rot.size() ? tr.vib_rot.maxCoeff() : NAN;
+    int slack_samples = 0;
+    for (int v : tr.slack) slack_samples += v > 0;
+    JsonWriter w;
+    w.BeginObject().Key("case").Value(case_path).Key("status").Value("ok");
+    w.Key("integrator").Value(tr.integrator).Key("nodes").Value(tr.nodes);
+    w.Key("t_end").Value(tr.t.back()).Key("samples").Value(static_cast<int>(tr.t.size()));
+    w.Key("max_vibration_translation").Value(max_trans).Key("max_vibration_rotation").Value(max_rot);
+    w.Key("tension_min").Value(std::min(tr.T_anchor.minCoeff(), tr.T_attach.minCoeff()));
+    w.Key("tension_max").Value(std::max(tr.T_anchor.maxCoeff(), tr.T_attach.maxCoeff()));
+    w.Key("slack_samples").Value(slack_samples);
+    w.Key("wall_seconds").Value(tr.wall_seconds).Key("real_time_factor").Value(tr.t.back() / tr.wall_seconds);
+    w.Key("steps").Value(static_cast<double>(st.steps)).Key("rhs_evals").Value(static_cast<double>(st.rhs_evals));
+    w.Key("error_test_fails").Value(static_cast<double>(st.error_test_fails));
+    w.Key("nonlinear_conv_fails").Value(static_cast<double>(st.nonlinear_conv_fails));
+    w.EndObject();
+    WriteAtomically(dir / "summary.json", w.str() + "\n");
+
+    std::printf("case: %s (%s, %d nodes/cable, %s)\n", case_path.c_str(), c.name.c_str(), tr.nodes, tr.integrator.c_str());
+    std::printf("t = 0 .. %.3f s, %zu samples -> %s\n", tr.t.back(), tr.t.size(), (dir / "trajectory.csv").string().c_str());
+    std::printf("max vibration about the static pose: %.4g m translation", max_trans);
+    if (c.dof() == 6) std::printf(", %.4g rad rotation", max_rot);
+    std::printf("\ncable tensions: %.1f .. %.1f N; samples with a slack element: %d\n",
+                std::min(tr.T_anchor.minCoeff(), tr.T_attach.minCoeff()),
+                std::max(tr.T_anchor.maxCoeff(), tr.T_attach.maxCoeff()), slack_samples);
+    std::printf("solver: %ld steps, %ld RHS evaluations, %ld error-test failures, %ld convergence failures; "
+                "%.3f s wall, %.0fx real time\n",
+                st.steps, st.rhs_evals, st.error_test_fails, st.nonlinear_conv_fails, tr.wall_seconds,
+                tr.t.back() / tr.wall_seconds);
+    return 0;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "\ncdpm_dyn: %s\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::fprintf(stderr, "\ncdpm_dyn: %s\n", e.what());
+    return 2;
+  }
+}

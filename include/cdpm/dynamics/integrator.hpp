@@ -1,0 +1,76 @@
+#pragma once
+/// @file
+/// Time integration of y' = f(t, y) for the coupled cable-plus-body system, behind a small
+/// interface that keeps SUNDIALS out of public headers.
+///  - kArkodeErk: ARKODE ERKStep, adaptive explicit Runge-Kutta (Dormand-Prince 5(4))
+///  - kCvodeBdf:  CVODE BDF with Newton iterations and a sparse (KLU) Jacobian assembled by
+///                finite differences with column colouring over the structure's sparsity
+///                pattern (never dense)
+///  - kArkodeDirk: ARKODE ARKStep, adaptive diagonally implicit RK with the same sparse Jacobian
+///  - kRk4:       the classical fixed-step 4th-order Runge-Kutta of Du et al. (step = max_step)
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+namespace cdpm {
+
+enum class IntegratorKind { kArkodeErk, kCvodeBdf, kArkodeDirk, kRk4 };
+const char* ToString(IntegratorKind k);
+std::optional<IntegratorKind> IntegratorKindFromString(const std::string& s);
+
+struct IntegratorOptions {
+  IntegratorKind kind = IntegratorKind::kArkodeErk;
+  double rtol = 1e-6;
+  double atol = 1e-9;                 ///< scalar absolute tolerance (used when atol_vector is empty)
+  Eigen::VectorXd atol_vector;        ///< optional per-component absolute tolerance
+  double max_step = 0.0;              ///< s; 0 = no limit (kRk4: the fixed step, required > 0)
+  double initial_step = 0.0;          ///< s; 0 = solver's choice
+  long max_steps = 10'000'000;        ///< total internal steps allowed over the run
+};
+
+struct IntegratorStats {
+  long steps = 0;
+  long rhs_evals = 0;
+  long jac_evals = 0;                 ///< Jacobian assemblies (implicit methods)
+  long error_test_fails = 0;
+  long nonlinear_conv_fails = 0;
+  long linear_setups = 0;
+  double last_step = 0.0;
+};
+
+enum class IntegratorStatus { kOk, kFailed };
+
+struct IntegrationOutcome {
+  IntegratorStatus status = IntegratorStatus::kOk;
+  double t_reached = 0.0;             ///< the last time the solution is valid at
+  std::string message;                ///< empty when ok; else the cause, with the time
+  IntegratorStats stats;
+  bool ok() const { return status == IntegratorStatus::kOk; }
+};
+
+/// The right-hand side. Returns false when the state is not admissible (e.g. non-finite or a
+/// cable model failure): adaptive methods then retry with a smaller step; a persistent failure
+/// ends the run with kFailed. Exceptions thrown inside are caught, end the run and are
+/// rethrown from Integrate() after the solver has been cleaned up.
+using RhsFunction = std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                       Eigen::Ref<Eigen::VectorXd> ydot)>;
+
+/// Called at each requested output time with the solution there; return false to stop.
+using OutputFunction = std::function<bool(double t, const Eigen::VectorXd& y)>;
+
+/// Integrates from t0 with y0 and reports y at each time in `output_times` (increasing, > t0
+/// or == t0 for the first sample). `pattern` is the Jacobian's sparsity (structural nonzeros
+/// of df/dy, n x n); needed by the implicit methods, ignored by the explicit ones.
+/// Every failure (error-test or convergence failures, NaN, step-size collapse, too many steps)
+/// is reported in the outcome with the time and the cause: nothing after t_reached is output.
+IntegrationOutcome Integrate(const RhsFunction& f, double t0, const Eigen::VectorXd& y0,
+                             const std::vector<double>& output_times, const OutputFunction& out,
+                             const IntegratorOptions& opt,
+                             const Eigen::SparseMatrix<double>* pattern = nullptr);
+
+}  // namespace cdpm

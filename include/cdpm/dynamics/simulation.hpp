@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// A dynamic run of a case: initial state (static equilibrium of the discretised system, with
+/// the optional pose offset and velocity), the drive's lengths, integration, and the outputs a
+/// user looks at: pose and cable tensions over time, the static pose along the path and the
+/// vibration about it.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cdpm/dynamics/cable_system.hpp"
+#include "cdpm/dynamics/integrator.hpp"
+#include "cdpm/model/case.hpp"
+
+namespace cdpm {
+
+struct SimulationSettings {
+  double t_end = 0.0;               ///< s (> 0)
+  double output_dt = 0.01;          ///< s
+  std::string integrator = "auto";  ///< auto | arkode_erk | cvode_bdf | arkode_dirk | rk4
+  double rtol = 1e-6, atol = 1e-9;
+  double rk4_step = 0.0;            ///< s, fixed step of rk4 (0: output_dt / 20)
+  DynamicOptions model;
+  bool static_reference = true;     ///< compute the static pose along the path
+  double static_reference_dt = 0.1; ///< s, sampling of the static reference (interpolated)
+  int profile_every = 0;            ///< > 0: keep every k-th output's node positions
+  /// Called after each output sample with the time (progress display); may be empty.
+  std::function<void(double t)> progress;
+};
+
+/// Settings from the case's `simulation` section (t_end, output_dt, integrator, rtol, atol).
+SimulationSettings SimulationSettingsFromCase(const Case& c);
+
+struct Trajectory {
+  std::vector<double> t;
+  Eigen::MatrixXd pose;          ///< K x dof: x y z (alpha beta gamma), Euler angles unwrapped in time
+  Eigen::MatrixXd static_pose;   ///< K x dof, the static equilibrium with the lengths at t
+  Eigen::VectorXd vib_trans;     ///< K, |p - p_static| (m)
+  Eigen::VectorXd vib_rot;       ///< K, rotation angle between R and R_static (rad)
+  Eigen::MatrixXd T_anchor;      ///< K x n, N
+  Eigen::MatrixXd T_attach;      ///< K x n, N (Du's p_j)
+  Eigen::MatrixXd lengths;       ///< K x n, unstretched free lengths L_j(t) (m)
+  std::vector<int> slack;        ///< K, slack elements at each output
+  std::vector<double> profile_t;
+  std::vector<std::vector<Eigen::Matrix3Xd>> profiles;  ///< [sample][cable] node positions
+  IntegrationOutcome outcome;    ///< ok() false: the run failed at outcome.t_reached
+  std::string integrator;        ///< the integrator actually used
+  double wall_seconds = 0.0;     ///< integration only
+  int nodes = 0;                 ///< nodes of cable 1
+};
+
+/// Runs the case. @throws cdpm::Error for bad input (settings, drive, infeasible start).
+/// Solver trouble is not thrown: it is in `outcome`, and the samples stop at t_reached.
+Trajectory Simulate(const Case& c, const SimulationSettings& s);
+
+/// Column names of the trajectory table (formats.md section 4 names first).
+std::vector<std::string> TrajectoryColumns(const Case& c);
+/// The table itself, one row per sample.
+Eigen::MatrixXd TrajectoryTable(const Case& c, const Trajectory& tr);
+
+}  // namespace cdpm

@@ -1,0 +1,360 @@
+#include "cdpm/dynamics/cable_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cdpm/cables/cable_span.hpp"
+#include "cdpm/core/error.hpp"
+#include "cdpm/statics/static_model.hpp"
+
+namespace cdpm {
+namespace {
+
+Eigen::Quaterniond QuatOf(const Eigen::Ref<const Eigen::VectorXd>& y, int k) {
+  return Eigen::Quaterniond(y(k), y(k + 1), y(k + 2), y(k + 3));
+}
+
+// Quadratic drag of a flow u (m/s) on a cylinder normal to its axis t (unit): per unit length.
+Eigen::Vector3d NormalDrag(double rho_air, double cd, double d, const Eigen::Vector3d& u, const Eigen::Vector3d& t) {
+  const Eigen::Vector3d un = u - u.dot(t) * t;
+  return 0.5 * rho_air * cd * d * un.norm() * un;
+}
+
+}  // namespace
+
+CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOptions& opt)
+    : case_(c), schedule_(std::move(schedule)) {
+  scheme_ = opt.scheme.value_or(c.discretization.scheme);
+  rigid_ = c.end_effector.type == EndEffectorType::kRigidBody;
+  transport_ = c.effects.transport_terms.listed && c.effects.transport_terms.enabled;
+  mass_ = c.end_effector.mass;
+  if (rigid_) {
+    inertia_ = c.end_effector.inertia_B;
+    inertia_inv_ = inertia_.inverse();
+  }
+  g_ = c.gravity;
+  if (c.effects.external_wrench.listed) {
+    f_ext_ = c.effects.external_wrench.force;
+    m_ext_ = c.effects.external_wrench.torque;
+  }
+  const AeroDragEffect& drag = c.effects.cable.aero_drag;
+  if (drag.listed) {
+    body_cda_ = drag.body_cda;
+    wind_ = drag.wind;
+    air_density_ = drag.air_density;
+  }
+  if (schedule_.num_cables() != c.num_cables()) {
+    throw Error(c.path, 0, "drive", std::to_string(c.num_cables()) + " cable lengths",
+                std::to_string(schedule_.num_cables()));
+  }
+  int offset = 0, max_nodes = 0;
+  for (int j = 0; j < c.num_cables(); ++j) {
+    const CableEffects e = ResolveCableEffects(c, j);
+    if (e.pulley.listed && e.pulley.radius > 0.0) {
+      throw Error(c.path, 0, "effects.pulley", "no pulley in dynamic runs (not implemented yet)",
+                  "radius " + std::to_string(e.pulley.radius) + " m on cable " + c.cables[j].name);
+    }
+    CableData d;
+    d.n = (opt.nodes > 0 ? opt.nodes : c.cables[j].nodes) - 1;
+    if (d.n < 2) throw Error(c.path, 0, "nodes", "at least 3 nodes per cable", std::to_string(d.n + 1));
+    const CableType& type = c.type_of(j);
+    d.EA = type.EA;
+    d.rho = type.rho;
+    d.c = e.cable_damping.listed ? e.cable_damping.coefficient : 0.0;
+    d.diameter = type.diameter.value_or(0.0);
+    if (e.aero_drag.listed) {
+      d.air = e.aero_drag.air_density;
+      d.cd = e.aero_drag.cable_cd;
+      d.wind = e.aero_drag.wind;
+    }
+    d.extra = e.extra_length.listed ? e.extra_length.length : 0.0;
+    d.anchor = c.cables[j].anchor_W;
+    d.attach_B = rigid_ ? c.cables[j].attachment_B : Eigen::Vector3d::Zero();
+    d.offset = offset;
+    offset += 6 * (d.n - 1);
+    max_nodes = std::max(max_nodes, d.n + 1);
+    cables_.push_back(d);
+  }
+  body_offset_ = offset;
+  size_ = offset + (rigid_ ? 13 : 6);
+  R_.resize(3, max_nodes);
+  V_.resize(3, max_nodes);
+  rp_.resize(3, max_nodes);
+  T_.resize(max_nodes);
+  Td_.resize(max_nodes);
+  L_.resize(c.num_cables());
+  Ld_.resize(c.num_cables());
+  Ldd_.resize(c.num_cables());
+}
+
+Pose CableSystem::BodyPose(const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  Pose p;
+  p.p_W = y.segment<3>(body_offset_);
+  if (rigid_) p.R_WB = QuatOf(y, body_offset_ + 6).normalized().toRotationMatrix();
+  return p;
+}
+
+Vector6d CableSystem::BodyTwist(const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  Vector6d tw = Vector6d::Zero();
+  tw.head<3>() = y.segment<3>(body_offset_ + 3);
+  if (rigid_) tw.tail<3>() = BodyPose(y).R_WB * y.segment<3>(body_offset_ + 10);
+  return tw;
+}
+
+void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose,
+                            const Vector6d& twist) const {
+  const CableData& d = cables_[j];
+  R_.col(0) = d.anchor;
+  V_.col(0).setZero();
+  for (int i = 1; i < d.n; ++i) {
+    const int k = d.offset + 6 * (i - 1);
+    R_.col(i) = y.segment<3>(k);
+    V_.col(i) = y.segment<3>(k + 3);
+  }
+  const Eigen::Vector3d arm = pose.R_WB * d.attach_B;
+  R_.col(d.n) = pose.p_W + arm;
+  V_.col(d.n) = twist.head<3>() + twist.tail<3>().cross(arm);
+}
+
+void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
+                           Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack) const {
+  const CableData& d = cables_[j];
+  const int n = d.n;
+  const double l = L / n, ld = Ld / n;
+  int n_slack = 0;
+  // Tension-only linear element between nodes a and b (unstretched length l0 + compliance
+  // length extra): tension and unit vector from a to b.
+  auto element = [&](int a, int b, double extra, Eigen::Vector3d& u) {
+    const Eigen::Vector3d dr = R_.col(b) - R_.col(a);
+    const double len = dr.norm();
+    u = dr / len;
+    const double eps = (len - l) / (l + extra);
+    const double eps_dot = (u.dot(V_.col(b) - V_.col(a)) - ld) / (l + extra);
+    const double T = d.EA * eps + d.c * eps_dot;
+    if (!(T > 0.0)) {
+      ++n_slack;
+      return 0.0;
+    }
+    return T;
+  };
+  Eigen::Vector3d u_first, u_last;
+  const double T_first = element(0, 1, d.extra, u_first);
+  const double T_last = element(n - 1, n, n == 1 ? d.extra : 0.0, u_last);
+  if (T_anchor) *T_anchor = T_first;
+  if (T_attach) *T_attach = T_last;
+  f_body = -T_last * u_last;
+
+  if (scheme_ == Scheme::kLumped) {
+    // Segment k joins nodes k-1 and k; T_(k) and unit vectors rp_.col(k).
+    T_(1) = T_first;
+    rp_.col(1) = u_first;
+    for (int k = 2; k < n; ++k) {
+      Eigen::Vector3d u;
+      T_(k) = element(k - 1, k, 0.0, u);
+      rp_.col(k) = u;
+    }
+    T_(n) = T_last;
+    rp_.col(n) = u_last;
+    const double m = d.rho * l;
+    for (int i = 1; i < n; ++i) {
+      Eigen::Vector3d F = T_(i + 1) * rp_.col(i + 1) - T_(i) * rp_.col(i) + m * g_;
+      if (d.air > 0.0 && d.cd > 0.0) {
+        const Eigen::Vector3d t = (rp_.col(i) + rp_.col(i + 1)).normalized();
+        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V_.col(i), t);
+      }
+      const int k = d.offset + 6 * (i - 1);
+      ydot.segment<3>(k) = V_.col(i);
+      ydot.segment<3>(k + 3) = F / m;
+    }
+  } else {
+    // Du et al. Eq. 15. Strain at every node (Eq. 3 with Eq. 11; one-sided at the ends),
+    // tension-only, Kelvin-Voigt damping on the strain rate.
+    for (int i = 0; i <= n; ++i) {
+      Eigen::Vector3d r_s, v_s;
+      double h;
+      if (i == 0) {
+        r_s = (R_.col(1) - R_.col(0)) / l;
+        v_s = (V_.col(1) - V_.col(0)) / l;
+        h = l;
+      } else if (i == n) {
+        r_s = (R_.col(n) - R_.col(n - 1)) / l;
+        v_s = (V_.col(n) - V_.col(n - 1)) / l;
+        h = l;
+      } else {
+        r_s = (R_.col(i + 1) - R_.col(i - 1)) / (2.0 * l);
+        v_s = (V_.col(i + 1) - V_.col(i - 1)) / (2.0 * l);
+        h = 2.0 * l;
+      }
+      (void)h;
+      rp_.col(i) = r_s;
+      double eps = 0.5 * (r_s.squaredNorm() - 1.0);
+      double eps_dot = r_s.dot(v_s - r_s * (ld / l));
+      if (i == 0 && d.extra > 0.0) {
+        eps *= l / (l + d.extra);  // series compliance of the first element
+        eps_dot *= l / (l + d.extra);
+      }
+      const double T = d.EA * eps + d.c * eps_dot;
+      T_(i) = (T > 0.0) ? T / (1.0 + eps) : 0.0;  // EA eps / (1 + eps), Eq. 6
+    }
+    for (int i = 1; i < n; ++i) {
+      const double sd = i * Ld / n, sdd = i * Ldd / n;
+      const Eigen::Vector3d r_ss = (R_.col(i + 1) - 2.0 * R_.col(i) + R_.col(i - 1)) / (l * l);
+      Eigen::Vector3d F = (T_(i + 1) - T_(i - 1)) / (2.0 * l) * rp_.col(i) + T_(i) * r_ss + d.rho * g_;
+      if (d.air > 0.0 && d.cd > 0.0) {
+        F += NormalDrag(d.air, d.cd, d.diameter, d.wind - V_.col(i), rp_.col(i).normalized());
+      }
+      Eigen::Vector3d a = F / d.rho - (V_.col(i + 1) - V_.col(i - 1)) * (sd / l);  // Eq. 14b
+      if (transport_) a -= r_ss * (sd * sd) + rp_.col(i) * sdd;                  // Eq. 8
+      const int k = d.offset + 6 * (i - 1);
+      ydot.segment<3>(k) = V_.col(i);
+      ydot.segment<3>(k + 3) = a;
+    }
+  }
+  if (slack) *slack += n_slack;
+}
+
+bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) const {
+  if (!y.allFinite()) return false;
+  schedule_.Eval(t, L_, Ld_, Ldd_);
+  const Pose pose = BodyPose(y);
+  const Vector6d twist = BodyTwist(y);
+  Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
+  if (air_density_ > 0.0) {
+    const Eigen::Vector3d u = wind_ - twist.head<3>();
+    F += 0.5 * air_density_ * body_cda_.cwiseProduct(u.cwiseAbs().cwiseProduct(u));
+  }
+  for (int j = 0; j < num_cables(); ++j) {
+    if (!(L_(j) > 0.0)) return false;
+    FillNodes(j, y, pose, twist);
+    Eigen::Vector3d f;
+    CableRhs(j, L_(j), Ld_(j), Ldd_(j), ydot, f, nullptr, nullptr, nullptr);
+    F += f;
+    M += (pose.R_WB * cables_[j].attach_B).cross(f);
+  }
+  const int b = body_offset_;
+  ydot.segment<3>(b) = twist.head<3>();
+  ydot.segment<3>(b + 3) = F / mass_;
+  if (rigid_) {
+    const Eigen::Vector3d w = y.segment<3>(b + 10);
+    const Eigen::Quaterniond q = QuatOf(y, b + 6);
+    // qdot = q (x) (0, w) / 2, with a gentle pull back to |q| = 1 against drift.
+    const Eigen::Quaterniond qw(0.0, w.x(), w.y(), w.z());
+    const Eigen::Quaterniond qd = q * qw;
+    const double drift = q.squaredNorm() - 1.0;
+    ydot(b + 6) = 0.5 * qd.w() - drift * q.w();
+    ydot(b + 7) = 0.5 * qd.x() - drift * q.x();
+    ydot(b + 8) = 0.5 * qd.y() - drift * q.y();
+    ydot(b + 9) = 0.5 * qd.z() - drift * q.z();
+    const Eigen::Vector3d M_B = pose.R_WB.transpose() * M;
+    ydot.segment<3>(b + 10) = inertia_inv_ * (M_B - w.cross(inertia_ * w));  // Euler's equations
+  }
+  return ydot.allFinite();
+}
+
+Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
+  std::vector<Eigen::Triplet<double>> trip;
+  const int nb = rigid_ ? 13 : 6, b = body_offset_;
+  auto block = [&](int r0, int nr, int c0, int nc) {
+    for (int r = 0; r < nr; ++r)
+      for (int cc = 0; cc < nc; ++cc) trip.emplace_back(r0 + r, c0 + cc, 1.0);
+  };
+  for (const CableData& d : cables_) {
+    for (int i = 1; i < d.n; ++i) {
+      const int ri = d.offset + 6 * (i - 1);
+      for (int k = std::max(1, i - 2); k <= std::min(d.n - 1, i + 2); ++k) block(ri, 6, d.offset + 6 * (k - 1), 6);
+      if (i >= d.n - 2) {
+        block(ri, 6, b, nb);  // the attachment moves with the body
+        block(b, nb, ri, 6);  // the end force depends on the last nodes
+      }
+    }
+  }
+  block(b, nb, b, nb);
+  Eigen::SparseMatrix<double> P(size_, size_);
+  P.setFromTriplets(trip.begin(), trip.end(), [](double a, double) { return a; });
+  return P;
+}
+
+void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> T_anchor,
+                              Eigen::Ref<Eigen::VectorXd> T_attach) const {
+  schedule_.Eval(t, L_, Ld_, Ldd_);
+  const Pose pose = BodyPose(y);
+  const Vector6d twist = BodyTwist(y);
+  Eigen::VectorXd scratch(size_);
+  for (int j = 0; j < num_cables(); ++j) {
+    FillNodes(j, y, pose, twist);
+    Eigen::Vector3d f;
+    CableRhs(j, L_(j), Ld_(j), Ldd_(j), scratch, f, &T_anchor(j), &T_attach(j), nullptr);
+  }
+}
+
+int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  schedule_.Eval(t, L_, Ld_, Ldd_);
+  const Pose pose = BodyPose(y);
+  const Vector6d twist = BodyTwist(y);
+  Eigen::VectorXd scratch(size_);
+  int slack = 0;
+  for (int j = 0; j < num_cables(); ++j) {
+    FillNodes(j, y, pose, twist);
+    Eigen::Vector3d f;
+    CableRhs(j, L_(j), Ld_(j), Ldd_(j), scratch, f, nullptr, nullptr, &slack);
+  }
+  return slack;
+}
+
+Eigen::Matrix3Xd CableSystem::NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  FillNodes(j, y, BodyPose(y), BodyTwist(y));
+  return R_.leftCols(cables_[j].n + 1);
+}
+
+double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  schedule_.Eval(t, L_, Ld_, Ldd_);
+  const Pose pose = BodyPose(y);
+  const Vector6d twist = BodyTwist(y);
+  double E = 0.5 * mass_ * twist.head<3>().squaredNorm() - mass_ * g_.dot(pose.p_W);
+  if (rigid_) {
+    const Eigen::Vector3d w = y.segment<3>(body_offset_ + 10);
+    E += 0.5 * w.dot(inertia_ * w);
+  }
+  for (int j = 0; j < num_cables(); ++j) {
+    const CableData& d = cables_[j];
+    FillNodes(j, y, pose, twist);
+    const double l = L_(j) / d.n, m = d.rho * l;
+    for (int i = 1; i < d.n; ++i) E += 0.5 * m * V_.col(i).squaredNorm() - m * g_.dot(R_.col(i));
+    for (int k = 1; k <= d.n; ++k) {
+      const double extra = (k == 1) ? d.extra : 0.0;
+      const double s = (R_.col(k) - R_.col(k - 1)).norm() - l;
+      if (s > 0.0) E += 0.5 * d.EA * s * s / (l + extra);
+    }
+  }
+  return E;
+}
+
+void CableSystem::ApplyInitialOffset(Eigen::VectorXd& y, const Vector6d& offset, const Vector6d& twist) const {
+  const Pose before = BodyPose(y);
+  const Pose after = before.Perturbed(offset);
+  for (int j = 0; j < num_cables(); ++j) {
+    const CableData& d = cables_[j];
+    const Eigen::Vector3d arm0 = before.R_WB * d.attach_B, arm1 = after.R_WB * d.attach_B;
+    const Eigen::Vector3d disp = (after.p_W + arm1) - (before.p_W + arm0);
+    const Eigen::Vector3d vel = twist.head<3>() + twist.tail<3>().cross(arm1);
+    for (int i = 1; i < d.n; ++i) {
+      const int k = d.offset + 6 * (i - 1);
+      const double frac = static_cast<double>(i) / d.n;
+      y.segment<3>(k) += frac * disp;
+      y.segment<3>(k + 3) = frac * vel;
+    }
+  }
+  const int b = body_offset_;
+  y.segment<3>(b) = after.p_W;
+  y.segment<3>(b + 3) = twist.head<3>();
+  if (rigid_) {
+    const Eigen::Quaterniond q(after.R_WB);
+    y(b + 6) = q.w();
+    y(b + 7) = q.x();
+    y(b + 8) = q.y();
+    y(b + 9) = q.z();
+    y.segment<3>(b + 10) = after.R_WB.transpose() * twist.tail<3>();
+  }
+}
+
+}  // namespace cdpm

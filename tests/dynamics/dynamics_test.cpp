@@ -1,0 +1,268 @@
+// Dynamics of the coupled system checked against physics: equilibrium, closed-form string and
+// hanging-mass frequencies, energy conservation, Kelvin-Voigt damping, external wrench.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "cdpm/dynamics/cable_system.hpp"
+#include "cdpm/dynamics/integrator.hpp"
+#include "cdpm/dynamics/simulation.hpp"
+#include "cdpm/io/case_reader.hpp"
+#include "cdpm/statics/inverse_statics.hpp"
+#include "cdpm/statics/stiffness.hpp"
+
+using namespace cdpm;
+
+namespace {
+
+std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
+
+// A single vertical or horizontal cable from an anchor to a point mass.
+Case OneCable(double EA, double rho, double L, const Eigen::Vector3d& anchor, const Eigen::Vector3d& mass_at,
+              double mass, const Eigen::Vector3d& gravity, int nodes, Scheme scheme) {
+  const std::string yaml =
+      "format: cdpm-case/1\nname: one cable\ngravity: [" + std::to_string(gravity.x()) + ", " +
+      std::to_string(gravity.y()) + ", " + std::to_string(gravity.z()) +
+      "]\nend_effector:\n  type: point_mass\n  mass: " + std::to_string(mass) + "\n  pose: [" +
+      std::to_string(mass_at.x()) + ", " + std::to_string(mass_at.y()) + ", " + std::to_string(mass_at.z()) +
+      "]\ncable_types:\n  t:\n    EA: " + std::to_string(EA) + "\n    rho: " + std::to_string(rho) +
+      "\ncables:\n  - name: c1\n    type: t\n    anchor: [" + std::to_string(anchor.x()) + ", " +
+      std::to_string(anchor.y()) + ", " + std::to_string(anchor.z()) + "]\n    length: " + std::to_string(L) +
+      "\ndiscretization:\n  nodes: " + std::to_string(nodes) + "\n  scheme: " + ToString(scheme) + "\n";
+  return ParseCase(yaml, "one_cable.yaml", ".");
+}
+
+struct Run {
+  std::vector<double> t;
+  std::vector<Eigen::VectorXd> y;
+  IntegrationOutcome outcome;
+};
+
+Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, double dt, IntegratorKind kind,
+              double rtol = 1e-8, double atol = 1e-10) {
+  std::vector<double> times;
+  for (double t = 0.0; t <= t_end + 1e-12; t += dt) times.push_back(t);
+  Run r;
+  IntegratorOptions opt;
+  opt.kind = kind;
+  opt.rtol = rtol;
+  opt.atol = atol;
+  const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
+  r.outcome = cdpm::Integrate(
+      [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
+        return sys.EvalRhs(t, y, yd);
+      },
+      0.0, y0, times,
+      [&](double t, const Eigen::VectorXd& y) {
+        r.t.push_back(t);
+        r.y.push_back(y);
+        return true;
+      },
+      opt, &P);
+  return r;
+}
+
+// Mean period of a signal from its upward zero crossings (linear interpolation).
+double Period(const std::vector<double>& t, const std::vector<double>& s) {
+  std::vector<double> up;
+  for (size_t k = 1; k < s.size(); ++k) {
+    if (s[k - 1] < 0.0 && s[k] >= 0.0) up.push_back(t[k - 1] + (t[k] - t[k - 1]) * (-s[k - 1]) / (s[k] - s[k - 1]));
+  }
+  REQUIRE(up.size() >= 3);
+  return (up.back() - up.front()) / static_cast<double>(up.size() - 1);
+}
+
+}  // namespace
+
+TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]") {
+  Case c = LoadCase(Data("fast50m.yaml"));
+  c.drive = Drive{};  // lengths fixed at their t = 0 values
+  for (Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
+    DynamicOptions o;
+    o.scheme = scheme;
+    const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+    bool ok = false;
+    std::string msg;
+    const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+    INFO(msg);
+    REQUIRE(ok);
+    const Run r = Integrate(sys, y0, 10.0, 0.5, IntegratorKind::kCvodeBdf, 1e-6, 1e-9);
+    INFO(r.outcome.message);
+    REQUIRE(r.outcome.ok());
+    double drift = 0.0;
+    for (const auto& y : r.y) drift = std::max(drift, (sys.BodyPose(y).p_W - sys.BodyPose(y0).p_W).norm());
+    INFO("scheme " << ToString(scheme) << " drift " << drift);
+    CHECK(drift < 1e-6);
+  }
+}
+
+TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 nodes", "[dynamics]") {
+  // No gravity, a (practically) immovable end mass: a string of chord 1 m under tension T.
+  const double EA = 1e4, rho = 1.0, chord = 1.0, L = 0.99;
+  const double T = EA * (chord - L) / L;
+  const double rho_stretched = rho * L / chord;
+  for (Scheme scheme : {Scheme::kLumped, Scheme::kDu2012}) {
+    const Case c = OneCable(EA, rho, L, {0, 0, 0}, {chord, 0, 0}, 1e12, {0, 0, 0}, 41, scheme);
+    const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kStraight)));
+    // Without gravity the straight, uniformly stretched string is the equilibrium of both
+    // schemes (the end mass is so heavy that it does not move: no body equilibrium exists).
+    Eigen::VectorXd yeq = Eigen::VectorXd::Zero(sys.size());
+    const int nseg = sys.nodes(0) - 1;
+    for (int i = 1; i < nseg; ++i) yeq(sys.node_offset(0) + 6 * (i - 1)) = chord * i / nseg;
+    yeq(sys.body_offset()) = chord;
+    for (int k = 1; k <= 3; ++k) {
+      Eigen::VectorXd y0 = yeq;
+      const int n = sys.nodes(0) - 1;
+      for (int i = 1; i < n; ++i) y0(sys.node_offset(0) + 6 * (i - 1) + 1) = 1e-4 * std::sin(k * M_PI * i / n);
+      const double f_exact = k / (2.0 * chord) * std::sqrt(T / rho_stretched);
+      const Run r = Integrate(sys, y0, 4.0 / f_exact, 0.01 / f_exact, IntegratorKind::kArkodeErk, 1e-9, 1e-13);
+      REQUIRE(r.outcome.ok());
+      std::vector<double> s;
+      for (const auto& y : r.y) {
+        double proj = 0.0;
+        for (int i = 1; i < n; ++i) proj += y(sys.node_offset(0) + 6 * (i - 1) + 1) * std::sin(k * M_PI * i / n);
+        s.push_back(proj);
+      }
+      const double f = 1.0 / Period(r.t, s);
+      INFO("scheme " << ToString(scheme) << " mode " << k << ": " << f << " Hz vs " << f_exact);
+      CHECK(std::abs(f / f_exact - 1.0) < 0.01);
+    }
+  }
+}
+
+TEST_CASE("hanging mass: axial frequency with the cable's mass within 1 %", "[dynamics]") {
+  // Fixed top, mass M at the bottom: (w L / c) tan(w L / c) = rho L / M, c = sqrt(EA / rho).
+  const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8;
+  const double cw = std::sqrt(EA / rho), ratio = rho * L / M;
+  double x = 0.5;
+  for (int it = 0; it < 100; ++it) x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
+  const double f_exact = x * cw / L / (2.0 * M_PI);
+  for (Scheme scheme : {Scheme::kLumped, Scheme::kDu2012}) {
+    const Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 41, scheme);
+    const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
+    bool ok = false;
+    std::string msg;
+    Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003}), &ok, &msg);
+    INFO(msg);
+    REQUIRE(ok);
+    const double z_eq = sys.BodyPose(y0).p_W.z();
+    Vector6d off = Vector6d::Zero();
+    off(2) = -1e-4;
+    sys.ApplyInitialOffset(y0, off, Vector6d::Zero());
+    const Run r = Integrate(sys, y0, 6.0 / f_exact, 0.005 / f_exact, IntegratorKind::kArkodeErk, 1e-9, 1e-13);
+    REQUIRE(r.outcome.ok());
+    std::vector<double> s;
+    for (const auto& y : r.y) s.push_back(sys.BodyPose(y).p_W.z() - z_eq);
+    const double f = 1.0 / Period(r.t, s);
+    INFO("scheme " << ToString(scheme) << ": " << f << " Hz vs closed form " << f_exact);
+    CHECK(std::abs(f / f_exact - 1.0) < 0.01);
+  }
+}
+
+TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) within 5 %", "[dynamics]") {
+  const double EA = 1e5, rho = 0.05, L = 10.0, M = 20.0, g = 9.8;
+  // A light cable: the mode is the mass on the spring EA / L, w = sqrt(EA / (L M)) (cable mass
+  // corrected through the exact equation as above).
+  const double cw = std::sqrt(EA / rho), ratio = rho * L / M;
+  double x = 0.1;
+  for (int it = 0; it < 100; ++it) x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
+  const double w = x * cw / L;
+  const double zeta_target = 0.02, coeff = 2.0 * zeta_target * EA / w;
+  Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 21, Scheme::kLumped);
+  c.effects.cable.cable_damping = {true, coeff};
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003}), &ok, &msg);
+  REQUIRE(ok);
+  const double z_eq = sys.BodyPose(y0).p_W.z();
+  Vector6d off = Vector6d::Zero();
+  off(2) = -1e-3;
+  sys.ApplyInitialOffset(y0, off, Vector6d::Zero());
+  const double T = 2.0 * M_PI / w;
+  const Run r = Integrate(sys, y0, 8.0 * T, T / 400.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-13);
+  REQUIRE(r.outcome.ok());
+  // Logarithmic decrement over the peaks of the displacement.
+  std::vector<double> peaks;
+  for (size_t k = 1; k + 1 < r.y.size(); ++k) {
+    const double a = std::abs(sys.BodyPose(r.y[k - 1]).p_W.z() - z_eq), b = std::abs(sys.BodyPose(r.y[k]).p_W.z() - z_eq),
+                 d = std::abs(sys.BodyPose(r.y[k + 1]).p_W.z() - z_eq);
+    if (b > a && b >= d && b > 1e-6) peaks.push_back(b);
+  }
+  REQUIRE(peaks.size() >= 6);
+  const double delta = std::log(peaks[1] / peaks[peaks.size() - 1]) / static_cast<double>(peaks.size() - 2) * 2.0;
+  const double zeta = delta / std::sqrt(4.0 * M_PI * M_PI + delta * delta);
+  INFO("measured zeta " << zeta << " vs c w / (2 EA) = " << zeta_target);
+  CHECK(std::abs(zeta / zeta_target - 1.0) < 0.05);
+}
+
+TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped scheme)", "[dynamics]") {
+  Case c = LoadCase(Data("planar2.yaml"));
+  c.drive = Drive{};
+  DynamicOptions o;
+  o.scheme = Scheme::kLumped;
+  const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>()), &ok, &msg);
+  REQUIRE(ok);
+  const double E_eq = sys.Energy(0.0, y0);
+  // Released from the equilibrium under a sideways force: a smooth start (every cable on its
+  // own equilibrium shape), so the run resolves the motion rather than node-scale waves.
+  Case pushed = c;
+  pushed.effects.external_wrench = {true, Eigen::Vector3d(1.0, 0.5, 0.0), Eigen::Vector3d::Zero()};
+  const CableSystem sys_pushed(pushed, MakeLengthSchedule(pushed, InitialLengths(c, CableModel::kCatenary)), o);
+  y0 = sys_pushed.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>()), &ok, &msg);
+  REQUIRE(ok);
+  const double E0 = sys.Energy(0.0, y0);
+  const Run r = Integrate(sys, y0, 20.0, 0.05, IntegratorKind::kArkodeErk, 1e-8, 1e-11);
+  REQUIRE(r.outcome.ok());
+  double worst = 0.0;
+  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k]) - E0));
+  INFO("energy put in by the offset " << E0 - E_eq << " J, worst change " << worst << " J; total " << E0 << " J");
+  CHECK(worst < 1e-3 * std::abs(E0));
+  CHECK(worst < 1e-3 * (E0 - E_eq));  // stricter: 0.1 % of the vibration energy itself
+}
+
+TEST_CASE("external_wrench: the static offset matches the statics stiffness within 2 %", "[dynamics]") {
+  Case c = LoadCase(Data("fast50m.yaml"));
+  c.drive = Drive{};
+  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+  const Pose q1 = Pose::FromVector(c.end_effector.pose);
+  const CableSystem sys0(c, MakeLengthSchedule(c, L0));
+  bool ok = false;
+  std::string msg;
+  const Eigen::VectorXd y_a = sys0.SolveEquilibrium(0.0, q1, &ok, &msg);
+  REQUIRE(ok);
+  Case cw = c;
+  cw.effects.external_wrench = {true, Eigen::Vector3d(20.0, -10.0, 5.0), Eigen::Vector3d(0.0, 0.0, 2.0)};
+  const CableSystem sys1(cw, MakeLengthSchedule(cw, L0));
+  const Eigen::VectorXd y_b = sys1.SolveEquilibrium(0.0, q1, &ok, &msg);
+  REQUIRE(ok);
+  Vector6d d;
+  d.head<3>() = sys1.BodyPose(y_b).p_W - sys0.BodyPose(y_a).p_W;
+  d.tail<3>() = LogSO3(sys1.BodyPose(y_b).R_WB * sys0.BodyPose(y_a).R_WB.transpose());
+  // Statics: catenary stiffness with the geometric part at the same lengths.
+  const StaticSettings s = StaticSettingsFromCase(c, CableModel::kCatenary);
+  const StaticsResult st = SolveInverseStatics(c, s, q1);
+  REQUIRE(st.ok());
+  const Stiffness K = CalcStiffness(c, q1, st.cables, {true, 1.0});
+  Vector6d W;
+  W << 20.0, -10.0, 5.0, 0.0, 0.0, 2.0;
+  const Vector6d d_pred = K.K.lu().solve(W);
+  INFO("dynamic model offset " << d.transpose() << "\nstatics prediction  " << d_pred.transpose());
+  CHECK((d - d_pred).norm() < 0.02 * d_pred.norm());
+}
+
+TEST_CASE("a failing run says so: a slack cable whipping to NaN is reported with its time", "[dynamics]") {
+  // The RHS refuses non-finite states; the integrator must report the failure, not output.
+  const Case c = OneCable(1e5, 1.0, 10.0, {0, 0, 0}, {0, 0, -10.0}, 20.0, {0, 0, -9.8}, 11, Scheme::kLumped);
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, 10.0)));
+  Eigen::VectorXd y0 = Eigen::VectorXd::Constant(sys.size(), std::nan(""));
+  const Run r = Integrate(sys, y0, 1.0, 0.1, IntegratorKind::kArkodeErk);
+  CHECK_FALSE(r.outcome.ok());
+  CHECK(r.y.size() <= 1);
+  CHECK_THAT(r.outcome.message, Catch::Matchers::Contains("t ="));
+}
