@@ -21,13 +21,24 @@ Eigen::VectorXd CableSystem::Equilibrate(double t, Eigen::VectorXd y, bool* ok, 
   std::vector<std::unique_ptr<internal::KinsolSolver>> inner;
   for (const CableData& d : cables_) inner.push_back(std::make_unique<internal::KinsolSolver>(3 * (d.n - 1), 8));
   std::string failure;
+  const StaticSettings sag_settings = StaticSettingsFromCase(case_, CableModel::kCatenary);
 
   // Cable j's nodes in equilibrium with its ends fixed (velocities zero): banded system.
   auto solve_cable = [&](int j, const Pose& pose) -> bool {
     const CableData& d = cables_[j];
     const int m = 3 * (d.n - 1);
+    // Start from the elastic catenary through the current ends: always close to the discrete
+    // equilibrium, and never slack (a warm start from other lengths can be, with a zero
+    // Jacobian); fall back to the previous nodes if the catenary has no solution.
     Eigen::VectorXd x(m);
-    for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) = y.segment<3>(d.offset + 6 * (i - 1));
+    const CableSpan sp = MakeSpan(case_, sag_settings, pose, j, L(j));
+    const CableSolution sol = SolveCatenary(sp);
+    if (sol.status == CableStatus::kOk) {
+      const Eigen::Matrix3Xd pts = SampleCableShape(CableModel::kCatenary, sp, sol, d.n + 1);
+      for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) = pts.col(i);
+    } else {
+      for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) = y.segment<3>(d.offset + 6 * (i - 1));
+    }
     auto residual = [&](const Eigen::VectorXd& xi, Eigen::VectorXd& f) -> bool {
       for (int i = 1; i < d.n; ++i) {
         y.segment<3>(d.offset + 6 * (i - 1)) = xi.segment<3>(3 * (i - 1));

@@ -412,6 +412,7 @@ SundialsIntegrator::SundialsIntegrator(const RhsFunction& f, double t0, const Ei
       if (opt.max_step > 0.0) Check(CVodeSetMaxStep(mem_, opt.max_step), "CVodeSetMaxStep");
       if (opt.initial_step > 0.0) Check(CVodeSetInitStep(mem_, opt.initial_step), "CVodeSetInitStep");
       Check(CVodeSetMinStep(mem_, hmin_), "CVodeSetMinStep");
+      if (opt.max_order > 0) Check(CVodeSetMaxOrd(mem_, opt.max_order), "CVodeSetMaxOrd");
       Check(CVodeSetStopTime(mem_, t_stop_), "CVodeSetStopTime");
       break;
     case IntegratorKind::kArkodeDirk:

@@ -53,6 +53,7 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     if (!k) throw Error(c.path, 0, "simulation.integrator", "auto, arkode_erk, cvode_bdf, arkode_dirk or rk4", "'" + s.integrator + "'");
     io.kind = *k;
   }
+  io.max_order = s.max_order;
   io.rtol = s.rtol;
   io.atol = s.atol;
   if (io.kind == IntegratorKind::kRk4) io.max_step = s.rk4_step > 0.0 ? s.rk4_step : s.output_dt / 20.0;

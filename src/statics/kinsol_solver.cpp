@@ -1,6 +1,9 @@
 #include "kinsol_solver.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <exception>
+#include <limits>
 
 #include <kinsol/kinsol.h>
 #include <nvector/nvector_serial.h>
@@ -17,6 +20,8 @@ namespace cdpm::internal {
 struct KinsolSolver::Impl {
   int n = 0;
   bool band = false;
+  int bandwidth = 0;
+  Eigen::VectorXd x_pert, f0, f_pert;
   SUNContext ctx = nullptr;
   N_Vector u = nullptr, scale = nullptr;
   SUNMatrix J = nullptr;
@@ -68,6 +73,40 @@ int JacobianCallback(N_Vector uu, N_Vector, SUNMatrix J, void* user_data, N_Vect
   }
 }
 
+// Difference-quotient Jacobian with increments sqrt(eps) max(|u_j|, 1): KINSOL's own DQ uses
+// max(sqrt(eps)|u_j|, 1/uscale_j), a full unit step for components near zero, which is far too
+// coarse for node coordinates and pose offsets. Band matrices perturb every (2 bw + 1)-th
+// column together (their rows do not overlap).
+int DqJacobianCallback(N_Vector uu, N_Vector fu, SUNMatrix J, void* user_data, N_Vector, N_Vector) {
+  auto* im = static_cast<KinsolSolver::Impl*>(user_data);
+  try {
+    const int n = im->n;
+    const Eigen::Map<const Eigen::VectorXd> u(N_VGetArrayPointer(uu), n);
+    im->f0 = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(fu), n);
+    const double sq = std::sqrt(std::numeric_limits<double>::epsilon());
+    const int stride = im->band ? 2 * im->bandwidth + 1 : n;  // dense: one column at a time
+    for (int g = 0; g < std::min(stride, n); ++g) {
+      im->x_pert = u;
+      for (int j = g; j < n; j += stride) im->x_pert(j) += sq * std::max(std::abs(u(j)), 1.0);
+      if (!(*im->f)(im->x_pert, im->f_pert) || !im->f_pert.allFinite()) return 1;
+      for (int j = g; j < n; j += stride) {
+        const double inc = im->x_pert(j) - u(j);
+        const int lo = im->band ? std::max(0, j - im->bandwidth) : 0;
+        const int hi = im->band ? std::min(n - 1, j + im->bandwidth) : n - 1;
+        for (int i = lo; i <= hi; ++i) {
+          const double v = (im->f_pert(i) - im->f0(i)) / inc;
+          if (im->band) SM_ELEMENT_B(J, i, j) = v;
+          else SM_ELEMENT_D(J, i, j) = v;
+        }
+      }
+    }
+    return 0;
+  } catch (...) {
+    im->error = std::current_exception();
+    return -1;
+  }
+}
+
 void ErrorHandler(int, const char*, const char* function, char* msg, void* user_data) {
   auto* im = static_cast<KinsolSolver::Impl*>(user_data);
   im->kinsol_message = std::string(function) + ": " + msg;
@@ -86,6 +125,7 @@ KinsolSolver::KinsolSolver(int n, int bandwidth) : impl_(std::make_unique<Impl>(
   N_VConst(1.0, im.scale);
   if (bandwidth >= 0) {
     im.band = true;
+    im.bandwidth = bandwidth;
     im.J = SUNBandMatrix(n, bandwidth, bandwidth, im.ctx);
     CheckPtr(im.J, "SUNBandMatrix");
     im.LS = SUNLinSol_Band(im.u, im.J, im.ctx);
@@ -104,6 +144,9 @@ KinsolSolver::KinsolSolver(int n, int bandwidth) : impl_(std::make_unique<Impl>(
   Check(KINSetErrHandlerFn(im.mem, ErrorHandler, &im), "KINSetErrHandlerFn");
   Check(KINSetMaxSetupCalls(im.mem, 1), "KINSetMaxSetupCalls");  // exact Newton
   im.x.resize(n);
+  im.x_pert.resize(n);
+  im.f0.resize(n);
+  im.f_pert.resize(n);
   im.fx.resize(n);
   im.Jx.resize(n, n);
 }
@@ -126,7 +169,7 @@ KinsolOutcome KinsolSolver::Solve(Eigen::VectorXd& x, const Residual& f, const J
   im.f = &f;
   im.jac = &J;
   CDPM_DEMAND(!(im.band && J), "KinsolSolver: a band solver takes no user Jacobian");
-  Check(KINSetJacFn(im.mem, J ? JacobianCallback : nullptr), "KINSetJacFn");
+  Check(KINSetJacFn(im.mem, J ? JacobianCallback : DqJacobianCallback), "KINSetJacFn");
   im.error = nullptr;
   im.kinsol_message.clear();
   Check(KINSetFuncNormTol(im.mem, fnorm_tol), "KINSetFuncNormTol");

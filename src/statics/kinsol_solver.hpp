@@ -22,8 +22,9 @@ class KinsolSolver {
  public:
   /// residual(x, f) fills f; returns false when x is not admissible (KINSOL then backtracks).
   using Residual = std::function<bool(const Eigen::VectorXd& x, Eigen::VectorXd& f)>;
-  /// jacobian(x, J) fills the dense n x n Jacobian df/dx. An empty function lets KINSOL build
-  /// it by difference quotients (dense or band, as constructed).
+  /// jacobian(x, J) fills the dense n x n Jacobian df/dx. An empty function builds it by
+  /// difference quotients with increments sqrt(eps) max(|x_j|, 1) (dense, or grouped columns
+  /// for a band).
   using Jacobian = std::function<bool(const Eigen::VectorXd& x, Eigen::MatrixXd& J)>;
 
   /// Dense direct solver; with `bandwidth` >= 0 a band solver of that upper/lower bandwidth.

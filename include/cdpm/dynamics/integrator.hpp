@@ -31,6 +31,9 @@ struct IntegratorOptions {
   double max_step = 0.0;              ///< s; 0 = no limit (kRk4: the fixed step, required > 0)
   double initial_step = 0.0;          ///< s; 0 = solver's choice
   long max_steps = 10'000'000;        ///< total internal steps allowed over the run
+  /// kCvodeBdf: highest BDF order (0 = CVODE's 5). Orders 3-5 are not A-stable: on lightly
+  /// damped oscillators (cable modes) they force steps near 1 / omega_max; order 2 is A-stable.
+  int max_order = 0;
 };
 
 struct IntegratorStats {

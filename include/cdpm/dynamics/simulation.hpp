@@ -21,6 +21,7 @@ struct SimulationSettings {
   double output_dt = 0.01;          ///< s
   std::string integrator = "auto";  ///< auto | arkode_erk | cvode_bdf | arkode_dirk | rk4
   double rtol = 1e-6, atol = 1e-9;
+  int max_order = 0;                ///< cvode_bdf: highest BDF order (0: the default of "auto", see .cpp)
   double rk4_step = 0.0;            ///< s, fixed step of rk4 (0: output_dt / 20)
   DynamicOptions model;
   bool static_reference = true;     ///< compute the static pose along the path
