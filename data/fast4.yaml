@@ -48,6 +48,8 @@ discretization:
 effects: {}                              # the workspace sweep picks its cable model below
 
 workspace:
+  layout: {type: towers, count: 4, diameter: 600, height: 265, phase: 0}   # Table I: D = 600 m, h = 265 m;
+                                         # generates the anchors above (cdpm_workspace sweeps D and h)
   region:
     type: crown
     center: [0, 0, 300]                  # m, the reflector's centre

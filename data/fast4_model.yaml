@@ -44,6 +44,8 @@ discretization:
 effects: {}
 
 workspace:
+  layout: {type: towers, count: 4, diameter: 1.5, height: 0.6625, phase: 0}   # Table III: D = 1.5 m, h = 0.6625 m;
+                                         # generates the anchors above (cdpm_workspace sweeps D and h)
   region:
     type: crown
     center: [0, 0, 0.75]                 # m, 300 m / 400

@@ -160,6 +160,7 @@ int main(int argc, char** argv) {
     w.Key("tension_min").Value(std::min(tr.T_anchor.minCoeff(), tr.T_attach.minCoeff()));
     w.Key("tension_max").Value(std::max(tr.T_anchor.maxCoeff(), tr.T_attach.maxCoeff()));
     w.Key("slack_samples").Value(slack_samples);
+    w.Key("static_reference_failures").Value(tr.static_reference_failures);
     w.Key("wall_seconds").Value(tr.wall_seconds).Key("real_time_factor").Value(tr.t.back() / tr.wall_seconds);
     w.Key("steps").Value(static_cast<double>(st.steps)).Key("rhs_evals").Value(static_cast<double>(st.rhs_evals));
     w.Key("error_test_fails").Value(static_cast<double>(st.error_test_fails));

@@ -10,6 +10,9 @@
 namespace cdpm {
 namespace {
 
+// No cable material survives this strain: beyond it the discretisation, not the cable, failed.
+constexpr double kMaxStrain = 0.1;
+
 Eigen::Quaterniond QuatOf(const Eigen::Ref<const Eigen::VectorXd>& y, int k) {
   return Eigen::Quaterniond(y(k), y(k + 1), y(k + 2), y(k + 3));
 }
@@ -122,6 +125,7 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   const int n = d.n;
   const double l = L / n, ld = Ld / n;
   int n_slack = 0;
+  double bad_strain = 0.0;
   // Tension-only linear element between nodes a and b (unstretched length l0 + compliance
   // length extra): tension and unit vector from a to b.
   auto element = [&](int a, int b, double extra, Eigen::Vector3d& u) {
@@ -130,10 +134,11 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
     u = dr / len;
     const double eps = (len - l) / (l + extra);
     const double eps_dot = (u.dot(V_.col(b) - V_.col(a)) - ld) / (l + extra);
+    if (eps > kMaxStrain) bad_strain = std::max(bad_strain, eps);
     const double T = d.EA * eps + d.c * eps_dot;
     if (!(T > 0.0)) {
       ++n_slack;
-      return 0.0;
+      return compression_ > 0.0 ? compression_ * d.EA * eps : 0.0;  // regularisation: statics only
     }
     return T;
   };
@@ -193,8 +198,10 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
         eps *= l / (l + d.extra);  // series compliance of the first element
         eps_dot *= l / (l + d.extra);
       }
+      if (eps > kMaxStrain) bad_strain = std::max(bad_strain, eps);
       const double T = d.EA * eps + d.c * eps_dot;
-      T_(i) = (T > 0.0) ? T / (1.0 + eps) : 0.0;  // EA eps / (1 + eps), Eq. 6
+      const double Tc = (T > 0.0) ? T : (compression_ > 0.0 ? compression_ * d.EA * eps : 0.0);
+      T_(i) = Tc / (1.0 + eps);  // EA eps / (1 + eps), Eq. 6
     }
     for (int i = 1; i < n; ++i) {
       const double sd = i * Ld / n, sdd = i * Ldd / n;
@@ -211,10 +218,19 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
     }
   }
   if (slack) *slack += n_slack;
+  if (bad_strain > 0.0 && failure_.empty()) {
+    failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(bad_strain) +
+               " (limit " + std::to_string(kMaxStrain) + "): the discretised cable has failed" +
+               (scheme_ == Scheme::kDu2012 ? " (the du2012 scheme is not robust to slack cables: try scheme lumped)" : "");
+  }
 }
 
 bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) const {
-  if (!y.allFinite()) return false;
+  failure_.clear();
+  if (!y.allFinite()) {
+    failure_ = "non-finite state";
+    return false;
+  }
   schedule_.Eval(t, L_, Ld_, Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
@@ -224,10 +240,14 @@ bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, 
     F += 0.5 * air_density_ * body_cda_.cwiseProduct(u.cwiseAbs().cwiseProduct(u));
   }
   for (int j = 0; j < num_cables(); ++j) {
-    if (!(L_(j) > 0.0)) return false;
+    if (!(L_(j) > 0.0)) {
+      if (failure_.empty()) failure_ = "cable " + case_.cables[j].name + " length " + std::to_string(L_(j)) + " m is not positive";
+      return false;
+    }
     FillNodes(j, y, pose, twist);
     Eigen::Vector3d f;
     CableRhs(j, L_(j), Ld_(j), Ldd_(j), ydot, f, nullptr, nullptr, nullptr);
+    if (!failure_.empty()) return false;
     F += f;
     M += (pose.R_WB * cables_[j].attach_B).cross(f);
   }

@@ -12,6 +12,14 @@ namespace cdpm {
 
 Eigen::VectorXd CableSystem::Equilibrate(double t, Eigen::VectorXd y, bool* ok, std::string* message) const {
   *ok = false;
+  // A tiny compressive stiffness (1e-6 EA) keeps the Newton matrices regular when an element
+  // of a start guess is slack; at an equilibrium with every element in tension it has no
+  // effect on the answer.
+  struct Regularise {
+    double& c;
+    explicit Regularise(double& r) : c(r) { c = 1e-6; }
+    ~Regularise() { c = 0.0; }
+  } regularise(compression_);
   schedule_.Eval(t, L_, Ld_, Ldd_);
   const Eigen::VectorXd L = L_;
   const double g = std::max(g_.norm(), 1e-12);

@@ -122,6 +122,7 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
   const auto t0 = std::chrono::steady_clock::now();
   tr.outcome = Integrate(rhs, 0.0, y0, times, out, io, &pattern);
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!tr.outcome.ok() && !sys.last_failure().empty()) tr.outcome.message += "; the model said: " + sys.last_failure();
 
   const Eigen::Index Kr = static_cast<Eigen::Index>(tr.t.size());
   tr.pose.resize(Kr, dof);
@@ -140,7 +141,9 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
   tr.static_pose.resize(Kr, dof);
   tr.vib_trans.resize(Kr);
   tr.vib_rot.resize(Kr);
+  bool have_reference = false;
   if (s.static_reference && Kr > 0) {
+    tr.static_reference_failures = 0;
     const double t_last = tr.t.back();
     const bool constant = sys.schedule().t_first() == sys.schedule().t_last() && c.drive.sine.empty();
     std::vector<double> ts;
@@ -151,15 +154,21 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
       const double tt = std::min(t, t_last);
       bool sok = false;
       const Eigen::VectorXd ys = sys.Equilibrate(tt, near, &sok, &msg);
-      if (!sok) throw Error(c.path, 0, "drive", "a static equilibrium along the path", "at t = " + std::to_string(tt) + " s: " + msg);
-      near = ys;
-      ts.push_back(tt);
-      ps.push_back(sys.BodyPose(ys));
+      if (sok) {
+        near = ys;
+        ts.push_back(tt);
+        ps.push_back(sys.BodyPose(ys));
+      } else {
+        // Not fatal: the dynamic result stands; the reference is interpolated over the gap.
+        ++tr.static_reference_failures;
+        tr.static_reference_message = "at t = " + std::to_string(tt) + " s: " + msg;
+      }
       if (tt >= t_last) break;
     }
+    have_reference = !ps.empty();
     size_t seg = 0;
     Eigen::VectorXd prev;
-    for (Eigen::Index k = 0; k < Kr; ++k) {
+    for (Eigen::Index k = 0; k < Kr && have_reference; ++k) {
       const double t = tr.t[k];
       Pose p = ps.back();
       if (ps.size() > 1) {
@@ -175,7 +184,8 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
       tr.vib_trans(k) = (actual.p_W - p.p_W).norm();
       tr.vib_rot(k) = dof == 6 ? LogSO3(actual.R_WB * p.R_WB.transpose()).norm() : 0.0;
     }
-  } else {
+  }
+  if (!have_reference) {
     tr.static_pose.setConstant(NAN);
     tr.vib_trans.setConstant(NAN);
     tr.vib_rot.setConstant(NAN);

@@ -632,17 +632,79 @@ class Parser {
     if (const Field* v = m.Find("stiffness_direction")) cr.stiffness_direction = ReadDirection(*v);
   }
 
+  /// One model name or a list of them (validated by Validate, which knows the names).
+  void ReadWorkspaceModels(const Field& f, Workspace& w) {
+    const std::string expected = std::string("one of ") + kWorkspaceModelNames + " or a list of them";
+    std::vector<Field> items;
+    if (f.node.IsSequence()) {
+      items = ReadList(f, expected);
+      if (items.empty()) Fail(f, expected, "an empty list");
+    } else {
+      items.push_back(f);
+    }
+    for (const Field& item : items) {
+      if (!IsPlainScalar(item.node)) Fail(item, expected);
+      w.models.push_back(item.node.Scalar());
+    }
+    const std::string& first = w.models.front();
+    const std::optional<CableModel> cm =
+        first == "straight_payload" ? std::optional<CableModel>(CableModel::kStraight) : CableModelFromString(first);
+    if (!cm) Fail(items.front(), expected);
+    w.cable_model = *cm;
+  }
+
+  void ReadLayout(const Field& f, TowerLayout& l) {
+    const Entries m = ReadMap(f, {"type", "count", "diameter", "height", "phase", "center"});
+    const Field& type = Require(m, "type", "'towers'");
+    if (!IsPlainScalar(type.node) || type.node.Scalar() != "towers") Fail(type, "'towers'");
+    l.listed = true;
+    l.count = ReadInt(Require(m, "count", "an integer (number of towers)"));
+    l.diameter = ReadNumber(Require(m, "diameter", "a number (m, D of the towers' circle)"));
+    l.height = ReadNumber(Require(m, "height", "a number (m, world z of the tower tops)"));
+    if (const Field* phase = m.Find("phase")) l.phase = ReadNumber(*phase);
+    if (const Field* center = m.Find("center")) l.center = ReadNumbers(*center, 2, "[x, y] (m)");
+  }
+
+  /// workspace.sweep: a map parameter -> a list of values or {from, to, steps} (steps values
+  /// from `from` to `to`, both included).
+  void ReadSweep(const Field& f, Workspace& w) {
+    const Entries m = ReadMap(f, {}, /*any_key=*/true);
+    if (m.items.empty()) Fail(f, "a map of sweep parameters", "an empty map");
+    const char* kExpected = "a list of numbers or {from, to, steps}";
+    for (const auto& [name, value] : m.items) {
+      SweepAxis axis;
+      axis.parameter = name;
+      if (value.node.IsSequence()) {
+        for (const Field& item : ReadList(value, kExpected)) axis.values.push_back(ReadNumber(item));
+      } else if (value.node.IsMap()) {
+        const Entries range = ReadMap(value, {"from", "to", "steps"});
+        const double from = ReadNumber(Require(range, "from", "a number"));
+        const double to = ReadNumber(Require(range, "to", "a number"));
+        const Field& steps_field = Require(range, "steps", "an integer >= 2 (values, both ends included)");
+        const int steps = ReadInt(steps_field);
+        if (steps < 2 || steps > 100000) Fail(steps_field, "an integer in [2, 100000]");
+        for (int k = 0; k < steps; ++k) {
+          // Both ends exactly as written; the interior by linear interpolation.
+          axis.values.push_back(k == steps - 1 ? to : from + (to - from) * k / (steps - 1));
+        }
+      } else {
+        Fail(value, kExpected);
+      }
+      w.sweep.push_back(std::move(axis));
+    }
+  }
+
   void ReadWorkspace(const Field& f, Case& c) {
     const Entries m = ReadMap(f, {"region", "orientation", "criteria", "cable_model", "sampling",
-                                  "samples", "seed"});
+                                  "samples", "seed", "layout", "sweep"});
     Workspace& w = c.workspace;
     w.listed = true;
     ReadRegion(Require(m, "region", "a map"), w.region);
     if (const Field* o = m.Find("orientation")) ReadOrientation(*o, c.end_effector.pose, w);
     if (const Field* cr = m.Find("criteria")) ReadCriteria(*cr, w.criteria);
-    if (const Field* model = m.Find("cable_model")) {
-      w.cable_model = ReadEnum(*model, CableModelFromString, "straight, parabolic, catenary");
-    }
+    if (const Field* model = m.Find("cable_model")) ReadWorkspaceModels(*model, w);
+    if (const Field* layout = m.Find("layout")) ReadLayout(*layout, w.layout);
+    if (const Field* sweep = m.Find("sweep")) ReadSweep(*sweep, w);
     if (const Field* sampling = m.Find("sampling")) w.sampling = ReadString(*sampling);
     if (const Field* samples = m.Find("samples")) {
       const long long n = ReadInteger(*samples);

@@ -92,6 +92,12 @@ CableEffects ResolveCableEffects(const Case& c, int j) {
   return e;
 }
 
+Eigen::Vector3d TowerAnchor(const TowerLayout& layout, int j, double D, double h) {
+  constexpr double kTwoPi = 6.283185307179586476925286766559;
+  const double phi = layout.phase + kTwoPi * j / std::max(layout.count, 1);
+  return {layout.center.x() + 0.5 * D * std::cos(phi), layout.center.y() + 0.5 * D * std::sin(phi), h};
+}
+
 // ---------------------------------------------------------------- validation
 
 namespace {
@@ -510,6 +516,82 @@ class Checker {
     }
     if (w.samples <= 0) {
       Fail("workspace.samples", "a positive number of samples", std::to_string(w.samples));
+    }
+    CheckWorkspaceModels();
+    if (w.layout.listed) CheckLayout();
+    CheckSweep();
+  }
+
+  void CheckWorkspaceModels() const {
+    static const std::set<std::string> kModels = {"straight", "straight_payload", "parabolic", "catenary"};
+    const std::vector<std::string>& m = c_.workspace.models;
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const std::string key = m.size() == 1 ? "workspace.cable_model" : Index("workspace.cable_model", k);
+      if (kModels.count(m[k]) == 0) Fail(key, std::string("one of ") + kWorkspaceModelNames, "'" + m[k] + "'");
+      if (std::find(m.begin(), m.begin() + static_cast<std::ptrdiff_t>(k), m[k]) != m.begin() + static_cast<std::ptrdiff_t>(k)) {
+        Fail(key, "each cable model once", "'" + m[k] + "' again");
+      }
+    }
+  }
+
+  void CheckLayout() const {
+    const TowerLayout& l = c_.workspace.layout;
+    const std::string key = "workspace.layout";
+    if (l.count != c_.num_cables()) {
+      Fail(key + ".count", "one tower per cable (" + std::to_string(c_.num_cables()) + ")",
+           std::to_string(l.count));
+    }
+    Positive(key + ".diameter", l.diameter, "m");
+    Finite(key + ".height", l.height);
+    Finite(key + ".phase", l.phase);
+    Finite(key + ".center", l.center);
+    // The case's anchors must be the layout's: a sweep regenerates them, and a file whose
+    // anchors disagree with its own layout would sweep a different design from the one it shows.
+    const double tol = 1e-6 * std::max(1.0, l.diameter);
+    for (int j = 0; j < c_.num_cables(); ++j) {
+      const Eigen::Vector3d a = TowerAnchor(l, j, l.diameter, l.height);
+      if ((a - c_.cables[j].anchor_W).norm() > tol) {
+        Fail(Index("cables", static_cast<std::size_t>(j)) + ".anchor",
+             "the anchor " + FormatNumbers(a) + " that workspace.layout generates (tower " +
+                 std::to_string(j + 1) + ")",
+             FormatNumbers(c_.cables[j].anchor_W));
+      }
+    }
+  }
+
+  void CheckSweep() const {
+    static const std::set<std::string> kParameters = {"diameter", "height", "cable_diameter", "mass"};
+    const Workspace& w = c_.workspace;
+    std::set<std::string> seen;
+    for (const SweepAxis& axis : w.sweep) {
+      const std::string key = "workspace.sweep." + axis.parameter;
+      if (kParameters.count(axis.parameter) == 0) {
+        Fail(key, "a sweep parameter: diameter, height, cable_diameter or mass",
+             "'" + axis.parameter + "'");
+      }
+      if (!seen.insert(axis.parameter).second) Fail(key, "each parameter once", "it again");
+      if (axis.values.empty()) Fail(key, "at least one value", "none");
+      if ((axis.parameter == "diameter" || axis.parameter == "height") && !w.layout.listed) {
+        Fail(key, "a workspace.layout (the anchors come from D and h)", "no layout");
+      }
+      for (std::size_t k = 0; k < axis.values.size(); ++k) {
+        const std::string vk = Index(key, k);
+        if (axis.parameter == "height") {
+          Finite(vk, axis.values[k]);
+        } else {
+          Positive(vk, axis.values[k], axis.parameter == "mass" ? "kg" : "m");
+        }
+      }
+      if (axis.parameter == "cable_diameter") {
+        for (const CableType& t : c_.cable_types) {
+          if (!t.diameter) {
+            Fail("cable_types." + t.name + ".diameter",
+                 "a reference diameter (workspace.sweep.cable_diameter scales rho and EA by (d / "
+                 "diameter)^2)",
+                 "none");
+          }
+        }
+      }
     }
   }
 

@@ -65,6 +65,9 @@ class CableSystem {
   /// (uses preallocated scratch: not thread-safe on one object).
   bool EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) const;
 
+  /// Why the last EvalRhs returned false (empty if it did not).
+  const std::string& last_failure() const { return failure_; }
+
   /// Structural nonzeros of df/dy.
   Eigen::SparseMatrix<double> JacobianPattern() const;
 
@@ -123,6 +126,8 @@ class CableSystem {
   double air_density_ = 0;
   int size_ = 0, body_offset_ = 0;
   // Scratch (preallocated at construction).
+  mutable std::string failure_;
+  mutable double compression_ = 0.0;  // compressive stiffness factor (equilibrium solves only)
   mutable Eigen::Matrix3Xd R_, V_;
   mutable Eigen::VectorXd T_, Td_, L_, Ld_, Ldd_;
   mutable Eigen::Matrix3Xd rp_;

@@ -46,6 +46,8 @@ struct Trajectory {
   std::vector<int> slack;        ///< K, slack elements at each output
   std::vector<double> profile_t;
   std::vector<std::vector<Eigen::Matrix3Xd>> profiles;  ///< [sample][cable] node positions
+  int static_reference_failures = -1;   ///< grid times where no static equilibrium was found (-1: not computed)
+  std::string static_reference_message; ///< the last such failure
   IntegrationOutcome outcome;    ///< ok() false: the run failed at outcome.t_reached
   std::string integrator;        ///< the integrator actually used
   double wall_seconds = 0.0;     ///< integration only

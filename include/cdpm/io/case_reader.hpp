@@ -26,6 +26,11 @@
 ///    the type does not use are errors. workspace.orientation is `fixed` or a map of
 ///    [min, max] ranges (rad) for any of alpha, beta, gamma (an angle left out stays at the
 ///    case pose's value). workspace.sampling is random | sobol | halton | grid.
+///  - workspace.cable_model is one name or a list of straight, straight_payload, parabolic,
+///    catenary (evaluated side by side by cdpm_workspace). workspace.layout is
+///    {type: towers, count, diameter, height, phase?, center?} (TowerLayout; the cables'
+///    anchors must equal the ones it generates). workspace.sweep maps diameter, height,
+///    cable_diameter, mass to a list of values or {from, to, steps} (SweepAxis).
 
 #include <string>
 
