@@ -46,9 +46,10 @@ def main():
     rows = 3 if rigid else 2
     fig, ax = plt.subplots(rows, 1, figsize=(9, 2.8 * rows), sharex=True)
     for k in ("x", "y", "z"):
-        ax[0].plot(t, c[k], label=k)
-        ax[0].plot(t, c[k + "_static"], "--", color="gray", lw=0.8)
-    ax[0].set_ylabel("position [m]")
+        x0 = c[k][0]
+        ax[0].plot(t, [v - x0 for v in c[k]], label=k + " - %.3f" % x0)
+        ax[0].plot(t, [v - x0 for v in c[k + "_static"]], "--", color="gray", lw=0.8)
+    ax[0].set_ylabel("displacement [m]")
     ax[0].legend(loc="best", fontsize=8)
     ax[0].set_title((a.title + ": " if a.title else "") + "pose (dashed: static pose along the path)")
     k = 1
@@ -84,15 +85,23 @@ def main():
         times = sorted(set(p["t"]))
         fig, ax = plt.subplots(figsize=(9, 5))
         cmap = plt.get_cmap("viridis")
+        planar = max(p["z"]) - min(p["z"]) < 1e-9
         for n, tt in enumerate(times):
             for j in sorted(set(p["cable"])):
-                xs = [x for x, ti, cj in zip(p["x"], p["t"], p["cable"]) if ti == tt and cj == j]
-                ys = [y for y, ti, cj in zip(p["y"], p["t"], p["cable"]) if ti == tt and cj == j]
+                sel = [k for k, (ti, cj) in enumerate(zip(p["t"], p["cable"])) if ti == tt and cj == j]
+                if planar:
+                    xs = [p["x"][k] for k in sel]
+                    ys = [p["y"][k] for k in sel]
+                else:  # side view of each cable: horizontal distance from its anchor against height
+                    k0 = sel[0]
+                    xs = [math.hypot(p["x"][k] - p["x"][k0], p["y"][k] - p["y"][k0]) for k in sel]
+                    ys = [p["z"][k] for k in sel]
                 ax.plot(xs, ys, "-", color=cmap(n / max(1, len(times) - 1)), lw=0.8,
                         label="t = %.2f s" % tt if j == 1 else None)
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x [m]" if planar else "horizontal distance from the anchor [m]")
+        ax.set_ylabel("y [m]" if planar else "z [m]")
+        if planar:
+            ax.set_aspect("equal", adjustable="datalim")
         ax.set_title("cable profiles (cf. Du et al. Fig. 8)")
         if len(times) <= 12:
             ax.legend(fontsize=7)

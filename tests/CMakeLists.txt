@@ -20,8 +20,9 @@ foreach(module core geometry model cables statics workspace dynamics compare io 
 endforeach()
 
 if(TARGET test_apps)
-  add_dependencies(test_apps cdpm_static)
-  target_compile_definitions(test_apps PRIVATE CDPM_STATIC_EXE="$<TARGET_FILE:cdpm_static>")
+  add_dependencies(test_apps cdpm_static cdpm_dyn)
+  target_compile_definitions(test_apps PRIVATE CDPM_STATIC_EXE="$<TARGET_FILE:cdpm_static>"
+                             CDPM_DYN_EXE="$<TARGET_FILE:cdpm_dyn>")
 endif()
 
 # The installed package works for a consumer: install to a scratch prefix, then configure and
