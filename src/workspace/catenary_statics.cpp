@@ -170,6 +170,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
   const double scale = std::max(load_.template head<D>().norm(), 1e-300);
   Vec x(m), f(m), x_trial(m), f_trial(m);
   x.head(n) = out.lengths;
+  double ws = 1.0;  // fraction of the cables' weight (below 1 only in the continuation)
 
   // Residual at x with the cables solved into `cs`; false when a cable model fails.
   auto evaluate = [&](const Vec& xv, std::array<CableSolution, kMaxWorkspaceCables>& cs, Vec& fv) {
@@ -181,7 +182,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
       sp.p_B = B[j];
       sp.L = xv(j);
       sp.EA = EA_[j];
-      sp.w = w_[j];
+      sp.w = ws * w_[j];
       sp.up = up_;
       sp.extra_length = extra_[j];
       cs[j] = SolveCable(model_, sp, guess[j]);
@@ -208,23 +209,27 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
       const double dVB = -cs[j].df_B_dL.dot(up_) * dL(j);
       double H = cs[j].H + dH;
       if (!(H > 0.0)) H = 0.5 * cs[j].H;
-      guess[j] = {H, cs[j].V_A + dVB - w_[j] * dL(j), cs[j].H > 0.0};
+      guess[j] = {H, cs[j].V_A + dVB - ws * w_[j] * dL(j), cs[j].H > 0.0};
     }
   };
 
-  if constexpr (kMaybeRedundant) if (redundant) x.tail(D).setZero();
-  if (!evaluate(x, sol, f)) {
-    out.status = StaticsStatus::kCableFailure;
-    return;
-  }
-  if constexpr (kMaybeRedundant) if (redundant) {
+  Mat J(m, m);
+  std::array<CableSolution, kMaxWorkspaceCables>* cur = &sol;    // solutions at x
+  std::array<CableSolution, kMaxWorkspaceCables>* trial = &out.work;
+  int it = 0;
+  double fmax = 0.0, fnorm = 0.0;
+  // Solves the cables at the lengths x.head(n) into *cur and, with multipliers, fits them.
+  auto start_at = [&]() {
+    if constexpr (kMaybeRedundant) if (redundant) x.tail(D).setZero();
+    if (!evaluate(x, *cur, f)) return false;
+    if constexpr (kMaybeRedundant) if (redundant) {
     // Multipliers that fit the closure tau_j = a_j . lambda best for the start's own sagging
     // directions a_j (least squares), so the first Newton step only corrects the lengths' error.
     MatA AB(D, n);
     VecN T(n);
     for (int j = 0; j < n; ++j) {
-      T(j) = sol[j].tension_B;
-      const Eigen::Vector3d fhat = sol[j].f_B / T(j);
+      T(j) = (*cur)[j].tension_B;
+      const Eigen::Vector3d fhat = (*cur)[j].f_B / T(j);
       AB.col(j).template head<3>() = fhat;
       if constexpr (D == 6) AB.col(j).template tail<3>() = r[j].cross(fhat);
     }
@@ -232,14 +237,14 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     if (internal::SolveNormal<D>(AB * AB.transpose(), VecD(AB * T), mu)) x.tail(D) = mu;
     for (int j = 0; j < n; ++j) f(D + j) = (T(j) - AB.col(j).dot(x.tail(D))) / scale;
   }
-  double fmax = f.cwiseAbs().maxCoeff();
-  double fnorm = f.norm();
-  Mat J(m, m);
-  std::array<CableSolution, kMaxWorkspaceCables>* cur = &sol;    // solutions at x
-  std::array<CableSolution, kMaxWorkspaceCables>* trial = &out.work;
+    return true;
+  };
+  // Newton from x (cables solved into *cur, residual f); true when converged.
+  auto newton = [&]() {
+  fmax = f.cwiseAbs().maxCoeff();
+  fnorm = f.norm();
   bool converged = fmax <= 1e-12;
-  int it = 0;
-  for (; it < kMaxIterations && !converged; ++it) {
+  for (int local = 0; local < kMaxIterations && !converged; ++local, ++it) {
     // The Jacobian [[G, 0], [Delta, -A_B^T]]: G (D x n) the wrench columns dW/dL_j, Delta
     // diagonal (dtau_j/dL_j - da_j/dL_j . lambda), A_B the unit wrenches a_j, all / scale.
     // With multipliers the step comes from the D x D Schur complement
@@ -309,7 +314,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
         cs.tension_A += cs.tension_B - TB;  // d(T_A - T_B)/dL is of order w: negligible here
         cs.H += dH;
         cs.V_B += dVB;
-        cs.V_A += dVB - w_[j] * dL;
+        cs.V_A += dVB - ws * w_[j] * dL;
         cs.L_free += dL;
       }
       converged = true;
@@ -339,17 +344,66 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     fnorm = f.norm();
     converged = fmax <= 1e-12 || (step <= 1e-14 * x.head(n).cwiseAbs().maxCoeff() && fmax <= 1e-9);
   }
+  return converged;
+  };
+
+  if (!start_at()) {
+    out.status = StaticsStatus::kCableFailure;
+    return;
+  }
+  bool converged = newton();
+  if (!converged) {
+    // Continuation in the cables' weight from straight cables (w = 0, where the start is exact
+    // up to the elastic stretch): each step starts from the last converged lengths, halving
+    // the step on failure. A fold on this path (the step shrinking below 1/256) means there is
+    // no sag-consistent least-norm distribution connected to the straight one: near slack, a
+    // sagging cable flattens, the least-norm distribution gives it less tension, it sags more.
+    Vec x_done(m);
+    ws = 0.0;
+    for (int j = 0; j < n; ++j) {
+      x(j) = (anchor_W_[j] - B[j]).norm() * EA_[j] / (EA_[j] + tau(j)) - extra_[j] * tau(j) / EA_[j];
+    }
+    guess.fill(CatenaryGuess{});
+    converged = start_at() && newton();
+    double done = 0.0, step = 0.25;
+    x_done = x;
+    while (converged && done < 1.0) {
+      const double next = std::min(1.0, done + step);
+      ws = next;
+      for (int j = 0; j < n; ++j) guess[j] = {(*cur)[j].H, (*cur)[j].V_A - 0.5 * (next - done) * w_[j] * x(j), true};
+      if (start_at() && newton()) {
+        done = next;
+        x_done = x;
+        step = std::min(0.5, 1.5 * step);
+      } else {
+        step *= 0.5;
+        if (step < 1.0 / 256.0) {
+          converged = false;
+          break;
+        }
+        ws = done;
+        x = x_done;
+        guess.fill(CatenaryGuess{});
+        if (!start_at()) {
+          converged = false;
+          break;
+        }
+      }
+    }
+    ws = 1.0;
+    if (!converged) {
+      out.status = StaticsStatus::kInfeasible;
+      out.iterations = it;
+      out.residual = fmax;
+      out.lengths = x.head(n);
+      return;
+    }
+  }
   if (cur != &sol) std::copy_n(cur->begin(), n, sol.begin());
   out.iterations = it;
   out.residual = fmax;
   out.lengths = x.head(n);
-  if (converged) {
-    out.status = StaticsStatus::kOk;
-  } else {
-    // Next to the slack boundary the least-norm distribution asks some cable for a tension its
-    // catenary cannot give (deep sag): no sag-consistent solution rather than a solver failure.
-    out.status = out.start_tension_ratio < 0.1 ? StaticsStatus::kInfeasible : StaticsStatus::kNoConvergence;
-  }
+  out.status = StaticsStatus::kOk;
 }
 
 }  // namespace cdpm
