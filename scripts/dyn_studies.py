@@ -5,8 +5,8 @@
 
 1. FAST 50 m line motion (Du Sec. 5.2): vibration about the static pose, both schemes.
 2. FAST 50 m initial pose error: vibration amplitudes.
-3. Convergence of the line-motion vibration with 11, 21, 41, 81 nodes per cable: differences
-   between successive refinements and the observed order log2(|d1| / |d2|).
+3. Convergence of the line-motion trajectory with 11, 21, 41, 81 nodes per cable: RMS
+   differences between successive refinements and the observed order.
 4. Planar 2-cable example (Du Sec. 5.1): displacement amplitudes of B against the paper's
    0.10 m (x) and 0.25 m (y) for point masses m = 0.5, 1, 2, 4 kg (the paper omits m).
 """
@@ -64,18 +64,23 @@ def main():
           "%d samples with a slack element, %.1f s wall" % (s["nodes"], 1e3 * s["max_vibration_translation"],
           1e3 * s["max_vibration_rotation"], s["tension_min"], s["tension_max"], s["slack_samples"], s["wall_seconds"]))
 
-    print("\n## Convergence of the line-motion vibration (du2012)")
-    print("| nodes | max translation [mm] | max rotation [1e-3 rad] | difference to previous [mm] | observed order |")
+    print("\n## Convergence of the line-motion trajectory (du2012)")
+    print("e(n) = RMS over t of |p_n(t) - p_2n(t)| (end-effector position), observed order log2(e(n) / e(2n))")
+    print("| nodes | max translation [mm] | max rotation [1e-3 rad] | e(n) [mm] | observed order |")
     print("| --- | --- | --- | --- | --- |")
-    prev, prev_d = None, None
+    runs = []
     for n in (11, 21, 41) + (() if a.quick else (81,)):
-        s, _ = run(exe, os.path.join(data, "fast50m.yaml"), os.path.join(a.out, "conv_%d" % n), "--nodes", str(n))
-        v = 1e3 * s["max_vibration_translation"]
-        d = None if prev is None else v - prev
-        order = "" if (d is None or prev_d is None or d == 0) else "%.2f" % math.log2(abs(prev_d) / abs(d))
-        print("| %d | %.3f | %.3f | %s | %s |" % (n, v, 1e3 * s["max_vibration_rotation"],
-              "" if d is None else "%.3f" % d, order))
-        prev, prev_d = v, d
+        s, rows = run(exe, os.path.join(data, "fast50m.yaml"), os.path.join(a.out, "conv_%d" % n), "--nodes", str(n))
+        runs.append((n, s, [(float(r["x"]), float(r["y"]), float(r["z"])) for r in rows]))
+    errs = []
+    for (n, s, p), (_, _, q) in zip(runs, runs[1:]):
+        errs.append(math.sqrt(sum((a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2
+                                  for (a0, a1, a2), (b0, b1, b2) in zip(p, q)) / len(p)))
+    for k, (n, s, _) in enumerate(runs):
+        e = "%.4f" % (1e3 * errs[k]) if k < len(errs) else ""
+        order = "%.2f" % math.log2(errs[k - 1] / errs[k]) if 0 < k < len(errs) else ""
+        print("| %d | %.3f | %.3f | %s | %s |" % (n, 1e3 * s["max_vibration_translation"],
+              1e3 * s["max_vibration_rotation"], e, order))
 
     print("\n## Planar 2-cable example: amplitudes of B (paper: 0.10 m in x, 0.25 m in y)")
     print("| m [kg] | max |dx| [m] | max |dy| [m] |")
