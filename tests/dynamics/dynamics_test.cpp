@@ -266,3 +266,20 @@ TEST_CASE("a failing run says so: a slack cable whipping to NaN is reported with
   CHECK(r.y.size() <= 1);
   CHECK_THAT(r.outcome.message, Catch::Matchers::Contains("t ="));
 }
+
+TEST_CASE("planar example (Du Sec. 5.1): displacement amplitudes of B against the paper", "[dynamics]") {
+  // Paper: 0.10 m in x and 0.25 m in y, itself 8 % from an ADAMS model. The paper omits the mass
+  // m; over m = 0.5..4 kg cdpm's amplitudes move by 0.097..0.108 m (x) and 0.28..0.32 m (y)
+  // (scripts/dyn_studies.py), so the comparison allows 15 % in x and 30 % in y.
+  const Case c = LoadCase(Data("planar2.yaml"));
+  SimulationSettings s = SimulationSettingsFromCase(c);
+  s.static_reference = false;
+  const Trajectory tr = Simulate(c, s);
+  INFO(tr.outcome.message);
+  REQUIRE(tr.outcome.ok());
+  const double ax = (tr.pose.col(0).array() - tr.pose(0, 0)).abs().maxCoeff();
+  const double ay = (tr.pose.col(1).array() - tr.pose(0, 1)).abs().maxCoeff();
+  INFO("amplitudes " << ax << " m (x), " << ay << " m (y)");
+  CHECK(std::abs(ax / 0.10 - 1.0) < 0.15);
+  CHECK(std::abs(ay / 0.25 - 1.0) < 0.30);
+}
