@@ -1,0 +1,62 @@
+#include "cdpm/io/case_writer.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "cdpm/core/error.hpp"
+
+namespace cdpm {
+
+void WriteCaseWithChanges(const std::string& original_path, const std::vector<CaseChange>& changes,
+                          const std::string& out_path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(original_path);
+  } catch (const YAML::Exception& e) {
+    throw Error(original_path, e.mark.line + 1, "", "a readable case file", e.what());
+  }
+  std::string header = "# Written by cdpm_compare from " + original_path + " with:\n";
+  for (const CaseChange& ch : changes) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "#   %s.%s = %.10g\n", ch.name.c_str(), ch.parameter.c_str(), ch.value);
+    header += buf;
+    if (ch.name == "EA" || ch.name == "rho") {
+      for (auto it = root["cable_types"].begin(); it != root["cable_types"].end(); ++it) {
+        it->second[ch.name] = it->second[ch.name].as<double>() * (1.0 + ch.value);
+      }
+    } else if (ch.name == "mass") {
+      root["end_effector"]["mass"] = root["end_effector"]["mass"].as<double>() * (1.0 + ch.value);
+    } else if (ch.name == "pose_offset_z") {
+      for (auto cable : root["cables"]) {
+        YAML::Node a = cable["anchor"];
+        a[2] = a[2].as<double>() - ch.value;
+      }
+    } else {
+      if (!root["effects"] || !root["effects"].IsMap()) root["effects"] = YAML::Node(YAML::NodeType::Map);
+      root["effects"][ch.name][ch.parameter] = ch.value;
+    }
+  }
+  // Relative paths (drive.lengths) stay valid only next to the original: make them absolute.
+  if (root["drive"] && root["drive"]["lengths"]) {
+    const std::filesystem::path p = root["drive"]["lengths"].as<std::string>();
+    if (p.is_relative()) {
+      root["drive"]["lengths"] =
+          (std::filesystem::absolute(original_path).parent_path() / p).lexically_normal().string();
+    }
+  }
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << root;
+  const std::string tmp = out_path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << header << out.c_str() << "\n";
+    if (!f) throw Error(out_path, 0, "", "a writable file", "a write error");
+  }
+  std::filesystem::rename(tmp, out_path);
+}
+
+}  // namespace cdpm

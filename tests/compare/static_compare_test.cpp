@@ -1,0 +1,99 @@
+// Static diagnosis on data with a hidden effect (made by the model itself, with seeded noise):
+// the verdict names the effect, its fitted value is within 3 standard errors of the truth, the
+// error after adding it is at the noise level; null data gives "none"; a confounded pair is
+// reported as ambiguous.
+#include <cmath>
+#include <random>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "cdpm/compare/static_compare.hpp"
+#include "cdpm/io/case_reader.hpp"
+
+using namespace cdpm;
+
+namespace {
+
+std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
+
+// A stiffness survey of the 1:400 model (Kxx, Kzz) over a small grid of poses.
+StaticTable Survey(const Case& c) {
+  StaticTable t;
+  t.path = "synthetic";
+  t.channels = {"Kxx", "Kzz", "T1"};
+  for (double z : {0.36, 0.40, 0.44, 0.48, 0.52}) {
+    for (double x : {-0.1, 0.0, 0.12}) {
+      Vector6d q = Vector6d::Zero();
+      q << x, 0.05 * x, z, 0, 0, 0;
+      t.poses.push_back(q);
+    }
+  }
+  t.values = PredictStatic(c, t);
+  return t;
+}
+
+StaticTable Noisy(StaticTable t, const Eigen::VectorXd& sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (Eigen::Index i = 0; i < t.values.rows(); ++i)
+    for (Eigen::Index k = 0; k < t.values.cols(); ++k) t.values(i, k) += sigma(k) * n(rng);
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("static diagnosis finds a hidden geometric stiffness, and nothing in null data", "[compare]") {
+  const Case base = LoadCase(Data("fast4_model.yaml"));
+  const Eigen::Vector3d sigma(2.0, 2.0, 0.002);  // N/m, N/m, N
+  // Null data: the model itself plus noise.
+  StaticTable null_data = Noisy(Survey(base), sigma, 1);
+  StaticDiagnosis d = DiagnoseStatic(base, null_data, sigma);
+  INFO("null: error " << d.error << " verdict " << d.verdict);
+  CHECK(d.error < 1.5);
+  CHECK(d.verdict == "none");
+
+  // Hidden: the full geometric (tension) stiffness.
+  Case truth = base;
+  truth.effects.geometric_stiffness = {true, 0.8};
+  StaticTable data = Noisy(Survey(truth), sigma, 2);
+  d = DiagnoseStatic(base, data, sigma);
+  REQUIRE_FALSE(d.ranking.empty());
+  INFO("hidden geometric 0.8: verdict " << d.verdict << ", fit " << d.ranking[0].value << " +- " << d.ranking[0].stderr_
+                                        << ", error " << d.error << " -> " << d.ranking[0].error_after);
+  CHECK(d.verdict == "geometric_stiffness");
+  CHECK(std::abs(d.ranking[0].value - 0.8) < 3.0 * d.ranking[0].stderr_);
+  CHECK(d.ranking[0].error_after < 1.2);
+  CHECK(d.error > 2.0);  // the hidden effect is well above the noise before it is added
+}
+
+TEST_CASE("static diagnosis: extra length against an EA change is reported as ambiguous", "[compare]") {
+  // On a vertical stiffness line both only scale each cable's axial compliance: their
+  // signatures are (nearly) the same, and the tool must say so instead of picking one.
+  const Case base = LoadCase(Data("fast4_model.yaml"));
+  Case truth = base;
+  truth.effects.cable.extra_length = {true, 0.03};
+  StaticTable t;
+  t.path = "synthetic";
+  t.channels = {"Kzz"};
+  for (double z : {0.35, 0.375, 0.4, 0.425, 0.45, 0.475, 0.5, 0.525, 0.55}) {
+    Vector6d q = Vector6d::Zero();
+    q(2) = z;
+    t.poses.push_back(q);
+  }
+  t.values = PredictStatic(truth, t);
+  const Eigen::VectorXd sigma = Eigen::VectorXd::Constant(1, 3.0);
+  t = Noisy(t, sigma, 3);
+  const StaticDiagnosis d = DiagnoseStatic(base, t, sigma);
+  for (const auto& f : d.ranking) INFO(f.name << " dchi2 " << f.delta_chi2 << " value " << f.value << " conf " << f.confounding);
+  INFO("verdict " << d.verdict << " " << d.ranking[0].name << " " << d.ranking[0].delta_chi2 << " " << d.ranking[1].name << " " << d.ranking[1].delta_chi2);
+  CHECK(d.verdict == "ambiguous");
+  const bool has_both = std::find(d.alternatives.begin(), d.alternatives.end(), "extra_length") != d.alternatives.end() &&
+                        std::find(d.alternatives.begin(), d.alternatives.end(), "EA") != d.alternatives.end();
+  CHECK(has_both);
+}
+
+TEST_CASE("static tables: bad columns are named", "[compare]") {
+  const Case base = LoadCase(Data("fast4_model.yaml"));
+  CHECK_THROWS_WITH(ReadStaticTable(Data("fast4_model.yaml"), base), Catch::Matchers::Contains("fast4_model.yaml"));
+}
