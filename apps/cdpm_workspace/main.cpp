@@ -9,10 +9,12 @@
 //
 // Exit status: 0 done; 1 done but some pose's solver failed (the result is not valid; the
 // outputs are written, summary.json counts the failures); 2 bad input. Under mpirun every rank
-// evaluates its share and rank 0 writes.
+// evaluates its share and rank 0 writes (MPI is initialised only under a launcher).
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -126,12 +128,20 @@ class Progress {
 
 int main(int argc, char** argv) {
   using namespace cdpm;
+  Communicator serial;
+  Communicator* comm_ptr = &serial;
 #ifdef CDPM_WORKSPACE_MPI
-  cdpm_workspace::MpiSession mpi(&argc, &argv);
-  cdpm_workspace::MpiCommunicator comm;
-#else
-  Communicator comm;
+  // MPI only when a launcher started us: a singleton MPI_Init costs ~0.4 s (OpenMPI starts its
+  // runtime) for nothing on a single process.
+  std::optional<cdpm_workspace::MpiSession> mpi;
+  std::optional<cdpm_workspace::MpiCommunicator> mpi_comm;
+  if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK")) {
+    mpi.emplace(&argc, &argv);
+    mpi_comm.emplace();
+    comm_ptr = &*mpi_comm;
+  }
 #endif
+  Communicator& comm = *comm_ptr;
   const bool root = comm.rank() == 0;
   std::string case_path, out_dir;
   std::optional<long long> samples, seed;
@@ -216,6 +226,7 @@ int main(int argc, char** argv) {
   opt.sampling = *SamplingMethodFromString(c.workspace.sampling);
   opt.threads = threads;
   opt.stiffness = stiffness;
+  opt.poses = poses;
   StudyResult result;
   try {
     const StudyPlan plan = MakeStudyPlan(c);

@@ -131,8 +131,10 @@ StudyResult RunStudy(const Case& c, const StudyPlan& plan, const StudyOptions& o
     const PoseSampler sampler(dc.workspace, dc.end_effector.pose, opt.samples, opt.seed, opt.sampling);
     const long n = sampler.size();
     result.samples = n;
-    const bool poses = sink != nullptr && design.nominal;
-    if (poses && rank == 0) sink->BeginDesign(dc, design, static_cast<int>(k));
+    // Every rank must take part in the same gathers: decided by the options, not by the sink
+    // (which only rank 0 has).
+    const bool poses = opt.poses && design.nominal;
+    if (poses && rank == 0 && sink) sink->BeginDesign(dc, design, static_cast<int>(k));
     DesignStats stats;
     for (long b = 0; b < n; b += block) {
       const long len = std::min(block, n - b);
@@ -143,7 +145,7 @@ StudyResult RunStudy(const Case& c, const StudyPlan& plan, const StudyOptions& o
       for (const PoseResult& r : buffer) stats.Add(r);
       if (poses) {
         comm.Gather(buffer.data(), buffer.size() * sizeof(PoseResult), gathered);
-        if (rank == 0) {
+        if (rank == 0 && sink) {
           CDPM_DEMAND(gathered.size() == static_cast<std::size_t>(len) * sizeof(PoseResult), "gathered block size");
           sink->Write(reinterpret_cast<const PoseResult*>(gathered.data()), len);
         }
@@ -153,7 +155,7 @@ StudyResult RunStudy(const Case& c, const StudyPlan& plan, const StudyOptions& o
                  static_cast<double>(designs));
       }
     }
-    if (poses && rank == 0) sink->EndDesign();
+    if (poses && rank == 0 && sink) sink->EndDesign();
     comm.Gather(&stats, sizeof stats, gathered);
     if (rank == 0) {
       DesignStats total;

@@ -71,6 +71,9 @@ struct StudyOptions {
   int threads = 1;
   long block = 1 << 16;          ///< samples per gather step (memory: block x sizeof(PoseResult))
   bool stiffness = true;         ///< compute the stiffness when no criterion needs it
+  /// Gather the nominal designs' per-pose results on rank 0 (for its PoseSink). Every rank
+  /// must pass the same value: it decides which collective steps run.
+  bool poses = true;
 };
 
 struct DesignOutcome {
@@ -91,7 +94,8 @@ struct StudyResult {
 void EvaluateSamples(const PoseEvaluator& ev, const PoseSampler& sampler, const WorkspaceRegion& region,
                      long begin, long end, int threads, PoseResult* out);
 
-/// Runs every design of `plan`. `sink` (rank 0, may be null) gets the nominal designs' poses;
+/// Runs every design of `plan`. `sink` (rank 0, may be null) gets the nominal designs' poses
+/// when opt.poses;
 /// `progress` (rank 0, may be empty) the fraction done after every block.
 /// @throws cdpm::Error for a design that makes an invalid case.
 StudyResult RunStudy(const Case& c, const StudyPlan& plan, const StudyOptions& opt, Communicator& comm,
