@@ -7,15 +7,16 @@ namespace cdpm {
 namespace {
 std::string Compose(const std::string& file, int line, const std::string& key,
                     const std::string& expected, const std::string& found) {
+  // Built with append(): GCC 12 warns (-Wrestrict, a known false positive) on the operator+ chain.
   std::string msg;
   if (!file.empty()) {
-    msg += file;
-    if (line > 0) msg += ":" + std::to_string(line);
-    msg += ": ";
+    msg.append(file);
+    if (line > 0) msg.append(":").append(std::to_string(line));
+    msg.append(": ");
   }
-  if (!key.empty()) msg += "key '" + key + "': ";
-  if (!expected.empty()) msg += "expected " + expected;
-  if (!found.empty()) msg += (expected.empty() ? "found " : ", found ") + found;
+  if (!key.empty()) msg.append("key '").append(key).append("': ");
+  if (!expected.empty()) msg.append("expected ").append(expected);
+  if (!found.empty()) msg.append(expected.empty() ? "found " : ", found ").append(found);
   return msg;
 }
 }  // namespace
