@@ -99,8 +99,8 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     F.template head<3>() += half_weight;
     if constexpr (D == 6) F.template tail<3>() += r[j].cross(half_weight);
   }
-  VecN tau(n);
-  VecD lambda(D);
+  VecN tau = VecN::Zero(n);
+  VecD lambda = VecD::Zero();
   std::array<CatenaryGuess, kMaxWorkspaceCables> guess{};
   if (n >= D) {
     if (!internal::SolveNormal<D>(A * A.transpose(), F, lambda)) {
@@ -130,6 +130,8 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
   // directions, iterated on t (the directions change little with t). This removes most of
   // the difference between the chord and the sagging directions (a few percent of the
   // tensions on the FAST prototype), so the catenary Newton starts within ~1e-4 of the load.
+  VecN t_step = VecN::Zero(n);
+  double t_step_prev = 0.0;
   for (int pass = 0; pass < 10; ++pass) {
     MatA AB(D, n);
     for (int j = 0; j < n; ++j) {
@@ -142,15 +144,26 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     VecD mu;
     if (!internal::SolveNormal<D>(AB * AB.transpose(), VecD(-load_.template head<D>()), mu)) break;
     const VecN TB = AB.transpose() * mu;
-    if (!(TB.minCoeff() > 0.0)) break;
+    bool positive = true;  // a loop: GCC 12 warns about TB.minCoeff() on the dynamic size
+    for (int j = 0; j < n; ++j) positive = positive && TB(j) > 0.0;
+    if (!positive) break;
     double change = 0.0;
     for (int j = 0; j < n; ++j) {
       const double h = 0.5 * w_[j] * (anchor_W_[j] - B[j]).norm(), uz = A.col(j).template head<3>().dot(up_);
       const double t = h * uz + std::sqrt(std::max(0.0, TB(j) * TB(j) - h * h * (1.0 - uz * uz)));
-      change = std::max(change, std::abs(t - tau(j)) / t);
+      t_step(j) = t - tau(j);
+      change = std::max(change, std::abs(t_step(j)) / t);
       tau(j) = t;
     }
     if (change <= 1e-6) break;
+    // The iteration converges linearly (factor ~0.3-0.45 on the FAST prototype): extrapolate
+    // by the ratio of successive steps (Aitken), which leaves ~3 passes instead of ~10.
+    const double dnorm = t_step.norm();
+    if (pass > 0 && dnorm < 0.9 * t_step_prev) {
+      const double rho = dnorm / t_step_prev;
+      tau += (rho / (1.0 - rho)) * t_step;
+    }
+    t_step_prev = dnorm;
   }
   for (int j = 0; j < n; ++j) {
     const double t = tau(j);
@@ -267,7 +280,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
         if constexpr (D == 6) a[j].template tail<3>() = r[j].cross(fhat) / scale;
       }
     }
-    Vec dx(m);
+    Vec dx = Vec::Zero(m);
     bool schur = false;
     if constexpr (kMaybeRedundant) if (redundant) {
       double dmax = 0.0;
@@ -336,7 +349,8 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
       converged = fmax <= 1e-9;
       break;
     }
-    const double step = (alpha * dx.head(n)).cwiseAbs().maxCoeff();
+    double step = 0.0;  // a loop: GCC 12 misreads dx.head(n).cwiseAbs().maxCoeff() as out of bounds
+    for (int j = 0; j < n; ++j) step = std::max(step, std::abs(alpha * dx(j)));
     x = x_trial;
     f = f_trial;
     std::swap(cur, trial);

@@ -231,7 +231,7 @@ struct Kernel {
     g.A.resize(D, n);
     g.chord.resize(n);
     const Eigen::Vector3d p = q.head<3>();
-    Eigen::Matrix3d R;
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
     if constexpr (D == 6) {
       if (!d.orientation_fixed) R = RotationFromEulerXYZ(q.tail<3>());
     }

@@ -217,7 +217,7 @@ Vector6d PoseSampler::Map(const double* u) const {
   using Type = WorkspaceRegion::Type;
   const WorkspaceRegion& r = region_;
   Vector6d q;
-  Eigen::Vector3d p;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
   switch (r.type) {
     case Type::kBox:
       p = r.center + (Eigen::Vector3d(u[0], u[1], u[2]).array() - 0.5).matrix().cwiseProduct(r.size);
