@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
     if (seed) c.workspace.seed = static_cast<unsigned long>(*seed);
     if (sampling) c.workspace.sampling = ToString(*sampling);
     Validate(c);  // the command-line overrides, checked as the reader checks the file
-    if (root) std::filesystem::create_directories(out_dir);
+    std::filesystem::create_directories(out_dir);  // on every rank: all of them then agree on failure
   } catch (const std::exception& e) {
     if (root) std::cerr << "cdpm_workspace: " << e.what() << "\n" << kUsage;
     return 2;

@@ -240,7 +240,7 @@ struct Kernel {
       if constexpr (D == 6) r = d.orientation_fixed ? d.r_fixed[j] : Eigen::Vector3d(R * d.attachment_B[j]);
       const Eigen::Vector3d v = d.anchor[j] - p - r;
       const double c = v.norm();
-      const Eigen::Vector3d u = v / c;
+      const Eigen::Vector3d u = v * (1.0 / c);
       g.A.col(j).template head<3>() = u;
       if constexpr (D == 6) g.A.col(j).template tail<3>() = r.cross(u);
       g.chord(j) = c;
@@ -327,8 +327,8 @@ struct Kernel {
       MatDD K = MatDD::Zero();
       for (int j = 0; j < n; ++j) {
         const double c = g.chord(j), t = tau(j), EA = d.EA[j];
-        const double Lf = c * EA / (EA + t);
-        const double k_axial = EA / (Lf + d.extra[j] * (1.0 + t / EA));  // Yao Eq. 18-20
+        // EA / L_f with L_f = c EA / (EA + t) (Yao Eqs. 18-20), the extra length in series.
+        const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (c * EA / (EA + t) + d.extra[j] * (1.0 + t / EA));
         const Eigen::Vector3d u = g.A.col(j).template head<3>();
         const Eigen::Matrix3d uu = u * u.transpose();
         Eigen::Matrix3d K3 = k_axial * uu;
