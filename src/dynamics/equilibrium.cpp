@@ -92,6 +92,7 @@ Eigen::VectorXd CableSystem::Equilibrate(double t, Eigen::VectorXd y, bool* ok, 
     const Pose p = pose_of(x);
     set_pose(p);
     Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
+    if (air_density_ > 0.0) F += 0.5 * air_density_ * body_cda_.cwiseProduct(wind_.cwiseAbs().cwiseProduct(wind_));  // at rest in the wind
     for (int j = 0; j < num_cables(); ++j) {
       if (!solve_cable(j, p)) return false;
       FillNodes(j, y, p, Vector6d::Zero());

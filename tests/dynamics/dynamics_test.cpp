@@ -283,3 +283,88 @@ TEST_CASE("planar example (Du Sec. 5.1): displacement amplitudes of B against th
   CHECK(std::abs(ax / 0.10 - 1.0) < 0.15);
   CHECK(std::abs(ay / 0.25 - 1.0) < 0.30);
 }
+
+TEST_CASE("aero_drag: a steady wind holds a hanging mass at the drag angle", "[dynamics]") {
+  // Light cable: tan(theta) = F_drag / (M g) with F_drag = rho_air CdA |w| w / 2 on the body.
+  const double M = 20.0, g = 9.8, rho_air = 1.2, cda = 0.8, wind = 10.0;
+  Case c = OneCable(1e6, 0.01, 10.0, {0, 0, 0}, {0, 0, -10.0}, M, {0, 0, -g}, 21, Scheme::kLumped);
+  c.effects.cable.aero_drag.listed = true;
+  c.effects.cable.aero_drag.air_density = rho_air;
+  c.effects.cable.aero_drag.wind = Eigen::Vector3d(wind, 0.0, 0.0);
+  c.effects.cable.aero_drag.body_cda = Eigen::Vector3d(cda, cda, cda);
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, 10.0)));
+  bool ok = false;
+  std::string msg;
+  const double F = 0.5 * rho_air * cda * wind * wind;
+  // The equilibrium solver is a Newton method: it is given a guess near the answer.
+  const double th = std::atan(F / (M * g));
+  const Eigen::VectorXd y =
+      sys.SolveEquilibrium(0.0, Pose::FromPosition({10.003 * std::sin(th), 0, -10.003 * std::cos(th)}), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  const Eigen::Vector3d p = sys.BodyPose(y).p_W;
+  // The cable weighs 1 kg-force over its length; its own (node) drag is zero without cable_cd.
+  const double tan_expected = F / (M * g + 0.5 * 0.01 * 10.0 * g);
+  INFO("tan theta " << p.x() / -p.z() << " expected " << tan_expected);
+  CHECK(std::abs(p.x() / -p.z() / tan_expected - 1.0) < 0.01);
+  // Relative wind, not absolute: a body moving with the wind feels no drag.
+  Eigen::VectorXd ymove = y, yd(sys.size()), yd_rest(sys.size());
+  sys.EvalRhs(0.0, y, yd_rest);
+  ymove.segment<3>(sys.body_offset() + 3) = Eigen::Vector3d(wind, 0.0, 0.0);
+  sys.EvalRhs(0.0, ymove, yd);
+  CHECK(yd(sys.body_offset() + 3) - yd_rest(sys.body_offset() + 3) == Approx(-F / M).epsilon(1e-6));
+}
+
+TEST_CASE("extra_length: the axial frequency follows the series compliance EA / (L + length)", "[dynamics]") {
+  // Light cable, so the mass-on-spring frequency sqrt(EA / ((L + l) M)) / 2 pi applies.
+  const double EA = 1e5, rho = 0.1, L = 10.0, M = 20.0, g = 9.8, extra = 5.0;
+  for (double l_extra : {0.0, extra}) {
+    Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 11, Scheme::kLumped);
+    c.effects.cable.extra_length = {l_extra > 0.0, l_extra};
+    const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
+    bool ok = false;
+    std::string msg;
+    Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003}), &ok, &msg);
+    REQUIRE(ok);
+    const double z_eq = sys.BodyPose(y0).p_W.z();
+    // Static: the free span gains l T / EA of length (the statics' extra_length rule).
+    CHECK(-z_eq == Approx(L + (M * g + 0.5 * rho * L * g) * (L + l_extra) / EA).epsilon(2e-3));
+    Vector6d off = Vector6d::Zero();
+    off(2) = -1e-4;
+    sys.ApplyInitialOffset(y0, off, Vector6d::Zero());
+    const double f_exact = std::sqrt(EA / ((L + l_extra) * (M + rho * L / 3.0))) / (2.0 * M_PI);
+    const Run r = Integrate(sys, y0, 6.0 / f_exact, 0.005 / f_exact, IntegratorKind::kArkodeErk, 1e-9, 1e-13);
+    REQUIRE(r.outcome.ok());
+    std::vector<double> s;
+    for (const auto& y : r.y) s.push_back(sys.BodyPose(y).p_W.z() - z_eq);
+    const double f = 1.0 / Period(r.t, s);
+    INFO("extra length " << l_extra << ": " << f << " Hz vs " << f_exact);
+    CHECK(std::abs(f / f_exact - 1.0) < 0.01);
+  }
+}
+
+TEST_CASE("transport_terms: no effect at fixed lengths, an effect while reeling", "[dynamics]") {
+  Case c = LoadCase(Data("fast50m.yaml"));
+  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+  auto run = [&](bool transport, bool driven) {
+    Case k = c;
+    if (!driven) k.drive = Drive{};
+    k.effects.transport_terms = {true, transport};
+    const CableSystem sys(k, MakeLengthSchedule(k, L0));
+    bool ok = false;
+    std::string msg;
+    Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(k.end_effector.pose), &ok, &msg);
+    REQUIRE(ok);
+    Vector6d off = Vector6d::Zero();
+    off(0) = 0.005;  // moving, so that the fixed-length run has dynamics to leave unchanged
+    sys.ApplyInitialOffset(y0, off, Vector6d::Zero());
+    const Run r = Integrate(sys, y0, 0.5, 0.1, IntegratorKind::kArkodeErk, 1e-6, 1e-9);
+    REQUIRE(r.outcome.ok());
+    return sys.BodyPose(r.y.back()).p_W;
+  };
+  CHECK((run(true, false) - run(false, false)).norm() == 0.0);
+  const double d = (run(true, true) - run(false, true)).norm();
+  INFO("driven difference " << d << " m");
+  CHECK(d > 0.0);
+  CHECK(d < 1e-3);  // the slow, smooth reeling of Du's case: the terms of Eq. 8 are small
+}
