@@ -216,7 +216,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     return true;
   };
   // Warm starts for the cables at lengths L + dL from the solutions `cs` at L.
-  auto predict = [&](const std::array<CableSolution, kMaxWorkspaceCables>& cs, const Vec& dL) {
+  auto predict = [&](const std::array<CableSolution, kMaxWorkspaceCables>& cs, const VecN& dL) {
     for (int j = 0; j < n; ++j) {
       const double dH = -cs[j].df_B_dL.dot(cs[j].e_h) * dL(j);
       const double dVB = -cs[j].df_B_dL.dot(up_) * dL(j);
@@ -338,7 +338,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     bool accepted = false;
     for (int bt = 0; bt < 12; ++bt, alpha *= 0.5) {
       x_trial = x + alpha * dx;
-      predict(*cur, Vec(alpha * dx.head(n)));
+      predict(*cur, VecN(alpha * dx.head(n)));
       if (evaluate(x_trial, *trial, f_trial) && f_trial.norm() <= (1.0 - 1e-4 * alpha) * fnorm) {
         accepted = true;
         break;
