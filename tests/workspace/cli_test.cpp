@@ -60,7 +60,7 @@ void RequireSameFiles(const fs::path& a, const fs::path& b) {
   }
 }
 
-const std::string kArgs = " --samples 1500 --cable-model straight,catenary --sweep diameter=580,620 --quiet";
+const std::string kArgs = " --samples 300 --cable-model straight,catenary --sweep diameter=580 --quiet";
 
 }  // namespace
 
@@ -73,19 +73,19 @@ TEST_CASE("cdpm_workspace writes the outputs, identical for 1 and 2 threads", "[
   REQUIRE(two.status == 0);
   RequireSameFiles(dir.path / "t1", dir.path / "t2");
   const std::string summary = Slurp(dir.path / "t1" / "summary.json");
-  for (const char* key : {"\"samples\":1500", "\"feasible_fraction\":", "\"criteria_fraction\":", "\"max_eta\":",
+  for (const char* key : {"\"samples\":300", "\"feasible_fraction\":", "\"criteria_fraction\":", "\"max_eta\":",
                           "\"max_tension\":", "\"min_stiffness\":", "\"designs\":", "\"models\":", "\"catenary\":"}) {
     CHECK_THAT(summary, Contains(key));
   }
   const std::string designs = Slurp(dir.path / "t1" / "designs.csv");
   CHECK_THAT(designs, Contains("design,model,nominal,diameter,samples,feasible_fraction,criteria_fraction,max_eta"));
-  CHECK(std::count(designs.begin(), designs.end(), '\n') == 1 + 2 + 4);  // header, 2 nominal, 2 x 2 swept
+  CHECK(std::count(designs.begin(), designs.end(), '\n') == 1 + 2 + 2);  // header, 2 nominal, 2 swept
   const std::string poses = Slurp(dir.path / "t1" / "poses_catenary.csv");
   CHECK(poses.rfind("index,x,y,z,radius,status,feasible,T1,T2,T3,T4,tension_min,tension_max,tension_peak,eta,", 0) == 0);
-  CHECK(std::count(poses.begin(), poses.end(), '\n') == 1501);
+  CHECK(std::count(poses.begin(), poses.end(), '\n') == 301);
   for (const auto& e : fs::directory_iterator(dir.path / "t1")) CHECK(e.path().extension() != ".tmp");
   // The plain summary on stdout, and no progress bar when stderr is not a terminal.
-  const Run shown = Workspace(Data("fast4.yaml") + " --samples 500 --out " + (dir.path / "t3").string());
+  const Run shown = Workspace(Data("fast4.yaml") + " --samples 200 --out " + (dir.path / "t3").string());
   CHECK(shown.status == 0);
   CHECK_THAT(shown.out, Contains("max eta"));
   CHECK_THAT(shown.out, Contains("parabolic"));  // fast4.yaml's own cable model

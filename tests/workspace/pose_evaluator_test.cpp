@@ -154,7 +154,9 @@ TEST_CASE("criteria: existence of a tension distribution with one redundant cabl
   A << 1, 1;  // tau1 + tau2 = 1: both > 0.6 is impossible, both > 0.4 is the least-norm one
   CHECK_FALSE(cdpm::TensionsFeasible(A, Eigen::Vector2d(0.5, 0.5), 0.6, INFINITY));
   CHECK(cdpm::TensionsFeasible(A, Eigen::Vector2d(0.5, 0.5), 0.4, INFINITY));
-  // Random 3 x 4 problems against a scan of the null-space line (from an SVD).
+  // Random 3 x 4 problems against the best distribution on the null-space line (from an
+  // SVD): max over t of min_j (tau_j + t v_j) is concave and piecewise linear, so its maximum
+  // is where two of the lines cross (or it is unbounded when every v_j has one sign).
   std::srand(7);
   int agree = 0, feasible = 0;
   for (int trial = 0; trial < 300; ++trial) {
@@ -162,13 +164,17 @@ TEST_CASE("criteria: existence of a tension distribution with one redundant cabl
     const Eigen::VectorXd tau = Eigen::VectorXd::Random(4) + Eigen::VectorXd::Constant(4, 0.3);
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(B, Eigen::ComputeFullV);
     const Eigen::VectorXd v = svd.matrixV().col(3);
-    bool scan = false;
-    for (int k = -20000; k <= 20000 && !scan; ++k) scan = ((tau + (k * 1e-3) * v).array() > 0.0).all();
+    double best = (v.array() > 0.0).all() || (v.array() < 0.0).all() ? INFINITY : tau.minCoeff();
+    for (int j = 0; j < 4; ++j) {
+      for (int k = 0; k < 4; ++k) {
+        if (v(j) != v(k)) best = std::max(best, (tau + ((tau(k) - tau(j)) / (v(j) - v(k))) * v).minCoeff());
+      }
+    }
     const bool ours = cdpm::TensionsFeasible(B, tau, 0.0, INFINITY);
-    agree += ours == scan;
+    agree += ours == (best > 0.0);
     feasible += ours;
   }
-  CHECK(agree == 300);  // the scan step (1e-3) resolves all but measure-zero cases of this seed
+  CHECK(agree == 300);
   CHECK(feasible > 30);
   CHECK(feasible < 270);
 }

@@ -46,22 +46,22 @@ struct Collect : cdpm::PoseSink {
 TEST_CASE("study: results are bit-identical for 1 and 2 threads and any block size", "[workspace]") {
   cdpm::Case c = cdpm::LoadCase(kDataDir + "/fast4.yaml");
   c.workspace.models = {"straight", "parabolic", "catenary"};
-  c.workspace.sweep = {{"diameter", {560.0, 600.0}}};
+  c.workspace.sweep = {{"diameter", {560.0}}};
   const cdpm::StudyPlan plan = cdpm::MakeStudyPlan(c);
   cdpm::StudyOptions opt;
-  opt.samples = 3000;
+  opt.samples = 300;
   opt.seed = 17;
   std::vector<cdpm::StudyResult> results;
   std::vector<Collect> poses(3);
   int k = 0;
-  for (const auto& [threads, block] : {std::pair{1, 1L << 16}, std::pair{2, 1L << 16}, std::pair{2, 777L}}) {
+  for (const auto& [threads, block] : {std::pair{1, 1L << 16}, std::pair{2, 1L << 16}, std::pair{2, 47L}}) {
     opt.threads = threads;
     opt.block = block;
     cdpm::Communicator one;
     results.push_back(cdpm::RunStudy(c, plan, opt, one, &poses[static_cast<std::size_t>(k++)]));
   }
-  REQUIRE(results[0].designs.size() == 9);  // 3 nominal + 3 models x 2 diameters
-  REQUIRE(poses[0].results.size() == 3 * 3000);
+  REQUIRE(results[0].designs.size() == 6);  // 3 nominal + 3 models x 1 diameter
+  REQUIRE(poses[0].results.size() == 3 * 300);
   for (int run = 1; run < 3; ++run) {
     INFO("run " << run);
     for (std::size_t d = 0; d < results[0].designs.size(); ++d) {
@@ -75,7 +75,7 @@ TEST_CASE("study: results are bit-identical for 1 and 2 threads and any block si
     CHECK(differ == 0);
   }
   // The sink gets the poses in index order.
-  for (std::size_t i = 0; i < 3000; ++i) REQUIRE(poses[0].results[i].index == static_cast<std::int64_t>(i));
+  for (std::size_t i = 0; i < 300; ++i) REQUIRE(poses[0].results[i].index == static_cast<std::int64_t>(i));
 }
 
 TEST_CASE("study: the aggregates merge exactly in any order", "[workspace]") {

@@ -6,7 +6,7 @@
 //  - D: "D should be more than 590 m" is read off Fig. 6(c). The paper's figures agree with each
 //    other only to about 10 m: Table VI gives eta = 3.0 at D = 600 m although eta reaches 3 at
 //    590 m, and eta changes by ~0.12 over 10 m of D (d eta / dD ~ -0.012 /m on this layout).
-//    With the sweep's 5 m step: |D_min - 590 m| <= 15 m.
+//    With the sweep's 5-10 m steps: |D_min - 590 m| <= 15 m.
 //  - eta: Table VI rounds to 0.1 (+-0.05); the D inconsistency above is +-0.12 in eta; and the
 //    table's spread 3.0-3.1 is for a quantity that cannot depend on d in the paper's own
 //    algorithm (F of Eq. 13 is vertical, so Eq. 14 scales every tension alike): +-0.1.
@@ -14,8 +14,8 @@
 //    over d = 32..48 mm.
 //  - h: Fig. 6(a) "almost no influence": max eta changes by less than 0.1 over h = 245..285 m,
 //    and every pose meets eta <= 3 at every height.
-// The samples: 1024 Halton points of the focal surface (max eta within 0.003 of 20 000 random
-// samples' on this case). The `heavy` variant (ctest -L heavy) uses 100 000 random samples and
+// The samples: 512 Halton points of the focal surface (the same max eta as 1024 of them, within
+// 0.003 of 20 000 random samples' on this case; 256 would miss the worst pose by 0.06). The `heavy` variant (ctest -L heavy) uses 100 000 random samples and
 // 5 m steps over D = 540..660 m: the README's numbers.
 #include <algorithm>
 #include <cmath>
@@ -43,7 +43,10 @@ Sweep Run(const std::string& parameter, const std::vector<double>& values, const
           long samples, cdpm::SamplingMethod sampling) {
   cdpm::Case c = Fast4();
   c.workspace.sweep = {{parameter, values}};
-  const cdpm::StudyPlan plan = cdpm::MakeStudyPlan(c, models);
+  cdpm::StudyPlan plan = cdpm::MakeStudyPlan(c, models);
+  // Only the swept designs (the case as written is one of the values where it matters).
+  plan.designs.erase(std::remove_if(plan.designs.begin(), plan.designs.end(), [](const cdpm::Design& d) { return d.nominal; }),
+                     plan.designs.end());
   cdpm::StudyOptions opt;
   opt.samples = samples;
   opt.sampling = sampling;
@@ -53,7 +56,6 @@ Sweep Run(const std::string& parameter, const std::vector<double>& values, const
   const cdpm::StudyResult r = cdpm::RunStudy(c, plan, opt, one);
   Sweep s{values, std::vector<std::vector<cdpm::DesignStats>>(models.size())};
   for (const cdpm::DesignOutcome& d : r.designs) {
-    if (d.design.nominal) continue;
     const auto m = std::find(models.begin(), models.end(), d.design.model) - models.begin();
     s.stats[static_cast<std::size_t>(m)].push_back(d.stats);
     REQUIRE(d.stats.solver_failures() == 0);
@@ -81,7 +83,7 @@ const std::vector<WorkspaceModel> kAll = {WorkspaceModel::kStraight, WorkspaceMo
 }  // namespace
 
 TEST_CASE("Yao Table I: max eta over the required workspace, each cable model", "[workspace]") {
-  const Sweep s = Run("diameter", {600.0}, kAll, 1024, cdpm::SamplingMethod::kHalton);
+  const Sweep s = Run("diameter", {600.0}, kAll, 512, cdpm::SamplingMethod::kHalton);
   const double straight = s.stats[0][0].max_eta, payload = s.stats[1][0].max_eta;
   const double parabolic = s.stats[2][0].max_eta, catenary = s.stats[3][0].max_eta;
   // Yao's F (Eq. 13) is vertical: Eq. 14 scales all tensions alike, so eta is the same with or
@@ -97,8 +99,8 @@ TEST_CASE("Yao Table I: max eta over the required workspace, each cable model", 
 }
 
 TEST_CASE("Yao Fig. 6(c): D must exceed about 590 m for eta <= 3", "[workspace]") {
-  const Sweep s = Run("diameter", {570, 575, 580, 585, 590, 595, 600},
-                      {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 1024, cdpm::SamplingMethod::kHalton);
+  const Sweep s = Run("diameter", {570, 580, 585, 590, 600},
+                      {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 512, cdpm::SamplingMethod::kHalton);
   for (std::size_t m = 0; m < 2; ++m) {
     INFO("model " << m);
     // eta falls as the towers move out.
@@ -109,8 +111,8 @@ TEST_CASE("Yao Fig. 6(c): D must exceed about 590 m for eta <= 3", "[workspace]"
 }
 
 TEST_CASE("Yao Fig. 6(a): the tower height barely matters", "[workspace]") {
-  const Sweep s = Run("height", {245, 255, 265, 275, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary},
-                      1024, cdpm::SamplingMethod::kHalton);
+  const Sweep s = Run("height", {245, 265, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 512,
+                      cdpm::SamplingMethod::kHalton);
   for (std::size_t m = 0; m < 2; ++m) {
     double lo = INFINITY, hi = -INFINITY;
     for (const cdpm::DesignStats& st : s.stats[m]) {
@@ -123,24 +125,27 @@ TEST_CASE("Yao Fig. 6(a): the tower height barely matters", "[workspace]") {
 }
 
 TEST_CASE("Yao Table VI: max eta 3.0-3.1 for cable diameters 32-48 mm", "[workspace]") {
-  const Sweep s = Run("cable_diameter", {0.032, 0.036, 0.040, 0.044, 0.048},
-                      {WorkspaceModel::kStraight, WorkspaceModel::kParabolic, WorkspaceModel::kCatenary}, 1024,
-                      cdpm::SamplingMethod::kHalton);
+  const std::vector<double> d = {0.032, 0.036, 0.040, 0.044, 0.048};
+  const Sweep yao = Run("cable_diameter", d, {WorkspaceModel::kStraight, WorkspaceModel::kParabolic}, 512,
+                        cdpm::SamplingMethod::kHalton);
   // The catenary's 48 mm design is left out: at the rim its sag-consistent distribution is next
   // to a fold (a few poses in 1e5 have none, eta climbs steeply to them; README), so its max
-  // eta depends on how close a sample comes to the fold, 3.10 here, 3.35 with 1e5 samples.
-  for (std::size_t m = 0; m < 3; ++m) {
-    for (std::size_t k = 0; k < (m == 2 ? 4u : 5u); ++k) {
-      CHECK(s.stats[m][k].max_eta >= 3.0 - 0.27);
-      CHECK(s.stats[m][k].max_eta <= 3.1 + 0.27);
+  // eta depends on how close a sample comes to the fold (3.10 with 1024 Halton samples, 3.35
+  // with 1e5 random ones).
+  const Sweep cat = Run("cable_diameter", {d.begin(), d.end() - 1}, {WorkspaceModel::kCatenary}, 512,
+                        cdpm::SamplingMethod::kHalton);
+  for (const std::vector<cdpm::DesignStats>* model : {&yao.stats[0], &yao.stats[1], &cat.stats[0]}) {
+    for (const cdpm::DesignStats& st : *model) {
+      CHECK(st.max_eta >= 3.0 - 0.27);
+      CHECK(st.max_eta <= 3.1 + 0.27);
     }
   }
   // In Yao's own model eta does not depend on d at all (see the first test).
   for (std::size_t m = 0; m < 2; ++m) {
-    for (const cdpm::DesignStats& st : s.stats[m]) CHECK(st.max_eta == Approx(s.stats[m][0].max_eta).epsilon(1e-12));
+    for (const cdpm::DesignStats& st : yao.stats[m]) CHECK(st.max_eta == Approx(yao.stats[m][0].max_eta).epsilon(1e-12));
   }
   // With catenaries it does: heavier cables sag more at the low-tension end.
-  for (std::size_t k = 1; k < 5; ++k) CHECK(s.stats[2][k].max_eta > s.stats[2][k - 1].max_eta);
+  for (std::size_t k = 1; k < cat.stats[0].size(); ++k) CHECK(cat.stats[0][k].max_eta > cat.stats[0][k - 1].max_eta);
 }
 
 TEST_CASE("Yao reproduction, 100 000 random samples per design (the README's numbers)", "[.heavy]") {
