@@ -4,6 +4,9 @@
 set -euo pipefail
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libsundials-dev libyaml-cpp-dev
           catch2 libbenchmark-dev python3 python3-matplotlib python3-numpy)
+# Optional: Debian's OpenMPI for cdpm_workspace's multi-process runs (found by CMake when
+# present). Opt-in, so a plain CI install stays small: CDPM_MPI=1 bash scripts/install_deps.sh
+if [ "${CDPM_MPI:-0}" = 1 ]; then packages+=(libopenmpi-dev openmpi-bin); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
