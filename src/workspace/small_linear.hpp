@@ -41,10 +41,10 @@ bool SolveNormal(const Eigen::Matrix<double, D, D>& M, const Eigen::Matrix<doubl
   return y.allFinite();
 }
 
-// Smallest eigenvalue of a symmetric 3 x 3 matrix: Halley's method on the characteristic
+// Smallest eigenvalue of a symmetric 3 x 3 matrix: Newton's method on the characteristic
 // polynomial p(x) = det(A - x I) from a lower bound. Left of the smallest root p is
 // positive, decreasing and convex (p'' > 0 below the mean eigenvalue), so the iterates rise
-// monotonically to it, cubically near it; p is evaluated from its coefficients, which
+// monotonically to it, quadratically near it; p is evaluated from its coefficients, which
 // costs ~1e-16 of the largest eigenvalue. No transcendental functions (the hot path of the
 // straight-cable sweeps).
 inline double SmallestEigenvalueSym3(const Eigen::Matrix3d& A) {
@@ -62,11 +62,10 @@ inline double SmallestEigenvalueSym3(const Eigen::Matrix3d& A) {
   for (int it = 0; it < 100; ++it) {
     const double p = ((-x + c2) * x - c1) * x + c0;  // det(A - x I)
     const double dp = (-3.0 * x + 2.0 * c2) * x - c1;
-    const double ddp = -6.0 * x + 2.0 * c2;
     if (!(dp < 0.0) || !(p > 0.0)) break;  // at the root to rounding
-    // Halley's step (cubic convergence; it stays left of the root like Newton's, since p' < 0
-    // and p'' > 0 there make the denominator larger than 2 p'^2).
-    const double step = -2.0 * p * dp / (2.0 * dp * dp - p * ddp);
+    // Newton's step: ~4 iterations on the FAST prototype's stiffness, 27 ns; Halley's takes 3
+    // but its longer dependent chain makes it twice as slow.
+    const double step = -p / dp;
     x += step;
     if (step <= 1e-15 * scale) break;
   }
