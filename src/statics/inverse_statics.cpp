@@ -112,13 +112,19 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
       da.tail<3>() = r.cross(dfhat);
     }
   };
+  // Fewer cables than degrees of freedom (a planar rig modelled in 3-D): the wrench balance is
+  // solved in the span of the cables' directions (A^T W = 0, n equations) and checked in full
+  // afterwards.
+  const bool under = n < dof;
+  const int nw = under ? n : dof;
+  const Eigen::MatrixXd Pj = under ? Eigen::MatrixXd(A.transpose()) : Eigen::MatrixXd::Identity(dof, dof);
   CableWrench last = cw;
   auto residual = [&](const Eigen::VectorXd& x, Eigen::VectorXd& f) -> bool {
     const Eigen::VectorXd L = x.head(n);
     if ((L.array() <= 0.0).any()) return false;
     CableWrench w = CalcCableWrench(c, s, pose, L, &guesses);
     if (!w.ok) return false;
-    f.head(dof) = (w.wrench.head(dof) + load.head(dof)) / scale;
+    f.head(nw) = Pj * ((w.wrench.head(dof) + load.head(dof)) / scale);
     if (redundant) {
       Eigen::VectorXd a(dof), da(dof);
       for (int j = 0; j < n; ++j) {
@@ -134,13 +140,14 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
     CableWrench w = CalcCableWrench(c, s, pose, x.head(n), &guesses);
     if (!w.ok) return false;
     J.setZero();
-    Eigen::VectorXd a(dof), da(dof);
+    Eigen::VectorXd a(dof), da(dof), dW(dof);
     for (int j = 0; j < n; ++j) {
       const CableSolution& cs = w.cables[j];
       const Eigen::Vector3d& d = cs.df_B_dL;
       const Eigen::Vector3d r = AttachmentWorld(c, pose, j) - pose.p_W;
-      J.col(j).head<3>() = d / scale;
-      if (dof == 6) J.col(j).segment<3>(3) = r.cross(d) / scale;
+      dW.head<3>() = d / scale;
+      if (dof == 6) dW.tail<3>() = r.cross(d) / scale;
+      J.col(j).head(nw) = Pj * dW;
       if (redundant) {
         direction_terms(w, j, a, da);
         const double dtau = cs.f_B.dot(d) / std::max(cs.tension_B, 1e-300);
@@ -168,6 +175,15 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
     return res;
   }
   const Eigen::VectorXd L = x.head(n);
+  if (under) {
+    const double wmax = ((last.wrench.head(dof) + load.head(dof)) / scale).cwiseAbs().maxCoeff();
+    if (!(wmax <= 1e-8)) {
+      res.status = StaticsStatus::kInfeasible;
+      res.message = std::to_string(n) + " cables cannot balance the load in " + std::to_string(dof) +
+                    " directions at this pose (scaled residual " + Sci(wmax) + ")";
+      return res;
+    }
+  }
   res.lengths = L;
   res.cables = last.cables;
   for (int j = 0; j < n; ++j) {
