@@ -71,23 +71,26 @@ void BM_SpeedUp(benchmark::State& st, WorkspaceModel model, long samples) {
   std::vector<cdpm::PoseResult> out(static_cast<std::size_t>(samples));
   double t1 = 0.0, t2 = 0.0;
   for (auto _ : st) {
+    double both = 0.0;
     for (const int threads : {1, 2}) {
       const auto a = std::chrono::steady_clock::now();
       cdpm::EvaluateSamples(ev, s, c.workspace.region, 0, samples, threads, out.data());
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
       (threads == 1 ? t1 : t2) += dt;
+      both += dt;
       benchmark::DoNotOptimize(out.data());
     }
-    st.SetIterationTime(0.0);
+    st.SetIterationTime(both);  // the time shown is that of one 1-thread plus one 2-thread pass
   }
   st.counters["speedup"] = t1 / t2;
   st.counters["poses_per_s_1thread"] = static_cast<double>(samples) * static_cast<double>(st.iterations()) / t1;
   st.counters["poses_per_s_2threads"] = static_cast<double>(samples) * static_cast<double>(st.iterations()) / t2;
 }
-BENCHMARK_CAPTURE(BM_SpeedUp, fast4_straight, WorkspaceModel::kStraight, 1L << 20)
-    ->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SpeedUp, fast4_catenary, WorkspaceModel::kCatenary, 1L << 16)
-    ->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
+// The result buffer stays in cache-sized blocks as in RunStudy (16 384 x 216 B per pass).
+BENCHMARK_CAPTURE(BM_SpeedUp, fast4_straight, WorkspaceModel::kStraight, 1L << 14)
+    ->UseManualTime()->Iterations(200)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SpeedUp, fast4_catenary, WorkspaceModel::kCatenary, 1L << 14)
+    ->UseManualTime()->Iterations(10)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
