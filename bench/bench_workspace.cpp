@@ -86,7 +86,8 @@ void BM_SpeedUp(benchmark::State& st, WorkspaceModel model, long samples) {
   st.counters["poses_per_s_1thread"] = static_cast<double>(samples) * static_cast<double>(st.iterations()) / t1;
   st.counters["poses_per_s_2threads"] = static_cast<double>(samples) * static_cast<double>(st.iterations()) / t2;
 }
-// The result buffer stays in cache-sized blocks as in RunStudy (16 384 x 216 B per pass).
+// Blocks of 16 384 poses (3.5 MB of results), so the passes measure the evaluation, not memory
+// traffic (RunStudy gathers 65 536 per block).
 BENCHMARK_CAPTURE(BM_SpeedUp, fast4_straight, WorkspaceModel::kStraight, 1L << 14)
     ->UseManualTime()->Iterations(200)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SpeedUp, fast4_catenary, WorkspaceModel::kCatenary, 1L << 14)
