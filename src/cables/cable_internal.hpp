@@ -12,6 +12,9 @@ struct CatenaryPoint {
 
 /// Position at unstretched arc length s of an elastic catenary with (H, V_A) at A.
 CatenaryPoint CatenaryPointAt(double H, double V_A, double w, double EA, double s);
+/// The same with V_B = V_A + w s and the end tensions T_A, T_B already known.
+CatenaryPoint CatenaryPointAt(double H, double V_A, double VB, double TA, double TB, double w, double EA,
+                              double s);
 
 /// Validates the span and fills chord, X, Z, e_h; status kInvalidInput on bad input.
 CableSolution PrepareSpan(const CableSpan& sp);

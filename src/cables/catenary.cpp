@@ -45,10 +45,18 @@ struct Eval {
 
 namespace internal {
 
+// Tensions as sqrt of the sum of squares rather than std::hypot: H and V stay far inside
+// (1e-150, 1e150) for any cable, where the two agree to an ulp, and glibc's hypot cost a
+// quarter of a workspace pose (measured with perf on bench_workspace).
+inline double Norm2(double a, double b) { return std::sqrt(a * a + b * b); }
+
 CatenaryPoint CatenaryPointAt(double H, double V_A, double w, double EA, double s) {
   const double VB = V_A + w * s;
-  const double TA = std::hypot(H, V_A);
-  const double TB = std::hypot(H, VB);
+  return CatenaryPointAt(H, V_A, VB, Norm2(H, V_A), Norm2(H, VB), w, EA, s);
+}
+
+CatenaryPoint CatenaryPointAt(double H, double V_A, double VB, double TA, double TB, double w, double EA,
+                              double s) {
   double x_cat;
   if (V_A * VB >= 0.0) {
     const double sum = V_A + VB;
@@ -74,14 +82,14 @@ namespace {
 
 Eval Evaluate(const CableSpan& sp, double H, double V_A) {
   Eval e;
-  e.TA = std::hypot(H, V_A);
+  e.TA = internal::Norm2(H, V_A);
   e.Lf = sp.L + sp.extra_length * e.TA / sp.EA;
   const double Lf = e.Lf, w = sp.w, EA = sp.EA;
   const double VB = V_A + w * Lf;
-  const double TA = e.TA, TB = std::hypot(H, VB);
+  const double TA = e.TA, TB = internal::Norm2(H, VB);
   e.VB = VB;
   e.TB = TB;
-  const internal::CatenaryPoint p = internal::CatenaryPointAt(H, V_A, w, EA, Lf);
+  const internal::CatenaryPoint p = internal::CatenaryPointAt(H, V_A, VB, TA, TB, w, EA, Lf);
   e.x = p.x;
   e.z = p.z;
   e.x_cat = p.x_cat;
@@ -241,7 +249,7 @@ CableSolution SolveCatenary(const CableSpan& sp, const CatenaryGuess& guess) {
 
   const double X = sol.X, Z = sol.Z, c = sol.chord, L = sp.L, w = sp.w;
   const double scale = std::max(c, L);
-  auto residual_norm = [&](const Eval& e) { return std::hypot(e.x - X, e.z - Z); };
+  auto residual_norm = [&](const Eval& e) { return internal::Norm2(e.x - X, e.z - Z); };
 
   // Starting points, tried in turn until one converges: a warm start, the elastic
   // straight-cable guess (taut cables, including near-vertical hoists), the Peyrot-Goulois

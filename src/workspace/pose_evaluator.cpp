@@ -325,15 +325,36 @@ struct Kernel {
     out.stiffness = kNaN;
     if (d.stiffness && out.status == PoseStatus::kOk) {
       MatDD K = MatDD::Zero();
-      for (int j = 0; j < n; ++j) {
-        const double c = g.chord(j), t = tau(j), EA = d.EA[j];
-        // EA / L_f with L_f = c EA / (EA + t) (Yao Eqs. 18-20), the extra length in series.
-        const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (c * EA / (EA + t) + d.extra[j] * (1.0 + t / EA));
-        const Eigen::Vector3d u = g.A.col(j).template head<3>();
-        const Eigen::Matrix3d uu = u * u.transpose();
-        Eigen::Matrix3d K3 = k_axial * uu;
-        if (d.geometric != 0.0) K3 += d.geometric * (t / c) * (Eigen::Matrix3d::Identity() - uu);
-        AddCableStiffness<D>(K, K3, g.r[j], t * u, d.geometric);
+      if constexpr (D == 3) {
+        // Point mass: K = sum (k_axial - g t/c) u u^T + (g t/c) I, accumulated as the six
+        // distinct scalars (the Matrix3d temporaries of the general path stalled on
+        // store-to-load forwarding: 14 % of the pose in perf).
+        double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0, iso = 0;
+        for (int j = 0; j < n; ++j) {
+          const double c = g.chord(j), t = tau(j), EA = d.EA[j];
+          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (c * EA / (EA + t) + d.extra[j] * (1.0 + t / EA));
+          const double kg = d.geometric * t / c, a = k_axial - kg;
+          const double ux = g.A(0, j), uy = g.A(1, j), uz = g.A(2, j);
+          xx += a * ux * ux;
+          yy += a * uy * uy;
+          zz += a * uz * uz;
+          xy += a * ux * uy;
+          xz += a * ux * uz;
+          yz += a * uy * uz;
+          iso += kg;
+        }
+        K << xx + iso, xy, xz, xy, yy + iso, yz, xz, yz, zz + iso;
+      } else {
+        for (int j = 0; j < n; ++j) {
+          const double c = g.chord(j), t = tau(j), EA = d.EA[j];
+          // EA / L_f with L_f = c EA / (EA + t) (Yao Eqs. 18-20), the extra length in series.
+          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (c * EA / (EA + t) + d.extra[j] * (1.0 + t / EA));
+          const Eigen::Vector3d u = g.A.col(j).template head<3>();
+          const Eigen::Matrix3d uu = u * u.transpose();
+          Eigen::Matrix3d K3 = k_axial * uu;
+          if (d.geometric != 0.0) K3 += d.geometric * (t / c) * (Eigen::Matrix3d::Identity() - uu);
+          AddCableStiffness<D>(K, K3, g.r[j], t * u, d.geometric);
+        }
       }
       out.stiffness = StiffnessValue<D>(d, K);
     }
