@@ -1,0 +1,133 @@
+// Hot loops do not allocate: the cable solve, a workspace pose (every cable model) and the
+// dynamic right-hand side are run with every global operator new of this test program
+// counting. Replacing operator new catches what EIGEN_RUNTIME_NO_MALLOC cannot (std::vector,
+// std::string, std::function, code compiled without the macro), and needs no special build.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "cdpm/cables/cable_span.hpp"
+#include "cdpm/dynamics/cable_system.hpp"
+#include "cdpm/dynamics/length_schedule.hpp"
+#include "cdpm/dynamics/simulation.hpp"
+#include "cdpm/io/case_reader.hpp"
+#include "cdpm/workspace/pose_evaluator.hpp"
+#include "cdpm/workspace/sampler.hpp"
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+
+void* Allocate(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* AllocateAligned(std::size_t n, std::align_val_t a) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  const std::size_t al = static_cast<std::size_t>(a);
+  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
+  throw std::bad_alloc();
+}
+
+// Counts the allocations made by f().
+template <class F>
+long Allocations(F&& f) {
+  g_allocations = 0;
+  g_counting = true;
+  f();
+  g_counting = false;
+  return g_allocations.load();
+}
+
+std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
+}  // namespace
+
+void* operator new(std::size_t n) { return Allocate(n); }
+void* operator new[](std::size_t n) { return Allocate(n); }
+void* operator new(std::size_t n, std::align_val_t a) { return AllocateAligned(n, a); }
+void* operator new[](std::size_t n, std::align_val_t a) { return AllocateAligned(n, a); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+TEST_CASE("the counter sees an allocation (the test can fail)", "[core]") {
+  const long n = Allocations([] {
+    auto* v = new std::string(100, 'x');
+    delete v;
+  });
+  CHECK(n >= 1);
+}
+
+TEST_CASE("SolveCatenary does not allocate", "[core]") {
+  cdpm::CableSpan sp;
+  sp.p_A = {0, 0, 0};
+  sp.p_B = {200, 0, -120};
+  sp.L = 236.0;
+  sp.EA = 2.628e8;
+  sp.w = 7.716 * 9.81;
+  cdpm::CableSolution s = cdpm::SolveCatenary(sp);  // warm-up outside the count
+  REQUIRE(s.ok());
+  const long n = Allocations([&] {
+    for (int k = 0; k < 100; ++k) {
+      sp.L = 236.0 + 0.01 * k;
+      s = cdpm::SolveCatenary(sp);
+    }
+  });
+  CHECK(s.ok());
+  CHECK(n == 0);
+}
+
+TEST_CASE("a workspace pose does not allocate, for every cable model", "[core]") {
+  const cdpm::Case c = cdpm::LoadCase(Data("fast4.yaml"));
+  const cdpm::PoseSampler sampler(c.workspace, c.end_effector.pose, 1L << 20, 1, cdpm::SamplingMethod::kRandom);
+  for (const cdpm::WorkspaceModel m : {cdpm::WorkspaceModel::kStraight, cdpm::WorkspaceModel::kStraightPayload,
+                                       cdpm::WorkspaceModel::kParabolic, cdpm::WorkspaceModel::kCatenary}) {
+    INFO(cdpm::ToString(m));
+    const cdpm::PoseEvaluator ev(c, m, true);
+    cdpm::PoseResult r;
+    cdpm::PoseScratch scratch;
+    ev.Evaluate(sampler.Sample(0), r, scratch);  // warm-up: scratch may size itself once
+    long ok = 0;
+    const long n = Allocations([&] {
+      for (long i = 1; i <= 200; ++i) {
+        ev.Evaluate(sampler.Sample(i), r, scratch);
+        ok += r.status == cdpm::PoseStatus::kOk;
+      }
+    });
+    CHECK(ok > 100);
+    CHECK(n == 0);
+  }
+}
+
+TEST_CASE("the dynamic right-hand side does not allocate, both schemes", "[core]") {
+  cdpm::Case c = cdpm::LoadCase(Data("fast50m.yaml"));
+  for (const cdpm::Scheme scheme : {cdpm::Scheme::kDu2012, cdpm::Scheme::kLumped}) {
+    INFO(cdpm::ToString(scheme));
+    cdpm::DynamicOptions o;
+    o.scheme = scheme;
+    const cdpm::CableSystem sys(
+        c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
+    bool ok = false;
+    std::string message;
+    const Eigen::VectorXd y = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose), &ok, &message);
+    INFO(message);
+    REQUIRE(ok);
+    Eigen::VectorXd ydot(y.size());
+    REQUIRE(sys.EvalRhs(0.0, y, ydot));
+    bool all = true;
+    const long n = Allocations([&] {
+      for (int k = 0; k < 50; ++k) all = sys.EvalRhs(0.01 * k, y, ydot) && all;
+    });
+    CHECK(all);
+    CHECK(n == 0);
+  }
+}
