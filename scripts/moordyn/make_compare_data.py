@@ -14,6 +14,7 @@ Writes data/reference/moordyn/compare/:
   case.yaml, lengths.csv  the cdpm case to compare against (du2012, NODES nodes, no effects)
   null.csv                MoorDyn, no extra effect            + noise
   damped.csv              MoorDyn with internal damping BA     + noise
+  ../single_moordyn80.csv MoorDyn's noise-free z, T1, P1 (null, and _damped), for the ctest
   check.json              what the noise was chosen from: the MoorDyn-vs-cdpm discrepancy per
                           channel, the damping signature, chi^2 numbers (no noise involved)
 Measurement columns t, x, y, z, T1, P1 (formats.md section 4): x, y, z of the mass (m), T1 the
@@ -143,6 +144,13 @@ def main():
                  damped_apparent_coefficient=float(BA_TRUE * dot_dds / dot_ss))
     with open(os.path.join(OUT, "check.json"), "w") as f:
         json.dump(check, f, indent=1)
+
+    # --- MoorDyn's noise-free series, for tests/dynamics/moordyn_crossval_test.cpp
+    exact = {"t": t_out}
+    for label, suffix in (("null", ""), ("damped", "_damped")):
+        for c in ("z", "T1", "P1"):
+            exact[c + suffix] = md[label]["ch"][c]
+    mc.write_csv(os.path.join(os.path.dirname(OUT), "single_moordyn80.csv"), list(exact), exact, fmt="%.12g")
 
     # --- the measurements
     for label in ("null", "damped"):

@@ -58,6 +58,17 @@ def write_csv(path, columns, table, comments=(), fmt="%.10g"):
         f.write(",".join(columns) + "\n")
         for row in table:
             f.write(",".join(fmt % v for v in row) + "\n")
+    replace_if_changed(tmp, path)
+
+
+def replace_if_changed(tmp, path):
+    """Renames tmp to path unless path already has the same content (then its modification time,
+    which the run caches key on, is kept)."""
+    if os.path.exists(path):
+        with open(tmp, "rb") as a, open(path, "rb") as b:
+            if a.read() == b.read():
+                os.remove(tmp)
+                return
     os.replace(tmp, path)
 
 
