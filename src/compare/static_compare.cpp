@@ -16,43 +16,6 @@ const char* kPoseCols[6] = {"x", "y", "z", "alpha", "beta", "gamma"};
 const char* kStiffCols[6] = {"Kxx", "Kyy", "Kzz", "Kxy", "Kxz", "Kyz"};
 const int kStiffIdx[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
 
-double Chi2(const Eigen::MatrixXd& meas, const Eigen::MatrixXd& model, const Eigen::VectorXd& sigma, int* count) {
-  double s = 0.0;
-  int n = 0;
-  for (Eigen::Index i = 0; i < meas.rows(); ++i) {
-    for (Eigen::Index k = 0; k < meas.cols(); ++k) {
-      if (std::isnan(meas(i, k))) continue;
-      const double r = std::isnan(model(i, k)) ? 1e6 : (meas(i, k) - model(i, k)) / sigma(k);
-      s += r * r;
-      ++n;
-    }
-  }
-  if (count) *count = n;
-  return s;
-}
-
-// Golden-section minimisation of a unimodal-enough function on [lo, hi] (evaluates a grid
-// first so a non-unimodal chi^2 does not trap it in a far local minimum).
-double Minimise(const std::function<double(double)>& f, double lo, double hi, double* fmin) {
-  const int grid = 9;
-  double best_x = lo, best_f = std::numeric_limits<double>::infinity();
-  for (int k = 0; k <= grid; ++k) {
-    const double x = lo + (hi - lo) * k / grid, v = f(x);
-    if (v < best_f) { best_f = v; best_x = x; }
-  }
-  double a = std::max(lo, best_x - (hi - lo) / grid), b = std::min(hi, best_x + (hi - lo) / grid);
-  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double c = b - g * (b - a), d = a + g * (b - a), fc = f(c), fd = f(d);
-  for (int it = 0; it < 60 && (b - a) > 1e-10 * (hi - lo); ++it) {
-    if (fc < fd) { b = d; d = c; fd = fc; c = b - g * (b - a); fc = f(c); }
-    else { a = c; c = d; fc = fd; d = a + g * (b - a); fd = f(d); }
-  }
-  const double x = fc < fd ? c : d, fx = std::min(fc, fd);
-  if (fx < best_f) { best_f = fx; best_x = x; }
-  *fmin = best_f;
-  return best_x;
-}
-
 }  // namespace
 
 StaticTable ReadStaticTable(const std::string& path, const Case& c) {
@@ -151,74 +114,79 @@ Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, d
   return sigma;
 }
 
-std::vector<StaticCandidate> StaticCandidates(const Case& c) {
+std::vector<Candidate> StaticCandidates(const Case& c) {
   // A length scale of the rig for the extra length and the pose offset ranges.
   double span = 0.0;
   for (const Cable& cb : c.cables) span = std::max(span, (cb.anchor_W - c.end_effector.pose.head<3>()).norm());
-  std::vector<StaticCandidate> v;
-  v.push_back({"cable_sag", "weight_factor", 0.0, 1.0, false, [](Case& k, double x) {
-                 k.effects.cable.cable_sag = {true, x};
-                 for (CableType& t : k.cable_types) t.effects.cable_sag.listed = false;
-               }});
-  v.push_back({"geometric_stiffness", "factor", 0.0, 1.0, false,
-               [](Case& k, double x) { k.effects.geometric_stiffness = {true, x}; }});
-  v.push_back({"extra_length", "length", 0.0, 2.0 * span, false, [](Case& k, double x) {
-                 k.effects.cable.extra_length = {true, x};
-                 for (CableType& t : k.cable_types) t.effects.extra_length.listed = false;
-               }});
-  v.push_back({"EA", "relative_change", -0.5, 0.5, true, [](Case& k, double x) {
-                 for (CableType& t : k.cable_types) t.EA *= 1.0 + x;
-               }});
-  v.push_back({"rho", "relative_change", -0.5, 1.0, true, [](Case& k, double x) {
-                 for (CableType& t : k.cable_types) t.rho *= 1.0 + x;
-               }});
-  v.push_back({"mass", "relative_change", -0.5, 0.5, true,
-               [](Case& k, double x) { k.end_effector.mass *= 1.0 + x; }});
-  v.push_back({"pose_offset_z", "offset", -0.05 * span, 0.05 * span, true, [](Case& k, double x) {
-                 // The rig's true positions sit dz above the modelled ones: shift the anchors down.
-                 for (Cable& cb : k.cables) cb.anchor_W.z() -= x;
-               }});
+  const Effects& e = c.effects;
+  std::vector<Candidate> v;
+  auto add = [&](std::string name, std::string par, double lo, double hi, bool is_par, double base,
+                 std::function<void(Case&, double)> apply) {
+    Candidate cd;
+    cd.name = std::move(name);
+    cd.parameter = std::move(par);
+    cd.lo = lo;
+    cd.hi = hi;
+    cd.is_parameter = is_par;
+    cd.base = base;
+    cd.apply = std::move(apply);
+    v.push_back(std::move(cd));
+  };
+  add("cable_sag", "weight_factor", 0.0, 1.0, false, e.cable.cable_sag.listed ? e.cable.cable_sag.weight_factor : 0.0,
+      [](Case& k, double x) {
+        k.effects.cable.cable_sag = {true, x};
+        for (CableType& t : k.cable_types) t.effects.cable_sag.listed = false;
+      });
+  add("geometric_stiffness", "factor", 0.0, 1.0, false, e.geometric_stiffness.listed ? e.geometric_stiffness.factor : 0.0,
+      [](Case& k, double x) { k.effects.geometric_stiffness = {true, x}; });
+  add("extra_length", "length", 0.0, 2.0 * span, false, e.cable.extra_length.listed ? e.cable.extra_length.length : 0.0,
+      [](Case& k, double x) {
+        k.effects.cable.extra_length = {true, x};
+        for (CableType& t : k.cable_types) t.effects.extra_length.listed = false;
+      });
+  const Case base = c;
+  add("EA", "relative_change", -0.5, 0.5, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
+  });
+  add("rho", "relative_change", -0.5, 1.0, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
+  });
+  add("mass", "relative_change", -0.5, 0.5, true, 0.0,
+      [base](Case& k, double x) { k.end_effector.mass = base.end_effector.mass * (1.0 + x); });
+  add("pose_offset_z", "offset", -0.05 * span, 0.05 * span, true, 0.0, [base](Case& k, double x) {
+    // The rig's true positions sit dz above the modelled ones: shift the anchors down.
+    for (size_t i = 0; i < k.cables.size(); ++i) k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
+  });
   return v;
 }
 
 StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t, const Eigen::VectorXd& sigma,
                                const StaticDiagnosisOptions& opt) {
+  auto whiten = [&](const Eigen::MatrixXd& model) {
+    Eigen::VectorXd r(t.values.size());
+    Eigen::Index q = 0;
+    for (Eigen::Index i = 0; i < t.values.rows(); ++i) {
+      for (Eigen::Index k = 0; k < t.values.cols(); ++k) {
+        if (std::isnan(t.values(i, k))) continue;
+        // A pose without equilibrium counts as a huge miss (finite, so the ranking still works).
+        r(q++) = std::isnan(model(i, k)) ? 1e6 : (t.values(i, k) - model(i, k)) / sigma(k);
+      }
+    }
+    return Eigen::VectorXd(r.head(q));
+  };
+  const ResidualFunction residuals = [&](const Case& k) { return ResidualSet{whiten(PredictStatic(k, t)), true, ""}; };
+  DiagnosisOptions o;
+  o.candidates = opt.candidates;
+  o.stepwise = opt.stepwise;
+  o.progress = opt.progress;
+  o.grid = 9;          // a static table costs milliseconds: search the whole range
+  o.max_refits = -1;   // and refit every candidate
+  o.max_steps = 100;
   StaticDiagnosis d;
+  static_cast<Diagnosis&>(d) = Diagnose(c, StaticCandidates(c), residuals, o);
   d.channels = t.channels;
   d.sigma = sigma;
-  std::vector<StaticCandidate> all = StaticCandidates(c);
-  std::vector<StaticCandidate> cands;
-  for (const auto& cd : all) {
-    if (opt.candidates.empty() || std::find(opt.candidates.begin(), opt.candidates.end(), cd.name) != opt.candidates.end())
-      cands.push_back(cd);
-  }
-  for (const std::string& name : opt.candidates) {
-    bool found = false;
-    for (const auto& cd : all) found = found || cd.name == name;
-    if (!found) {
-      std::string list;
-      for (const auto& cd : all) list += (list.empty() ? "" : ", ") + cd.name;
-      throw Error("", 0, "--candidates", "one of " + list, "'" + name + "'");
-    }
-  }
-  // Bonferroni: a candidate is significant when its chi^2 drop beats the 95 % point of a
-  // chi^2(1) over all candidates tried: P(chi^2_1 > x) = 0.05 / k.
-  const double p = 0.05 / std::max<size_t>(1, cands.size());
-  {
-    double lo = 0.0, hi = 50.0;  // solve erfc(sqrt(x/2)) = p by bisection
-    for (int it = 0; it < 100; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (std::erfc(std::sqrt(mid / 2.0)) > p ? lo : hi) = mid;
-    }
-    d.significance_threshold = 0.5 * (lo + hi);
-  }
-
-  Case current = c;
-  auto chi2_of = [&](const Case& k, int* n) { return Chi2(t.values, PredictStatic(k, t), sigma, n); };
-  int n_meas = 0;
-  d.model = PredictStatic(current, t);
-  const double chi2_0 = Chi2(t.values, d.model, sigma, &n_meas);
-  d.error = std::sqrt(chi2_0 / std::max(1, n_meas));
+  d.model = PredictStatic(c, t);
   d.channel_rms.resize(sigma.size());
   d.channel_nrms.resize(sigma.size());
   for (Eigen::Index k = 0; k < sigma.size(); ++k) {
@@ -231,124 +199,6 @@ StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t, const Eigen:
     }
     d.channel_rms(k) = n ? std::sqrt(s / n) : NAN;
     d.channel_nrms(k) = d.channel_rms(k) / sigma(k);
-  }
-
-  auto rank = [&](const Case& base, std::vector<StaticCandidate>& pool, double chi2_base) {
-    std::vector<CandidateFit> fits;
-    const Eigen::MatrixXd m0 = PredictStatic(base, t);
-    std::vector<Eigen::VectorXd> signatures;
-    for (const StaticCandidate& cd : pool) {
-      if (opt.progress) opt.progress("fitting " + cd.name);
-      CandidateFit f;
-      f.name = cd.name;
-      f.parameter = cd.parameter;
-      f.is_parameter = cd.is_parameter;
-      // Signature (whitened sensitivity) at zero; a probe at 10 % of the range where the slope
-      // at zero vanishes (e.g. a quadratic effect).
-      auto predict_at = [&](double x) {
-        Case k = base;
-        cd.apply(k, x);
-        return PredictStatic(k, t);
-      };
-      double h = 1e-4 * (cd.hi - cd.lo);
-      Eigen::MatrixXd m1 = predict_at(std::clamp(h, cd.lo, cd.hi));
-      Eigen::VectorXd sig(t.values.size());
-      auto fill_sig = [&](double step) {
-        Eigen::Index q = 0;
-        for (Eigen::Index i = 0; i < t.values.rows(); ++i)
-          for (Eigen::Index k = 0; k < t.values.cols(); ++k, ++q)
-            sig(q) = std::isnan(t.values(i, k)) ? 0.0 : (m1(i, k) - m0(i, k)) / step / sigma(k);
-      };
-      fill_sig(h);
-      if (!(sig.norm() > 1e-9) || !sig.allFinite()) {
-        h = 0.1 * (cd.hi - cd.lo);
-        m1 = predict_at(std::clamp(h, cd.lo, cd.hi));
-        fill_sig(h);
-      }
-      Eigen::VectorXd r(t.values.size());
-      {
-        Eigen::Index q = 0;
-        for (Eigen::Index i = 0; i < t.values.rows(); ++i)
-          for (Eigen::Index k = 0; k < t.values.cols(); ++k, ++q)
-            r(q) = std::isnan(t.values(i, k)) ? 0.0 : (t.values(i, k) - m0(i, k)) / sigma(k);
-      }
-      const double jj = sig.squaredNorm();
-      f.score = jj > 0.0 ? std::pow(sig.dot(r), 2) / jj : 0.0;
-      signatures.push_back(sig.allFinite() ? sig : Eigen::VectorXd::Zero(sig.size()));
-      // Bounded refit.
-      double chi2_min = 0.0;
-      auto obj = [&](double x) {
-        Case k = base;
-        cd.apply(k, x);
-        return chi2_of(k, nullptr);
-      };
-      f.value = Minimise(obj, cd.lo, cd.hi, &chi2_min);
-      const double e = 0.01 * (cd.hi - cd.lo);
-      const double a = obj(std::max(cd.lo, f.value - e)), b = obj(std::min(cd.hi, f.value + e));
-      const double curv = (a - 2.0 * chi2_min + b) / (e * e);
-      f.stderr_ = curv > 0.0 ? std::sqrt(2.0 / curv) : NAN;
-      f.error_after = std::sqrt(chi2_min / std::max(1, n_meas));
-      f.delta_chi2 = chi2_base - chi2_min;
-      f.bic = chi2_min + std::log(std::max(1, n_meas));
-      f.significant = f.delta_chi2 > d.significance_threshold;
-      fits.push_back(f);
-    }
-    for (size_t i = 0; i < fits.size(); ++i) {
-      for (size_t j = 0; j < fits.size(); ++j) {
-        if (i == j) continue;
-        const double ni = signatures[i].norm(), nj = signatures[j].norm();
-        if (!(ni > 0.0) || !(nj > 0.0)) continue;
-        const double c2 = std::pow(signatures[i].dot(signatures[j]) / (ni * nj), 2);
-        if (c2 > fits[i].confounding) {
-          fits[i].confounding = c2;
-          fits[i].confounded_with = fits[j].name;
-        }
-      }
-    }
-    std::stable_sort(fits.begin(), fits.end(), [](const CandidateFit& x, const CandidateFit& y) {
-      return x.delta_chi2 > y.delta_chi2;
-    });
-    return fits;
-  };
-
-  d.ranking = rank(current, cands, chi2_0);
-  // Verdict: the leader if significant; ambiguous when the runner-up explains nearly as much
-  // (chi^2 within 2) with a nearly identical signature (cos^2 > 0.9).
-  auto verdict = [&](const std::vector<CandidateFit>& fits, std::string* v, std::vector<std::string>* alts) {
-    alts->clear();
-    if (fits.empty() || !fits[0].significant) {
-      *v = "none";
-      return;
-    }
-    *v = fits[0].name;
-    for (size_t k = 1; k < fits.size(); ++k) {
-      if (fits[k].significant && fits[0].delta_chi2 - fits[k].delta_chi2 < 2.0 &&
-          (fits[0].confounded_with == fits[k].name || fits[k].confounded_with == fits[0].name) &&
-          std::max(fits[0].confounding, fits[k].confounding) > 0.9) {
-        if (alts->empty()) alts->push_back(fits[0].name);
-        alts->push_back(fits[k].name);
-      }
-    }
-    if (!alts->empty()) *v = "ambiguous";
-  };
-  verdict(d.ranking, &d.verdict, &d.alternatives);
-
-  d.fitted = current;
-  if (d.verdict != "none" && d.verdict != "ambiguous") {
-    std::vector<CandidateFit> fits = d.ranking;
-    double chi2 = chi2_0;
-    std::vector<StaticCandidate> pool = cands;
-    while (!fits.empty() && fits[0].significant) {
-      const CandidateFit best = fits[0];
-      const auto it = std::find_if(pool.begin(), pool.end(), [&](const StaticCandidate& s) { return s.name == best.name; });
-      it->apply(current, best.value);
-      chi2 -= best.delta_chi2;
-      d.steps.push_back({best.name, best.parameter, best.value, best.error_after});
-      pool.erase(it);
-      if (!opt.stepwise || pool.empty()) break;
-      fits = rank(current, pool, chi2);
-    }
-    d.fitted = current;
   }
   return d;
 }

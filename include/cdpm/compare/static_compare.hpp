@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 
+#include "cdpm/compare/diagnosis.hpp"
 #include "cdpm/model/case.hpp"
 
 namespace cdpm {
@@ -36,44 +37,15 @@ Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t);
 /// sigma per channel: given ones, else the second-difference estimate.
 Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, double>& given);
 
-/// A candidate explanation: an effect (zero = off) or a parameter correction (zero = as given).
-struct StaticCandidate {
-  std::string name;       ///< effect key (formats.md section 2) or parameter name
-  std::string parameter;  ///< the effect's parameter, or "relative_change" / "offset"
-  double lo = 0.0, hi = 0.0;
-  bool is_parameter = false;
-  std::function<void(Case&, double)> apply;
-};
-/// The static candidates for a case: cable_sag, geometric_stiffness, extra_length (effects);
-/// EA, rho, mass (relative changes) and the pose offset along z (parameters).
-std::vector<StaticCandidate> StaticCandidates(const Case& c);
+/// The static candidates for a case (compare/diagnosis.hpp): cable_sag, geometric_stiffness,
+/// extra_length (effects); EA, rho, mass (relative changes) and the pose offset along z
+/// (parameters: the rig's true positions sit this far above the modelled ones).
+std::vector<Candidate> StaticCandidates(const Case& c);
 
-struct CandidateFit {
-  std::string name, parameter;
-  bool is_parameter = false;
-  double score = 0.0;        ///< Lagrange-multiplier statistic at zero (or at a probe value)
-  double value = 0.0;        ///< bounded least-squares fit
-  double stderr_ = 0.0;      ///< from the curvature of chi^2 at the fit
-  double error_after = 0.0;  ///< normalised error with the candidate at its fitted value
-  double delta_chi2 = 0.0;   ///< chi^2 drop against the baseline
-  double bic = 0.0;
-  bool significant = false;
-  double confounding = 0.0;  ///< largest cos^2 between its signature and another candidate's
-  std::string confounded_with;
-};
-
-struct StaticDiagnosis {
-  double error = 0.0;                       ///< baseline normalised error
+struct StaticDiagnosis : Diagnosis {
   std::vector<std::string> channels;
   Eigen::VectorXd channel_rms, channel_nrms, sigma;
   Eigen::MatrixXd model;                    ///< baseline prediction
-  std::vector<CandidateFit> ranking;        ///< most explanatory first
-  std::string verdict;                      ///< candidate name, "none" or "ambiguous"
-  std::vector<std::string> alternatives;
-  struct Step { std::string name, parameter; double value = 0.0, error = 0.0; };
-  std::vector<Step> steps;                  ///< stepwise additions (stepwise mode)
-  Case fitted;                              ///< the case with the chosen candidates applied
-  double significance_threshold = 0.0;      ///< delta chi^2 needed (Bonferroni over candidates)
 };
 
 struct StaticDiagnosisOptions {

@@ -1,0 +1,128 @@
+#pragma once
+/// @file
+/// Which effect is missing: the part of model-versus-measurement comparison that static tables
+/// and time series share. The caller supplies the noise-whitened residuals of a case against the
+/// measurement, r_i = (measured_i - model_i) / sigma_i over every measured cell, and a list of
+/// candidates (an effect's parameter or a parameter correction, each "zero" at the case's own
+/// value); this screens every candidate, refits the leaders, ranks them, states a verdict and,
+/// optionally, adds the best ones stepwise.
+///
+///  - chi^2 = |r|^2; error = sqrt(chi^2 / N), 1.0 at the noise level.
+///  - Screening: the candidate's whitened signature s = d(model)/dx / sigma at its base value by a
+///    one-sided finite difference (one extra model evaluation), projected orthogonal to the
+///    signatures of what has already been fitted (stepwise); the Lagrange-multiplier (score)
+///    statistic is (s.r)^2 / |s|^2, the chi^2 drop a linear model would give. Where the slope at
+///    the base value vanishes (a boolean effect, or a quadratic one) a probe at a finite value
+///    replaces the derivative; a boolean's probe is its refit.
+///  - Refit: leaders (by score) are refitted within their bounds, either by a grid and golden
+///    section (cheap models) or by bounded Gauss-Newton with backtracking from the score's
+///    linear estimate (expensive models); standard error 1 / |s| at the fit (the Gauss-Newton
+///    curvature: chi^2 rises by 1 at one standard error when sigma is right).
+///  - Significant: delta chi^2 above the 95 % point of chi^2(1), Bonferroni-corrected over the
+///    candidates screened. Ranking by delta chi^2 (equivalently BIC, every candidate having one
+///    parameter).
+///  - Confounding: the largest cos^2 between the candidate's signature and another's (and which),
+///    and the fraction of its signature all the others together can absorb (R^2 of its
+///    regression on theirs).
+///  - Verdict: the leader's name, "none" when it is not significant, or "ambiguous" when a
+///    differently named significant runner-up competes for the same signature (cos^2 > 0.5) and
+///    the leader's delta chi^2 beats it by less than the significance threshold (the likelihood
+///    ratio between the two is not as decisive as the one an effect needs against the noise);
+///    the alternatives are all such rivals. Parameter corrections carry their parameter's name.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cdpm/model/case.hpp"
+
+namespace cdpm {
+
+/// A candidate explanation: an effect's parameter (zero = off) or a parameter correction
+/// (zero = as given). Values are absolute: `base` is the case's own value, [lo, hi] the bounds.
+struct Candidate {
+  std::string name;       ///< effect key (formats.md section 2) or parameter name (mass, EA, ...)
+  std::string parameter;  ///< the effect's parameter, or relative_change / offset / a column name
+  double lo = 0.0, hi = 0.0;
+  bool is_parameter = false;
+  bool discrete = false;  ///< boolean effect: values base (off) and hi (on) only
+  double base = 0.0;      ///< the case's own value (the "zero" of the candidate)
+  double step = 0.0;      ///< finite-difference step (0: 1e-4 of the range)
+  std::function<void(Case&, double)> apply;  ///< set the value on a case
+};
+
+/// Whitened residuals of a case against the measurement, in a fixed cell order.
+struct ResidualSet {
+  Eigen::VectorXd r;
+  bool ok = true;          ///< false: the model could not be evaluated (solver failure)
+  std::string message;
+};
+using ResidualFunction = std::function<ResidualSet(const Case&)>;
+
+struct CandidateFit {
+  std::string name, parameter;
+  bool is_parameter = false;
+  bool probe = false;        ///< the signature came from a probe (zero slope at the base value)
+  bool refitted = false;     ///< false: screened only (value and delta chi^2 are linear estimates)
+  double score = 0.0;        ///< Lagrange-multiplier statistic at the base value (or the probe)
+  double value = 0.0;        ///< fitted value (absolute)
+  double stderr_ = 0.0;      ///< standard error of value (NaN for a boolean)
+  double error_after = 0.0;  ///< normalised error with the candidate at its fitted value
+  double delta_chi2 = 0.0;   ///< chi^2 drop against the current model
+  double bic = 0.0;          ///< chi^2 + ln(N) (one parameter)
+  bool significant = false;
+  double confounding = 0.0;  ///< largest cos^2 between its signature and another candidate's
+  std::string confounded_with;
+  double absorbed = 0.0;     ///< R^2 of its signature on all the other signatures together
+  Eigen::VectorXd signature; ///< whitened d(model)/dx at the base value (the probe's secant)
+  Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
+};
+
+struct DiagnosisStep {
+  std::string name, parameter;
+  bool is_parameter = false;
+  double value = 0.0, stderr_ = 0.0, error = 0.0;  ///< error after adding it
+};
+
+struct DiagnosisOptions {
+  std::vector<std::string> candidates;  ///< names to screen; empty = all
+  bool stepwise = false;
+  /// > 0: refit by a grid of this many intervals + golden section (cheap models);
+  /// 0: bounded Gauss-Newton (expensive models).
+  int grid = 0;
+  /// Leaders refitted per ranking: those with a score of at least leader_fraction times the
+  /// significance threshold, at most max_refits of them (< 0: all), at least min_refits.
+  double leader_fraction = 0.2;
+  int max_refits = 6, min_refits = 2;
+  int max_steps = 5;                    ///< stepwise: most effects added
+  std::function<void(const std::string&)> progress;
+};
+
+struct Diagnosis {
+  double chi2 = 0.0;
+  int n = 0;                            ///< measured cells
+  double error = 0.0;                   ///< baseline normalised error
+  Eigen::VectorXd residual;             ///< baseline whitened residuals
+  std::vector<CandidateFit> ranking;    ///< first ranking, most explanatory first
+  std::string verdict;                  ///< candidate name, "none" or "ambiguous"
+  std::vector<std::string> alternatives;
+  std::vector<DiagnosisStep> steps;     ///< additions (one, or several in stepwise mode)
+  Case fitted;                          ///< the case with the steps applied
+  Eigen::VectorXd residual_after;       ///< whitened residuals of `fitted`
+  double significance_threshold = 0.0;  ///< delta chi^2 needed
+  int model_evaluations = 0;
+};
+
+/// Candidates whose name is in `names` (all when empty). @throws cdpm::Error for an unknown name.
+std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const std::vector<std::string>& names);
+
+/// The 1 - alpha point of chi^2(1) with alpha = 0.05 / candidates (Bonferroni).
+double SignificanceThreshold(int candidates);
+
+/// Screens, refits, ranks, decides. @throws cdpm::Error if the case itself cannot be evaluated.
+Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, const ResidualFunction& residuals,
+                   const DiagnosisOptions& opt);
+
+}  // namespace cdpm

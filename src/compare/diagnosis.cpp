@@ -1,0 +1,338 @@
+#include "cdpm/compare/diagnosis.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/QR>
+
+#include "cdpm/core/error.hpp"
+
+namespace cdpm {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Golden-section minimisation on [lo, hi] after a grid (so a non-unimodal chi^2 does not trap
+// it in a far local minimum).
+double MinimiseOnGrid(const std::function<double(double)>& f, double lo, double hi, int grid, double* fmin) {
+  double best_x = lo, best_f = kInf;
+  for (int k = 0; k <= grid; ++k) {
+    const double x = lo + (hi - lo) * k / grid, v = f(x);
+    if (v < best_f) { best_f = v; best_x = x; }
+  }
+  double a = std::max(lo, best_x - (hi - lo) / grid), b = std::min(hi, best_x + (hi - lo) / grid);
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double c = b - g * (b - a), d = a + g * (b - a), fc = f(c), fd = f(d);
+  for (int it = 0; it < 60 && (b - a) > 1e-10 * (hi - lo); ++it) {
+    if (fc < fd) { b = d; d = c; fd = fc; c = b - g * (b - a); fc = f(c); }
+    else { a = c; c = d; fc = fd; d = a + g * (b - a); fd = f(d); }
+  }
+  const double x = fc < fd ? c : d, fx = std::min(fc, fd);
+  if (fx < best_f) { best_f = fx; best_x = x; }
+  *fmin = best_f;
+  return best_x;
+}
+
+struct Evaluator {
+  const Case* base = nullptr;
+  const ResidualFunction* f = nullptr;
+  int* count = nullptr;
+  // Residuals with the candidate at x (NaN-free or ok = false).
+  ResidualSet At(const Candidate& cd, double x) const {
+    Case k = *base;
+    cd.apply(k, x);
+    ++*count;
+    ResidualSet r = (*f)(k);
+    if (r.ok && !r.r.allFinite()) {
+      r.ok = false;
+      r.message = "non-finite residuals";
+    }
+    return r;
+  }
+  double Chi2(const Candidate& cd, double x) const {
+    const ResidualSet r = At(cd, x);
+    return r.ok ? r.r.squaredNorm() : kInf;
+  }
+};
+
+// d(model)/dx whitened = -d r / dx, one-sided within the bounds; empty when the step fails.
+Eigen::VectorXd Signature(const Evaluator& ev, const Candidate& cd, double x, const Eigen::VectorXd& r_x, double h) {
+  const double dir = x + h <= cd.hi ? 1.0 : -1.0;
+  if (dir < 0.0 && x - h < cd.lo) return {};
+  const ResidualSet r1 = ev.At(cd, x + dir * h);
+  if (!r1.ok) return {};
+  return -(r1.r - r_x) / (dir * h);
+}
+
+}  // namespace
+
+std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const std::vector<std::string>& names) {
+  if (names.empty()) return all;
+  std::vector<Candidate> out;
+  for (const std::string& name : names) {
+    bool found = false;
+    for (const Candidate& cd : all) {
+      if (cd.name == name) {
+        out.push_back(cd);
+        found = true;
+      }
+    }
+    if (!found) {
+      std::string list;
+      for (const Candidate& cd : all) {
+        if (list.find(cd.name) == std::string::npos) list += (list.empty() ? "" : ", ") + cd.name;
+      }
+      throw Error("", 0, "--candidates", "one of " + list, "'" + name + "'");
+    }
+  }
+  return out;
+}
+
+double SignificanceThreshold(int candidates) {
+  const double p = 0.05 / std::max(1, candidates);
+  double lo = 0.0, hi = 100.0;  // P(chi^2_1 > x) = erfc(sqrt(x / 2)) = p, by bisection
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erfc(std::sqrt(mid / 2.0)) > p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, const ResidualFunction& residuals,
+                   const DiagnosisOptions& opt) {
+  Diagnosis d;
+  const std::vector<Candidate> cands = SelectCandidates(candidates, opt.candidates);
+  d.significance_threshold = SignificanceThreshold(static_cast<int>(cands.size()));
+  ++d.model_evaluations;
+  const ResidualSet base = residuals(c);
+  if (!base.ok || !base.r.allFinite())
+    throw Error(c.path, 0, "", "a model run of the case as given", base.ok ? "non-finite values" : base.message);
+  d.residual = base.r;
+  d.chi2 = base.r.squaredNorm();
+  d.n = static_cast<int>(base.r.size());
+  d.error = std::sqrt(d.chi2 / std::max(1, d.n));
+  const double ln_n = std::log(std::max(1, d.n));
+
+  // One ranking of `pool` on the model `current` (residuals r0), with the signatures of what
+  // has been fitted already in `fitted_sigs` (projected out of the scores).
+  auto rank = [&](const Case& current, const std::vector<Candidate>& pool, const Eigen::VectorXd& r0,
+                  const std::vector<Eigen::VectorXd>& fitted_sigs, int step) {
+    const double chi2_0 = r0.squaredNorm();
+    Evaluator ev{&current, &residuals, &d.model_evaluations};
+    Eigen::MatrixXd B(r0.size(), static_cast<Eigen::Index>(fitted_sigs.size()));
+    for (size_t k = 0; k < fitted_sigs.size(); ++k) B.col(static_cast<Eigen::Index>(k)) = fitted_sigs[k];
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(B);
+    const Eigen::MatrixXd Qb = B.cols() ? Eigen::MatrixXd(qr_b.householderQ() * Eigen::MatrixXd::Identity(B.rows(), B.cols()))
+                                        : Eigen::MatrixXd(r0.size(), 0);
+    auto project = [&](const Eigen::VectorXd& s) -> Eigen::VectorXd { return s - Qb * (Qb.transpose() * s); };
+
+    std::vector<CandidateFit> fits(pool.size());
+    std::vector<double> chi2_probe(pool.size(), kInf);
+    for (size_t i = 0; i < pool.size(); ++i) {
+      const Candidate& cd = pool[i];
+      CandidateFit& f = fits[i];
+      if (opt.progress)
+        opt.progress("step " + std::to_string(step) + ": screening " + std::to_string(i + 1) + "/" +
+                     std::to_string(pool.size()) + " " + cd.name + "." + cd.parameter);
+      f.name = cd.name;
+      f.parameter = cd.parameter;
+      f.is_parameter = cd.is_parameter;
+      f.value = cd.base;
+      f.stderr_ = NAN;
+      f.delta_chi2 = 0.0;
+      f.error_after = std::sqrt(chi2_0 / std::max(1, d.n));
+      f.bic = chi2_0 + ln_n;
+      Eigen::VectorXd s;
+      if (cd.discrete) {
+        const ResidualSet r1 = ev.At(cd, cd.hi);
+        f.probe = true;
+        if (r1.ok) {
+          s = -(r1.r - r0) / (cd.hi - cd.base);
+          chi2_probe[i] = r1.r.squaredNorm();
+          f.residual_after = r1.r;
+        }
+      } else {
+        const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+        s = Signature(ev, cd, cd.base, r0, h);
+        // Zero slope at the base value (quadratic effect): a probe at 10 % of the range.
+        if (s.size() == 0 || !(s.norm() > 1e-9)) {
+          const double hp = 0.1 * (cd.hi - cd.lo);
+          s = Signature(ev, cd, cd.base, r0, hp);
+          f.probe = true;
+        }
+      }
+      if (s.size() == 0) s = Eigen::VectorXd::Zero(r0.size());
+      f.signature = s;
+      const Eigen::VectorXd sp = project(s);
+      const double jj = sp.squaredNorm();
+      f.score = jj > 0.0 ? std::pow(sp.dot(r0), 2) / jj : 0.0;
+      if (cd.discrete) f.score = std::max(0.0, chi2_0 - chi2_probe[i]);
+    }
+
+    // Leaders by score.
+    std::vector<size_t> order(pool.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return fits[a].score > fits[b].score; });
+    const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
+    for (size_t k = 0; k < order.size(); ++k) {
+      const size_t i = order[k];
+      const Candidate& cd = pool[i];
+      CandidateFit& f = fits[i];
+      const bool leader = k < cap && (k < static_cast<size_t>(opt.min_refits) ||
+                                      f.score >= opt.leader_fraction * d.significance_threshold);
+      const double jj = f.signature.squaredNorm();
+      if (!leader) {
+        // Screened only: the linear estimate.
+        if (jj > 0.0 && !cd.discrete) f.value = std::clamp(cd.base + f.signature.dot(r0) / jj, cd.lo, cd.hi);
+        f.delta_chi2 = f.score;
+        f.error_after = std::sqrt(std::max(0.0, chi2_0 - f.score) / std::max(1, d.n));
+        f.bic = chi2_0 - f.score + ln_n;
+        if (jj > 0.0 && !cd.discrete) f.stderr_ = 1.0 / std::sqrt(jj);
+        continue;
+      }
+      if (opt.progress) opt.progress("step " + std::to_string(step) + ": refitting " + cd.name + "." + cd.parameter);
+      f.refitted = true;
+      double x = cd.base, chi2_x = chi2_0;
+      Eigen::VectorXd r_x = r0;
+      if (cd.discrete) {
+        if (chi2_probe[i] < chi2_0) {
+          x = cd.hi;
+          chi2_x = chi2_probe[i];
+          r_x = f.residual_after;
+        }
+      } else if (opt.grid > 0) {
+        x = MinimiseOnGrid([&](double v) { return ev.Chi2(cd, v); }, cd.lo, cd.hi, opt.grid, &chi2_x);
+        const ResidualSet rs = ev.At(cd, x);
+        if (rs.ok) r_x = rs.r;
+      } else {
+        // Bounded Gauss-Newton from the base value, with backtracking.
+        const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+        Eigen::VectorXd J = f.signature;
+        for (int it = 0; it < 10; ++it) {
+          const double jjx = J.squaredNorm();
+          if (!(jjx > 0.0)) break;
+          double dx = J.dot(r_x) / jjx;
+          bool improved = false;
+          for (int bt = 0; bt < 8; ++bt, dx *= 0.5) {
+            const double xn = std::clamp(x + dx, cd.lo, cd.hi);
+            if (xn == x) break;
+            const ResidualSet rn = ev.At(cd, xn);
+            if (rn.ok && rn.r.squaredNorm() < chi2_x) {
+              const double step_taken = xn - x;
+              x = xn;
+              r_x = rn.r;
+              chi2_x = rn.r.squaredNorm();
+              improved = true;
+              dx = step_taken;
+              break;
+            }
+          }
+          if (!improved) break;
+          // Converged when the step is far below a standard error.
+          if (std::abs(dx) * std::sqrt(jjx) < 1e-3) break;
+          Eigen::VectorXd Jn = Signature(ev, cd, x, r_x, h);
+          if (Jn.size() == 0 || !(Jn.norm() > 0.0)) break;
+          J = Jn;
+        }
+      }
+      f.value = x;
+      f.delta_chi2 = chi2_0 - chi2_x;
+      f.error_after = std::sqrt(chi2_x / std::max(1, d.n));
+      f.bic = chi2_x + ln_n;
+      f.residual_after = r_x;
+      if (!cd.discrete) {
+        const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+        const Eigen::VectorXd Jf = Signature(ev, cd, x, r_x, h);
+        const double nj = Jf.size() ? Jf.norm() : 0.0;
+        f.stderr_ = nj > 0.0 ? 1.0 / nj : NAN;
+      }
+    }
+    for (CandidateFit& f : fits) f.significant = f.refitted && f.delta_chi2 > d.significance_threshold;
+
+    // Confounding: pairwise cos^2 and R^2 on all the others.
+    for (size_t i = 0; i < fits.size(); ++i) {
+      const double ni = fits[i].signature.norm();
+      if (!(ni > 0.0)) continue;
+      Eigen::MatrixXd others(r0.size(), 0);
+      std::vector<Eigen::VectorXd> cols;
+      for (size_t j = 0; j < fits.size(); ++j) {
+        if (i == j) continue;
+        const double nj = fits[j].signature.norm();
+        if (!(nj > 0.0)) continue;
+        const double c2 = std::pow(fits[i].signature.dot(fits[j].signature) / (ni * nj), 2);
+        if (fits[j].name != fits[i].name && c2 > fits[i].confounding) {
+          fits[i].confounding = c2;
+          fits[i].confounded_with = fits[j].name + (fits[j].is_parameter || fits[j].parameter.empty() ? "" : "." + fits[j].parameter);
+        }
+        cols.push_back(fits[j].signature / nj);
+      }
+      if (!cols.empty()) {
+        others.resize(r0.size(), static_cast<Eigen::Index>(cols.size()));
+        for (size_t k = 0; k < cols.size(); ++k) others.col(static_cast<Eigen::Index>(k)) = cols[k];
+        const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(others);
+        const Eigen::VectorXd u = fits[i].signature / ni;
+        const Eigen::VectorXd coef = qr.solve(u);
+        fits[i].absorbed = std::clamp(1.0 - (u - others * coef).squaredNorm(), 0.0, 1.0);
+      }
+    }
+    std::stable_sort(fits.begin(), fits.end(), [](const CandidateFit& x, const CandidateFit& y) {
+      return x.delta_chi2 > y.delta_chi2;
+    });
+    return fits;
+  };
+
+  auto verdict = [&](const std::vector<CandidateFit>& fits, std::string* v, std::vector<std::string>* alts) {
+    alts->clear();
+    if (fits.empty() || !fits[0].significant) {
+      *v = "none";
+      return;
+    }
+    *v = fits[0].name;
+    const double n0 = fits[0].signature.norm();
+    for (size_t k = 1; k < fits.size(); ++k) {
+      if (fits[k].name == fits[0].name || !fits[k].significant) continue;
+      // The leader must beat a rival for the same signature by as much as an effect must beat
+      // the noise to count: otherwise the data cannot tell the two apart.
+      if (fits[0].delta_chi2 - fits[k].delta_chi2 >= d.significance_threshold) break;
+      const double nk = fits[k].signature.norm();
+      const double c2 = n0 > 0.0 && nk > 0.0 ? std::pow(fits[0].signature.dot(fits[k].signature) / (n0 * nk), 2) : 0.0;
+      if (c2 > 0.5) {
+        if (alts->empty()) alts->push_back(fits[0].name);
+        if (std::find(alts->begin(), alts->end(), fits[k].name) == alts->end()) alts->push_back(fits[k].name);
+      }
+    }
+    if (!alts->empty()) *v = "ambiguous";
+  };
+
+  d.ranking = rank(c, cands, base.r, {}, 1);
+  verdict(d.ranking, &d.verdict, &d.alternatives);
+
+  Case current = c;
+  d.fitted = c;
+  d.residual_after = base.r;
+  if (d.verdict != "none" && d.verdict != "ambiguous") {
+    std::vector<CandidateFit> fits = d.ranking;
+    std::vector<Candidate> pool = cands;
+    std::vector<Eigen::VectorXd> fitted_sigs;
+    while (!fits.empty() && fits[0].significant) {
+      const CandidateFit best = fits[0];
+      const auto it = std::find_if(pool.begin(), pool.end(), [&](const Candidate& s) {
+        return s.name == best.name && s.parameter == best.parameter;
+      });
+      CDPM_DEMAND(it != pool.end(), "ranked candidate not in the pool");
+      it->apply(current, best.value);
+      d.residual_after = best.residual_after;
+      d.steps.push_back({best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after});
+      fitted_sigs.push_back(best.signature);
+      pool.erase(it);
+      if (!opt.stepwise || pool.empty() || static_cast<int>(d.steps.size()) >= opt.max_steps) break;
+      // The other candidates' bases stay where they were (nothing else was changed).
+      fits = rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1);
+    }
+    d.fitted = current;
+  }
+  return d;
+}
+
+}  // namespace cdpm
