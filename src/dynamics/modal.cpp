@@ -1,0 +1,102 @@
+#include "cdpm/dynamics/modal.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+
+#include <Eigen/Eigenvalues>
+
+#include "cdpm/dynamics/length_schedule.hpp"
+
+namespace cdpm {
+
+ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int max_modes) {
+  ModalAnalysis m;
+  m.t = t;
+  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+  const CableSystem sys(c, MakeLengthSchedule(c, L0), opt);
+  const Pose guess = c.dof() == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
+  bool ok = false;
+  Eigen::VectorXd y = sys.SolveEquilibrium(t, guess, &ok, &m.message);
+  if (!ok) return m;
+  const int n = sys.size();
+  m.states = n;
+  m.pose = sys.BodyPose(y).ToVector().head(c.dof());
+  // Linearise with the drive frozen at t: a static schedule has no length rates there only if
+  // the drive is at rest; the rates enter f through the convective terms, which is what a
+  // linearisation about the moving pose would see as well.
+  Eigen::MatrixXd A(n, n);
+  Eigen::VectorXd fp(n), fm(n), yp = y;
+  for (int j = 0; j < n; ++j) {
+    const double h = 1e-7 * std::max(1.0, std::abs(y(j)));
+    yp(j) = y(j) + h;
+    const bool a = sys.EvalRhs(t, yp, fp);
+    yp(j) = y(j) - h;
+    const bool b = sys.EvalRhs(t, yp, fm);
+    yp(j) = y(j);
+    if (!a || !b) {
+      m.message = "the right-hand side failed near the equilibrium: " + sys.last_failure();
+      return m;
+    }
+    A.col(j) = (fp - fm) / (2.0 * h);
+  }
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(A, true);
+  if (es.info() != Eigen::Success) {
+    m.message = "the eigenvalue solver did not converge";
+    return m;
+  }
+  // Kinetic-energy weights of the velocity entries: node masses, body mass and inertia.
+  Eigen::VectorXd wv = Eigen::VectorXd::Zero(n);
+  for (int j = 0; j < sys.num_cables(); ++j) {
+    const int nodes = sys.nodes(j);
+    const double node_mass = c.type_of(j).rho * L0(j) / (nodes - 1);
+    for (int i = 1; i < nodes - 1; ++i) wv.segment<3>(sys.node_offset(j) + 6 * (i - 1) + 3).setConstant(node_mass);
+  }
+  const int b = sys.body_offset();
+  wv.segment<3>(b + 3).setConstant(c.end_effector.mass);
+  if (c.dof() == 6) wv.segment<3>(b + 10) = c.end_effector.inertia_B.diagonal();
+  const Eigen::VectorXcd lam = es.eigenvalues();
+  for (int k = 0; k < n; ++k) {
+    if (!(lam(k).imag() > 1e-6 * std::max(1.0, std::abs(lam(k))))) continue;  // one of each pair; no real modes
+    const Eigen::VectorXcd v = es.eigenvectors().col(k);
+    Mode md;
+    md.frequency = lam(k).imag() / (2.0 * M_PI);
+    md.natural_frequency = std::abs(lam(k)) / (2.0 * M_PI);
+    md.damping_ratio = -lam(k).real() / std::abs(lam(k));
+    double e_all = 0.0, e_body = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double e = wv(i) * std::norm(v(i));
+      e_all += e;
+      if (i >= b) e_body += e;
+    }
+    md.body_fraction = e_all > 0.0 ? e_body / e_all : 0.0;
+    // Body displacement: position entries; rotation from the velocity entries (omega_B, whose
+    // eigen-amplitude is lambda times the rotation) turned to world axes.
+    Eigen::VectorXcd shape(c.dof());
+    shape.head<3>() = v.segment<3>(b);
+    if (c.dof() == 6) {
+      const Eigen::Matrix3d R = sys.BodyPose(y).R_WB;
+      const Eigen::Vector3cd w = v.segment<3>(b + 10) / lam(k);
+      shape.tail<3>() = R.cast<std::complex<double>>() * w;
+    }
+    Eigen::Index imax = 0;
+    shape.cwiseAbs().maxCoeff(&imax);
+    const std::complex<double> ref = shape(imax);
+    md.body_shape = std::abs(ref) > 0.0 ? Eigen::VectorXd((shape / ref).real()) : Eigen::VectorXd::Zero(c.dof());
+    m.modes.push_back(md);
+  }
+  std::sort(m.modes.begin(), m.modes.end(), [](const Mode& a, const Mode& b2) { return a.frequency < b2.frequency; });
+  if (max_modes > 0 && static_cast<int>(m.modes.size()) > max_modes) m.modes.resize(max_modes);
+  m.ok = true;
+  return m;
+}
+
+std::vector<Mode> BodyModes(const ModalAnalysis& m, double min_fraction) {
+  std::vector<Mode> out;
+  for (const Mode& md : m.modes) {
+    if (md.body_fraction >= min_fraction) out.push_back(md);
+  }
+  return out;
+}
+
+}  // namespace cdpm
