@@ -34,9 +34,41 @@ void WriteCaseWithChanges(const std::string& original_path, const std::vector<Ca
         YAML::Node a = cable["anchor"];
         a[2] = a[2].as<double>() - ch.value;
       }
+    } else if (ch.name == "inertia") {
+      YAML::Node in = root["end_effector"]["inertia"];
+      for (std::size_t k = 0; k < in.size(); ++k) in[k] = in[k].as<double>() * (1.0 + ch.value);
+    } else if (ch.name == "initial_offset") {
+      // initial_state.pose_offset component x, y or z.
+      const int k = ch.parameter == "x" ? 0 : ch.parameter == "y" ? 1 : 2;
+      if (!root["initial_state"] || !root["initial_state"].IsMap()) root["initial_state"] = YAML::Node(YAML::NodeType::Map);
+      YAML::Node off = root["initial_state"]["pose_offset"];
+      if (!off || !off.IsSequence()) {
+        off = YAML::Node(YAML::NodeType::Sequence);
+        const int dof = root["end_effector"]["type"] && root["end_effector"]["type"].as<std::string>() == "point_mass" ? 3 : 6;
+        for (int i = 0; i < dof; ++i) off.push_back(0.0);
+        root["initial_state"]["pose_offset"] = off;
+      }
+      off[k] = ch.value;
     } else {
       if (!root["effects"] || !root["effects"].IsMap()) root["effects"] = YAML::Node(YAML::NodeType::Map);
-      root["effects"][ch.name][ch.parameter] = ch.value;
+      YAML::Node effect = root["effects"][ch.name];
+      if (ch.name == "transport_terms") {
+        effect["enabled"] = ch.value > 0.5;
+      } else if (ch.name == "external_wrench" && ch.parameter.size() > 2 && ch.parameter[ch.parameter.size() - 2] == '_') {
+        // force_x .. torque_z: one component of the vector.
+        const std::string vec = ch.parameter.substr(0, ch.parameter.size() - 2);
+        const int k = ch.parameter.back() - 'x';
+        if (!effect[vec] || !effect[vec].IsSequence()) {
+          YAML::Node zero(YAML::NodeType::Sequence);
+          for (int i = 0; i < 3; ++i) zero.push_back(0.0);
+          effect[vec] = zero;
+        }
+        effect[vec][k] = ch.value;
+      } else {
+        effect[ch.parameter] = ch.value;
+        // The drag candidate uses a cylinder's normal drag coefficient where none is given.
+        if (ch.name == "aero_drag" && !effect["cable_cd"]) effect["cable_cd"] = 1.2;
+      }
     }
   }
   // Relative paths (drive.lengths) stay valid only next to the original: make them absolute.

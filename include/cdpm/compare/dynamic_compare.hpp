@@ -1,0 +1,132 @@
+#pragma once
+/// @file
+/// Model versus a measured time series (formats.md section 4: `t` first, then any of x, y, z,
+/// alpha, beta, gamma, T1..Tn, P1..Pn; empty cells are missing samples): run the case (its
+/// drive and initial state), read the model's sensors at the measurement times, and find where
+/// the model fails and which effect or parameter error explains it (compare/diagnosis.hpp).
+///
+/// error = RMS over all measured cells of (measured - model) / sigma_channel (1.0 = noise).
+/// sigma per channel comes from the caller or is estimated from the data as
+/// 1.4826 median(|third differences|) / sqrt(20): third differences of white noise have
+/// variance 20 sigma^2, while a smooth signal sampled at dt contributes (omega dt)^3 of its
+/// amplitude (2e-3 for a 2 Hz vibration at 100 Hz), and the median keeps isolated jumps (a
+/// drive that starts abruptly, a snapping cable) from inflating it.
+///
+/// The commanded lengths are frozen before anything is fitted (a pose-path drive is sampled into
+/// a length table, lengths at t = 0 that the case leaves to inverse statics are written in), so
+/// a parameter candidate changes the physics, not what the winches did.
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cdpm/compare/diagnosis.hpp"
+#include "cdpm/dynamics/modal.hpp"
+#include "cdpm/dynamics/simulation.hpp"
+#include "cdpm/model/case.hpp"
+
+namespace cdpm {
+
+struct DynamicTable {
+  std::string path;
+  Eigen::VectorXd t;                  ///< s, strictly increasing
+  std::vector<std::string> channels;  ///< measured columns, in file order
+  Eigen::MatrixXd values;             ///< samples x channels; NaN = missing
+};
+
+/// Reads a measured time series. Columns of cdpm_dyn's own trajectory output that are not
+/// measurements (x_static.., vib_trans, vib_rot, L1..Ln, slack_elements) are ignored, so a
+/// simulated run can be fed back. @throws cdpm::Error naming the file, line and column.
+DynamicTable ReadDynamicTable(const std::string& path, const Case& c);
+
+/// The case with its commanded lengths frozen (see above). @throws cdpm::Error as Simulate.
+Case FreezeCommandedLengths(const Case& c);
+
+/// Simulation settings for a comparison: the case's integrator and tolerances, t_end the last
+/// measured time, output step the case's or the measurement's (the smaller), no static reference.
+SimulationSettings CompareSimulationSettings(const Case& c, const DynamicTable& t);
+
+struct DynamicPrediction {
+  bool ok = false;
+  std::string message;
+  Eigen::MatrixXd values;  ///< samples x channels, what the model's sensors read
+  Trajectory trajectory;
+};
+/// Runs the case and reads its sensors (sensor_bias, sensor_latency) at the measurement times.
+/// Solver failures come back as !ok with the message, never as values.
+DynamicPrediction PredictDynamic(const Case& c, const DynamicTable& t, const SimulationSettings& s);
+
+/// sigma per channel: given ones, else the third-difference estimate above.
+Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, double>& given);
+
+/// The dynamic candidates: cable_damping.coefficient, aero_drag.air_density (cable_cd 1.2 where
+/// the case gives none; needs cable diameters or body_cda), external_wrench.force_x/y/z
+/// (torque_x/y/z for a rigid body), extra_length.length, transport_terms.enabled (boolean,
+/// du2012 scheme), length_offset.Lj per cable, sensor_bias per measured column,
+/// sensor_latency.seconds; parameter corrections mass, inertia (rigid body), EA, rho (relative
+/// changes), pose_offset_z (anchors) and initial_offset x/y/z (initial_state.pose_offset).
+/// `pulley` is not a candidate while the dynamics do not model it.
+std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t);
+
+/// Error over a time window (cells whose time falls in it).
+struct WindowError {
+  std::string name;      ///< "forced" (some |dL/dt| above 1 % of its peak) or "free"
+  double t0 = 0.0, t1 = 0.0, seconds = 0.0;
+  int cells = 0;
+  double error = NAN;
+};
+/// Share of the whitened residual in a frequency band (Parseval: the bands' error^2 sum to the
+/// baseline error^2 up to the missing cells).
+struct BandError {
+  double f_lo = 0.0, f_hi = 0.0;  ///< Hz
+  double error = 0.0;             ///< sqrt(band power / N)
+  double fraction = 0.0;          ///< of the residual power
+};
+struct SpectralPeak {
+  double frequency = 0.0;         ///< Hz
+  double fraction = 0.0;          ///< of the residual power, in the peak's bin +-1
+  double nearest_mode = NAN;      ///< Hz, the nearest body mode of the model
+  double ratio = NAN;             ///< frequency / nearest_mode
+};
+struct ChannelDiagnostics {
+  std::string channel;
+  double rms = 0.0, nrms = 0.0, sigma = 0.0;
+  bool sigma_given = false;
+  double forced_nrms = NAN, free_nrms = NAN;
+  double lag1 = 0.0;              ///< lag-1 autocorrelation of the residual (0 +- 1/sqrt(K) if white)
+  double ljung_box = 0.0;         ///< Q over 10 lags; white: chi^2(10), 95 % point 18.3
+  bool white = true;
+  double xcorr = 0.0;             ///< largest |normalised cross-correlation| with an input
+  std::string xcorr_input;        ///< dL1/dt.. or vx, vy, vz (model velocity)
+  double xcorr_lag = 0.0;         ///< s, residual lagging the input when positive
+};
+
+struct DynamicDiagnosisOptions {
+  std::vector<std::string> candidates;  ///< empty = all
+  bool stepwise = false;
+  bool modes = true;                    ///< modal analysis at the initial pose
+  std::function<void(const std::string&)> progress;
+};
+
+struct DynamicDiagnosis : Diagnosis {
+  std::vector<std::string> channels;
+  Eigen::VectorXd sigma;
+  std::vector<ChannelDiagnostics> channel;
+  Eigen::MatrixXd model, model_after;   ///< samples x channels, the model's readings before/after
+  std::vector<WindowError> windows;
+  std::vector<BandError> bands;
+  std::vector<SpectralPeak> peaks;
+  ModalAnalysis modes;
+  Eigen::VectorXd evidence;             ///< per sample: cumulative chi^2 drop of the leader
+  std::string evidence_of;              ///< the leader's name.parameter
+  double seconds = 0.0;                 ///< wall time of the diagnosis
+};
+
+/// The whole diagnosis. @throws cdpm::Error when the case as given cannot be run.
+DynamicDiagnosis DiagnoseDynamic(const Case& c, const DynamicTable& t, const Eigen::VectorXd& sigma,
+                                 const DynamicDiagnosisOptions& opt = {});
+
+}  // namespace cdpm

@@ -1,0 +1,550 @@
+#include "cdpm/compare/dynamic_compare.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <complex>
+
+#include "cdpm/core/error.hpp"
+#include "cdpm/dynamics/length_schedule.hpp"
+#include "cdpm/dynamics/sensor.hpp"
+#include "cdpm/io/csv.hpp"
+
+namespace cdpm {
+namespace {
+
+const char* kPoseCols[6] = {"x", "y", "z", "alpha", "beta", "gamma"};
+
+bool IsCableColumn(const std::string& name, char prefix, int n) {
+  if (name.size() < 2 || name[0] != prefix || name[1] == '0') return false;
+  int j = 0;
+  for (size_t i = 1; i < name.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(name[i]))) return false;
+    j = 10 * j + (name[i] - '0');
+  }
+  return j >= 1 && j <= n;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(m), v.end());
+  return v[m];
+}
+
+// Pearson correlation of a and b over the entries where both are finite, b shifted by `lag`
+// samples (a[i] against b[i - lag]).
+double LaggedCorrelation(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int lag) {
+  double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  int n = 0;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const Eigen::Index j = i - lag;
+    if (j < 0 || j >= b.size() || !std::isfinite(a(i)) || !std::isfinite(b(j))) continue;
+    sa += a(i);
+    sb += b(j);
+    saa += a(i) * a(i);
+    sbb += b(j) * b(j);
+    sab += a(i) * b(j);
+    ++n;
+  }
+  if (n < 3) return 0.0;
+  const double va = saa - sa * sa / n, vb = sbb - sb * sb / n;
+  return va > 0.0 && vb > 0.0 ? (sab - sa * sb / n) / std::sqrt(va * vb) : 0.0;
+}
+
+// Time derivative of samples by central differences.
+Eigen::VectorXd Rate(const std::vector<double>& t, const Eigen::VectorXd& v) {
+  const Eigen::Index n = v.size();
+  Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index a = std::max<Eigen::Index>(0, i - 1), b = std::min<Eigen::Index>(n - 1, i + 1);
+    if (b > a) d(i) = (v(b) - v(a)) / (t[static_cast<size_t>(b)] - t[static_cast<size_t>(a)]);
+  }
+  return d;
+}
+
+}  // namespace
+
+DynamicTable ReadDynamicTable(const std::string& path, const Case& c) {
+  const CsvTable csv = ReadCsv(path);
+  DynamicTable t;
+  t.path = path;
+  if (csv.columns.empty() || csv.columns[0] != "t")
+    throw Error(path, 1, csv.columns.empty() ? "" : csv.columns[0], "'t' as the first column of a time series", "'" + (csv.columns.empty() ? std::string() : csv.columns[0]) + "'");
+  const int n = c.num_cables();
+  std::vector<int> idx;
+  for (size_t k = 1; k < csv.columns.size(); ++k) {
+    const std::string& name = csv.columns[k];
+    bool measured = IsCableColumn(name, 'T', n) || IsCableColumn(name, 'P', n);
+    for (int p = 0; p < c.dof(); ++p) measured = measured || name == kPoseCols[p];
+    if (measured) {
+      t.channels.push_back(name);
+      idx.push_back(static_cast<int>(k));
+      continue;
+    }
+    // cdpm_dyn's trajectory columns that are not measurements.
+    bool own = IsCableColumn(name, 'L', n) || name == "vib_trans" || name == "vib_rot" || name == "slack_elements";
+    for (int p = 0; p < c.dof(); ++p) own = own || name == std::string(kPoseCols[p]) + "_static";
+    if (own) continue;
+    throw Error(path, 1, name,
+                std::string("t, then measurement columns x, y, z") + (c.dof() == 6 ? ", alpha, beta, gamma" : "") +
+                    ", T1..T" + std::to_string(n) + ", P1..P" + std::to_string(n),
+                "'" + name + "'");
+  }
+  if (t.channels.empty()) throw Error(path, 1, "", "at least one measured column", "t only");
+  const Eigen::Index K = csv.values.rows();
+  if (K < 4) throw Error(path, 0, "t", "at least 4 samples", std::to_string(K));
+  t.t = csv.values.col(0);
+  for (Eigen::Index i = 0; i < K; ++i) {
+    if (std::isnan(t.t(i))) throw Error(path, static_cast<int>(i) + 2, "t", "a time", "an empty cell");
+    if (i > 0 && !(t.t(i) > t.t(i - 1)))
+      throw Error(path, static_cast<int>(i) + 2, "t", "strictly increasing times", std::to_string(t.t(i)));
+  }
+  if (t.t(0) < 0.0) throw Error(path, 2, "t", "times >= 0 (the run starts at t = 0)", std::to_string(t.t(0)));
+  t.values.resize(K, static_cast<Eigen::Index>(idx.size()));
+  for (size_t k = 0; k < idx.size(); ++k) t.values.col(static_cast<Eigen::Index>(k)) = csv.values.col(idx[k]);
+  return t;
+}
+
+Case FreezeCommandedLengths(const Case& c) {
+  Case k = c;
+  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+  for (int j = 0; j < c.num_cables(); ++j) k.cables[j].length = L0(j);
+  if (c.drive.kind == Drive::Kind::kPosePath) {
+    Case no_offset = c;
+    no_offset.effects.length_offset.clear();
+    const LengthSchedule sched = MakeLengthSchedule(no_offset, L0);
+    // The knots MakeLengthSchedule uses (every 0.02 s): the same spline, now as a table.
+    const auto& wp = c.drive.pose_path.waypoints;
+    const double t0 = wp.front().first, t1 = wp.back().first;
+    const int K = std::max(2, static_cast<int>(std::ceil((t1 - t0) / 0.02)) + 1);
+    LengthTable table;
+    table.path = "(pose path of " + c.path + ")";
+    table.t.resize(K);
+    table.L.resize(K, c.num_cables());
+    for (int i = 0; i < K; ++i) {
+      table.t(i) = (i == K - 1) ? t1 : t0 + i * (t1 - t0) / (K - 1);
+      table.L.row(i) = sched.At(table.t(i)).transpose();
+    }
+    k.drive.kind = Drive::Kind::kLengths;
+    k.drive.lengths = table;
+  }
+  return k;
+}
+
+SimulationSettings CompareSimulationSettings(const Case& c, const DynamicTable& t) {
+  SimulationSettings s = SimulationSettingsFromCase(c);
+  s.t_end = t.t(t.t.size() - 1);
+  std::vector<double> dts;
+  for (Eigen::Index i = 1; i < t.t.size(); ++i) dts.push_back(t.t(i) - t.t(i - 1));
+  const double dt = Median(dts);
+  if (!(s.output_dt > 0.0) || dt < s.output_dt) s.output_dt = dt;
+  s.static_reference = false;
+  return s;
+}
+
+DynamicPrediction PredictDynamic(const Case& c, const DynamicTable& t, const SimulationSettings& s) {
+  DynamicPrediction p;
+  try {
+    p.trajectory = Simulate(c, s);
+  } catch (const Error& e) {
+    p.message = e.what();
+    return p;
+  }
+  if (!p.trajectory.outcome.ok()) {
+    p.message = p.trajectory.outcome.message;
+    return p;
+  }
+  p.values = SensorReadings(c, p.trajectory, t.t, t.channels);
+  p.ok = p.values.allFinite();
+  if (!p.ok) p.message = "non-finite model values";
+  return p;
+}
+
+Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, double>& given) {
+  Eigen::VectorXd sigma(static_cast<Eigen::Index>(t.channels.size()));
+  for (size_t k = 0; k < t.channels.size(); ++k) {
+    const auto e = static_cast<Eigen::Index>(k);
+    const auto it = given.find(t.channels[k]);
+    if (it != given.end()) {
+      sigma(e) = it->second;
+      continue;
+    }
+    std::vector<double> d3;
+    for (Eigen::Index i = 3; i < t.values.rows(); ++i) {
+      const double a = t.values(i, e), b = t.values(i - 1, e), c = t.values(i - 2, e), d = t.values(i - 3, e);
+      if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d)) d3.push_back(std::abs(a - 3 * b + 3 * c - d));
+    }
+    if (d3.size() < 4)
+      throw Error(t.path, 0, t.channels[k], "four consecutive samples or more to estimate its noise (or --noise)", std::to_string(d3.size()) + " runs");
+    sigma(e) = 1.4826 * Median(d3) / std::sqrt(20.0);
+    if (!(sigma(e) > 0.0))
+      throw Error(t.path, 0, t.channels[k], "a noisy channel (or --noise col=sigma)", "third differences of zero: noise-free data");
+  }
+  return sigma;
+}
+
+std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
+  double span = 0.0, ea_min = 1e300;
+  for (int j = 0; j < c.num_cables(); ++j) {
+    span = std::max(span, (c.cables[j].anchor_W - c.end_effector.pose.head<3>()).norm());
+    ea_min = std::min(ea_min, c.type_of(j).EA);
+  }
+  const Effects& e = c.effects;
+  const double weight = c.end_effector.mass * c.gravity.norm();
+  const Case base = c;
+  std::vector<Candidate> v;
+  auto add = [&](std::string name, std::string par, double lo, double hi, bool is_par, double b,
+                 std::function<void(Case&, double)> apply) {
+    Candidate cd;
+    cd.name = std::move(name);
+    cd.parameter = std::move(par);
+    cd.lo = lo;
+    cd.hi = hi;
+    cd.is_parameter = is_par;
+    cd.base = b;
+    cd.apply = std::move(apply);
+    v.push_back(std::move(cd));
+    return &v.back();
+  };
+  // Effects.
+  add("cable_damping", "coefficient", 0.0, 0.05 * ea_min, false, e.cable.cable_damping.listed ? e.cable.cable_damping.coefficient : 0.0,
+      [](Case& k, double x) {
+        k.effects.cable.cable_damping = {true, x};
+        for (CableType& ty : k.cable_types) ty.effects.cable_damping.listed = false;
+      });
+  {
+    bool diameters = true;
+    for (const CableType& ty : c.cable_types) diameters = diameters && ty.diameter.has_value();
+    const AeroDragEffect& drag = e.cable.aero_drag;
+    if (diameters || drag.body_cda.norm() > 0.0) {
+      add("aero_drag", "air_density", 0.0, 2000.0, false, drag.listed ? drag.air_density : 0.0, [](Case& k, double x) {
+        AeroDragEffect& d = k.effects.cable.aero_drag;
+        d.listed = true;
+        d.air_density = x;
+        if (!(d.cable_cd > 0.0)) d.cable_cd = 1.2;  // a cylinder's normal drag coefficient
+        for (CableType& ty : k.cable_types) ty.effects.aero_drag.listed = false;
+      });
+    }
+  }
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    add("external_wrench", std::string("force_") + axes[a], -0.5 * weight, 0.5 * weight, false,
+        e.external_wrench.force(a), [a](Case& k, double x) {
+          k.effects.external_wrench.listed = true;
+          k.effects.external_wrench.force(a) = x;
+        });
+  }
+  if (c.dof() == 6) {
+    double arm = 0.0;
+    for (const Cable& cb : c.cables) arm = std::max(arm, cb.attachment_B.norm());
+    for (int a = 0; a < 3; ++a) {
+      add("external_wrench", std::string("torque_") + axes[a], -0.5 * weight * arm, 0.5 * weight * arm, false,
+          e.external_wrench.torque(a), [a](Case& k, double x) {
+            k.effects.external_wrench.listed = true;
+            k.effects.external_wrench.torque(a) = x;
+          });
+    }
+  }
+  add("extra_length", "length", 0.0, span, false, e.cable.extra_length.listed ? e.cable.extra_length.length : 0.0,
+      [](Case& k, double x) {
+        k.effects.cable.extra_length = {true, x};
+        for (CableType& ty : k.cable_types) ty.effects.extra_length.listed = false;
+      });
+  if (c.discretization.scheme == Scheme::kDu2012 && !e.transport_terms.enabled) {
+    Candidate* cd = add("transport_terms", "enabled", 0.0, 1.0, false, 0.0,
+                        [](Case& k, double x) { k.effects.transport_terms = {true, x > 0.5}; });
+    cd->discrete = true;
+  }
+  for (int j = 0; j < c.num_cables(); ++j) {
+    double b = 0.0;
+    for (const auto& [jj, off] : e.length_offset) {
+      if (jj == j) b = off;
+    }
+    add("length_offset", "L" + std::to_string(j + 1), b - 0.05 * span, b + 0.05 * span, false, b, [j](Case& k, double x) {
+      for (auto& [jj, off] : k.effects.length_offset) {
+        if (jj == j) {
+          off = x;
+          return;
+        }
+      }
+      k.effects.length_offset.emplace_back(j, x);
+    });
+  }
+  for (size_t k = 0; k < t.channels.size(); ++k) {
+    const std::string col = t.channels[k];
+    const Eigen::VectorXd values = t.values.col(static_cast<Eigen::Index>(k));
+    double lo = 1e300, hi = -1e300;
+    for (Eigen::Index i = 0; i < values.size(); ++i) {
+      if (std::isfinite(values(i))) {
+        lo = std::min(lo, values(i));
+        hi = std::max(hi, values(i));
+      }
+    }
+    const double range = std::max(hi - lo, 1e-3 * std::max(std::abs(hi), std::abs(lo))) + 1e-12;
+    double b = 0.0;
+    for (const auto& [cc, off] : e.sensor_bias) {
+      if (cc == col) b = off;
+    }
+    add("sensor_bias", col, b - range, b + range, false, b, [col](Case& kk, double x) {
+      for (auto& [cc, off] : kk.effects.sensor_bias) {
+        if (cc == col) {
+          off = x;
+          return;
+        }
+      }
+      kk.effects.sensor_bias.emplace_back(col, x);
+    });
+  }
+  {
+    const double duration = t.t(t.t.size() - 1) - t.t(0);
+    const double b = e.sensor_latency.listed ? e.sensor_latency.seconds : 0.0;
+    add("sensor_latency", "seconds", 0.0, std::max(b, std::min(0.5, 0.25 * duration)), false, b,
+        [](Case& k, double x) { k.effects.sensor_latency = {true, x}; });
+  }
+  // Parameter corrections (relative to the case as given).
+  add("mass", "relative_change", -0.5, 0.5, true, 0.0,
+      [base](Case& k, double x) { k.end_effector.mass = base.end_effector.mass * (1.0 + x); });
+  if (c.dof() == 6) {
+    add("inertia", "relative_change", -0.5, 0.5, true, 0.0,
+        [base](Case& k, double x) { k.end_effector.inertia_B = base.end_effector.inertia_B * (1.0 + x); });
+  }
+  add("EA", "relative_change", -0.5, 0.5, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
+  });
+  add("rho", "relative_change", -0.5, 1.0, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
+  });
+  add("pose_offset_z", "offset", -0.05 * span, 0.05 * span, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cables.size(); ++i) k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
+  });
+  for (int a = 0; a < 3; ++a) {
+    add("initial_offset", axes[a], base.initial_state.pose_offset(a) - 0.05 * span,
+        base.initial_state.pose_offset(a) + 0.05 * span, true, base.initial_state.pose_offset(a),
+        [a](Case& k, double x) { k.initial_state.pose_offset(a) = x; });
+  }
+  // Finite-difference steps: large enough that the integrator's error (rtol) does not swamp the
+  // difference, small enough to stay linear: 1e-3 of the range.
+  for (Candidate& cd : v) cd.step = 1e-3 * (cd.hi - cd.lo);
+  return v;
+}
+
+DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const Eigen::VectorXd& sigma,
+                                 const DynamicDiagnosisOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const Case c = FreezeCommandedLengths(c_in);
+  const SimulationSettings s = CompareSimulationSettings(c, t);
+  const Eigen::Index K = t.values.rows(), C = t.values.cols();
+  // Cell order: sample-major (row i, channel k) over measured cells.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> cells;
+  for (Eigen::Index i = 0; i < K; ++i)
+    for (Eigen::Index k = 0; k < C; ++k)
+      if (std::isfinite(t.values(i, k))) cells.emplace_back(i, k);
+  auto whiten = [&](const Eigen::MatrixXd& m) {
+    Eigen::VectorXd r(static_cast<Eigen::Index>(cells.size()));
+    for (size_t q = 0; q < cells.size(); ++q) {
+      const auto [i, k] = cells[q];
+      r(static_cast<Eigen::Index>(q)) = (t.values(i, k) - m(i, k)) / sigma(k);
+    }
+    return r;
+  };
+  const ResidualFunction residuals = [&](const Case& k) {
+    const DynamicPrediction p = PredictDynamic(k, t, s);
+    ResidualSet rs;
+    rs.ok = p.ok;
+    rs.message = p.message;
+    if (p.ok) rs.r = whiten(p.values);
+    return rs;
+  };
+
+  DynamicDiagnosis d;
+  DiagnosisOptions o;
+  o.candidates = opt.candidates;
+  o.stepwise = opt.stepwise;
+  o.progress = opt.progress;
+  o.grid = 0;
+  static_cast<Diagnosis&>(d) = Diagnose(c, DynamicCandidates(c, t), residuals, o);
+  d.channels = t.channels;
+  d.sigma = sigma;
+
+  const DynamicPrediction before = PredictDynamic(c, t, s);
+  CDPM_DEMAND(before.ok, "the baseline ran inside Diagnose");
+  d.model = before.values;
+  const DynamicPrediction after = PredictDynamic(d.fitted, t, s);
+  d.model_after = after.ok ? after.values : Eigen::MatrixXd::Constant(K, C, NAN);
+
+  // ---- where it fails: whitened residual matrix (NaN = missing).
+  Eigen::MatrixXd R = Eigen::MatrixXd::Constant(K, C, NAN);
+  for (Eigen::Index i = 0; i < K; ++i)
+    for (Eigen::Index k = 0; k < C; ++k)
+      if (std::isfinite(t.values(i, k))) R(i, k) = (t.values(i, k) - d.model(i, k)) / sigma(k);
+
+  // Inputs: the drive's length rates and the model's body velocity, at the measurement times.
+  const Trajectory& tr = before.trajectory;
+  std::vector<std::string> input_names;
+  std::vector<Eigen::VectorXd> inputs;
+  double peak_rate = 0.0;
+  Eigen::VectorXd rate_at = Eigen::VectorXd::Zero(K);
+  for (int j = 0; j < c.num_cables(); ++j) {
+    const Eigen::VectorXd rate = Rate(tr.t, tr.lengths.col(j));
+    Eigen::VectorXd at(K);
+    for (Eigen::Index i = 0; i < K; ++i) at(i) = InterpolateHermite(tr.t, rate, t.t(i));
+    peak_rate = std::max(peak_rate, at.cwiseAbs().maxCoeff());
+    rate_at = rate_at.cwiseMax(at.cwiseAbs());
+    input_names.push_back("dL" + std::to_string(j + 1) + "/dt");
+    inputs.push_back(at);
+  }
+  for (int a = 0; a < 3; ++a) {
+    const Eigen::VectorXd vel = Rate(tr.t, tr.pose.col(a));
+    Eigen::VectorXd at(K);
+    for (Eigen::Index i = 0; i < K; ++i) at(i) = InterpolateHermite(tr.t, vel, t.t(i));
+    input_names.push_back(std::string("v") + kPoseCols[a]);
+    inputs.push_back(at);
+  }
+
+  // Windows: forced (some length rate above 1 % of its peak) and free, as contiguous spans.
+  std::vector<int> forced(static_cast<size_t>(K), 0);
+  for (Eigen::Index i = 0; i < K; ++i) forced[static_cast<size_t>(i)] = peak_rate > 0.0 && rate_at(i) > 0.01 * peak_rate;
+  {
+    Eigen::Index i0 = 0;
+    for (Eigen::Index i = 1; i <= K; ++i) {
+      if (i < K && forced[static_cast<size_t>(i)] == forced[static_cast<size_t>(i0)]) continue;
+      WindowError w;
+      w.name = forced[static_cast<size_t>(i0)] ? "forced" : "free";
+      w.t0 = t.t(i0);
+      w.t1 = t.t(i - 1);
+      w.seconds = (i < K ? t.t(i) : t.t(K - 1)) - t.t(i0);
+      double s2 = 0.0;
+      for (Eigen::Index r = i0; r < i; ++r)
+        for (Eigen::Index k = 0; k < C; ++k)
+          if (std::isfinite(R(r, k))) {
+            s2 += R(r, k) * R(r, k);
+            ++w.cells;
+          }
+      w.error = w.cells ? std::sqrt(s2 / w.cells) : NAN;
+      d.windows.push_back(w);
+      i0 = i;
+    }
+  }
+
+  // Per channel: rms, windows, whiteness, cross-correlation with the inputs.
+  std::vector<double> dts;
+  for (Eigen::Index i = 1; i < K; ++i) dts.push_back(t.t(i) - t.t(i - 1));
+  const double dt = Median(dts);
+  const int max_lag = std::max(1, static_cast<int>(std::round(0.5 / dt)));
+  for (Eigen::Index k = 0; k < C; ++k) {
+    ChannelDiagnostics ch;
+    ch.channel = t.channels[static_cast<size_t>(k)];
+    ch.sigma = sigma(k);
+    double s2 = 0, sf = 0, sr = 0;
+    int n = 0, nf = 0, nr = 0;
+    for (Eigen::Index i = 0; i < K; ++i) {
+      if (!std::isfinite(R(i, k))) continue;
+      s2 += R(i, k) * R(i, k);
+      ++n;
+      if (forced[static_cast<size_t>(i)]) { sf += R(i, k) * R(i, k); ++nf; }
+      else { sr += R(i, k) * R(i, k); ++nr; }
+    }
+    ch.nrms = n ? std::sqrt(s2 / n) : NAN;
+    ch.rms = ch.nrms * sigma(k);
+    ch.forced_nrms = nf ? std::sqrt(sf / nf) : NAN;
+    ch.free_nrms = nr ? std::sqrt(sr / nr) : NAN;
+    const Eigen::VectorXd r = R.col(k);
+    ch.lag1 = LaggedCorrelation(r, r, 1);
+    for (int lag = 1; lag <= 10; ++lag) {
+      const double rho = LaggedCorrelation(r, r, lag);
+      ch.ljung_box += n * (n + 2.0) * rho * rho / std::max(1, n - lag);
+    }
+    ch.white = ch.ljung_box < 18.31;  // chi^2(10), 95 %
+    for (size_t q = 0; q < inputs.size(); ++q) {
+      if (!(inputs[q].cwiseAbs().maxCoeff() > 0.0)) continue;
+      for (int lag = -max_lag; lag <= max_lag; ++lag) {
+        const double rho = LaggedCorrelation(r, inputs[q], lag);
+        if (std::abs(rho) > std::abs(ch.xcorr)) {
+          ch.xcorr = rho;
+          ch.xcorr_input = input_names[q];
+          ch.xcorr_lag = lag * dt;
+        }
+      }
+    }
+    d.channel.push_back(ch);
+  }
+
+  // Spectrum of the residuals (missing cells as zeros; the grid is taken as uniform at the
+  // median step): bands of octaves and the strongest peaks against the model's body modes.
+  if (opt.modes) {
+    try {
+      d.modes = CalcModes(c, 0.0, s.model, 60);
+    } catch (const Error& e) {
+      d.modes.ok = false;
+      d.modes.message = e.what();
+    }
+  }
+  const std::vector<Mode> body = d.modes.ok ? BodyModes(d.modes) : std::vector<Mode>{};
+  {
+    const Eigen::Index nf = K / 2;
+    Eigen::VectorXd power = Eigen::VectorXd::Zero(nf + 1);
+    for (Eigen::Index k = 0; k < C; ++k) {
+      for (Eigen::Index f = 0; f <= nf; ++f) {
+        std::complex<double> acc = 0.0;
+        const double w = -2.0 * M_PI * static_cast<double>(f) / static_cast<double>(K);
+        for (Eigen::Index i = 0; i < K; ++i) {
+          if (std::isfinite(R(i, k))) acc += R(i, k) * std::polar(1.0, w * static_cast<double>(i));
+        }
+        // One-sided power, normalised so that the sum over f equals sum_i r_i^2.
+        const double scale = (f == 0 || (K % 2 == 0 && f == nf)) ? 1.0 : 2.0;
+        power(f) += scale * std::norm(acc) / static_cast<double>(K);
+      }
+    }
+    const double total = power.sum();
+    const double df = 1.0 / (K * dt), fnyq = 0.5 / dt;
+    for (double lo = 0.0, hi = std::max(2.0 * df, 0.125); lo < fnyq; lo = hi, hi *= 2.0) {
+      BandError b;
+      b.f_lo = lo;
+      b.f_hi = std::min(hi, fnyq);
+      double p = 0.0;
+      for (Eigen::Index f = 0; f <= nf; ++f) {
+        const double fr = f * df;
+        if (fr >= lo && (fr < hi || (hi >= fnyq && fr <= fnyq + 1e-12))) p += power(f);
+      }
+      b.fraction = total > 0.0 ? p / total : 0.0;
+      b.error = std::sqrt(p / std::max(1, d.n));
+      d.bands.push_back(b);
+    }
+    std::vector<Eigen::Index> peaks;
+    for (Eigen::Index f = 1; f < nf; ++f) {
+      if (power(f) >= power(f - 1) && power(f) >= power(f + 1)) peaks.push_back(f);
+    }
+    std::sort(peaks.begin(), peaks.end(), [&](Eigen::Index a, Eigen::Index b) { return power(a) > power(b); });
+    for (size_t q = 0; q < std::min<size_t>(3, peaks.size()); ++q) {
+      SpectralPeak pk;
+      const Eigen::Index f = peaks[q];
+      pk.frequency = f * df;
+      pk.fraction = total > 0.0 ? (power(f - 1) + power(f) + power(f + 1)) / total : 0.0;
+      for (const Mode& m : body) {
+        if (std::isnan(pk.nearest_mode) || std::abs(m.frequency - pk.frequency) < std::abs(pk.nearest_mode - pk.frequency))
+          pk.nearest_mode = m.frequency;
+      }
+      if (std::isfinite(pk.nearest_mode)) pk.ratio = pk.frequency / pk.nearest_mode;
+      d.peaks.push_back(pk);
+    }
+  }
+
+  // Evidence timeline of the leader: cumulative chi^2 drop over the samples.
+  d.evidence = Eigen::VectorXd::Zero(K);
+  if (!d.ranking.empty() && d.ranking[0].residual_after.size() == static_cast<Eigen::Index>(cells.size())) {
+    const CandidateFit& lead = d.ranking[0];
+    d.evidence_of = lead.name + "." + lead.parameter;
+    Eigen::VectorXd per_row = Eigen::VectorXd::Zero(K);
+    for (size_t q = 0; q < cells.size(); ++q) {
+      const auto e = static_cast<Eigen::Index>(q);
+      per_row(cells[q].first) += d.residual(e) * d.residual(e) - lead.residual_after(e) * lead.residual_after(e);
+    }
+    double acc = 0.0;
+    for (Eigen::Index i = 0; i < K; ++i) d.evidence(i) = (acc += per_row(i));
+  }
+  d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return d;
+}
+
+}  // namespace cdpm

@@ -1,0 +1,255 @@
+// Dynamic diagnosis on time series with a hidden effect. The data are made by the library's own
+// Simulate and sensor model (what cdpm_dyn writes) on data/compare/point4.yaml with the effect
+// switched on at a known value, plus seeded Gaussian noise and missing cells; the diagnosis
+// runs on the case without it. Truths are the generating values. Each hidden size is 3-10x
+// the smallest detectable one, sqrt(threshold) / |signature| (printed by the tests: the
+// signature norms were measured once on this case and the sizes chosen from them).
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "cdpm/compare/dynamic_compare.hpp"
+#include "cdpm/dynamics/modal.hpp"
+#include "cdpm/dynamics/sensor.hpp"
+#include "cdpm/io/case_reader.hpp"
+
+using namespace cdpm;
+
+namespace {
+
+std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
+
+const std::vector<std::string> kChannels = {"x", "y", "z", "T1", "T2", "T3", "T4"};
+// Noise: 0.2 mm on the position, 0.05 N on the load cells (about 0.15 % of the tension).
+const Eigen::VectorXd& Sigma() {
+  static const Eigen::VectorXd s = (Eigen::VectorXd(7) << 2e-4, 2e-4, 2e-4, 0.05, 0.05, 0.05, 0.05).finished();
+  return s;
+}
+
+// What the rig's sensors record of `truth`: Simulate as cdpm_dyn runs it, the readings at the
+// output times, noise, and a few missing cells (every 23rd sample of T2, the first 0.5 s of y).
+DynamicTable Measure(const Case& truth, unsigned seed) {
+  const SimulationSettings s = SimulationSettingsFromCase(truth);
+  const Trajectory tr = Simulate(truth, s);
+  REQUIRE(tr.outcome.ok());
+  DynamicTable t;
+  t.path = "synthetic";
+  t.channels = kChannels;
+  t.t = Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
+  t.values = SensorReadings(truth, tr, t.t, kChannels);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (Eigen::Index i = 0; i < t.values.rows(); ++i)
+    for (Eigen::Index k = 0; k < t.values.cols(); ++k) t.values(i, k) += Sigma()(k) * n(rng);
+  for (Eigen::Index i = 0; i < t.values.rows(); i += 23) t.values(i, 4) = NAN;
+  for (Eigen::Index i = 0; i < t.values.rows() && t.t(i) < 0.5; ++i) t.values(i, 1) = NAN;
+  return t;
+}
+
+const Case& Base() {
+  static const Case c = LoadCase(Data("compare/point4.yaml"));
+  return c;
+}
+
+const CandidateFit* Find(const DynamicDiagnosis& d, const std::string& name, const std::string& parameter) {
+  for (const CandidateFit& f : d.ranking) {
+    if (f.name == name && (parameter.empty() || f.parameter == parameter)) return &f;
+  }
+  return nullptr;
+}
+
+DynamicDiagnosis Run(const DynamicTable& t, bool modes = false) {
+  DynamicDiagnosisOptions o;
+  o.modes = modes;
+  const auto t0 = std::chrono::steady_clock::now();
+  DynamicDiagnosis d = DiagnoseDynamic(Base(), t, Sigma(), o);
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (size_t k = 0; k < std::min<size_t>(6, d.ranking.size()); ++k) {
+    const CandidateFit& f = d.ranking[k];
+    UNSCOPED_INFO(f.name << "." << f.parameter << ": " << f.value << " +- " << f.stderr_ << ", dchi2 " << f.delta_chi2
+                         << ", error after " << f.error_after << ", conf " << f.confounding << " (" << f.confounded_with
+                         << ")");
+  }
+  UNSCOPED_INFO("verdict " << d.verdict << ", error " << d.error << ", threshold " << d.significance_threshold << ", "
+                           << d.model_evaluations << " runs in " << sec << " s");
+  return d;
+}
+
+struct Hidden {
+  std::string name, parameter;
+  double truth;
+  std::function<void(Case&)> apply;
+};
+
+void CheckFound(const Hidden& h, unsigned seed) {
+  Case truth = Base();
+  h.apply(truth);
+  const DynamicDiagnosis d = Run(Measure(truth, seed));
+  INFO("hidden " << h.name << "." << h.parameter << " = " << h.truth);
+  REQUIRE_FALSE(d.ranking.empty());
+  CHECK(d.verdict == h.name);
+  const CandidateFit& f = d.ranking[0];
+  CHECK(f.name == h.name);
+  CHECK(f.parameter == h.parameter);
+  CHECK(std::abs(f.value - h.truth) < 3.0 * f.stderr_);
+  CHECK(f.error_after <= 1.2);
+  // 3-10x the smallest detectable size: the value whose linear chi^2 drop, (x / se)^2,
+  // reaches the significance threshold.
+  const double smallest = std::sqrt(d.significance_threshold) * f.stderr_;
+  INFO("smallest detectable " << smallest << ", truth / smallest " << h.truth / smallest << ", error " << d.error
+                              << " -> " << f.error_after);
+  CHECK(std::abs(h.truth) / smallest > 3.0);
+  CHECK(std::abs(h.truth) / smallest < 10.0);
+  CHECK(d.error > f.error_after);
+}
+
+}  // namespace
+
+TEST_CASE("dynamic diagnosis: null data gives none at the noise level", "[compare]") {
+  const DynamicDiagnosis d = Run(Measure(Base(), 11), /*modes=*/true);
+  CHECK(d.verdict == "none");
+  CHECK(d.error > 0.9);
+  CHECK(d.error < 1.1);
+  CHECK(d.steps.empty());
+  // Where it fails: nothing; the residual is white in every channel except by chance.
+  int white = 0;
+  for (const ChannelDiagnostics& ch : d.channel) white += ch.white;
+  CHECK(white >= 5);
+  REQUIRE(d.modes.ok);
+  CHECK(BodyModes(d.modes).size() >= 3);
+  REQUIRE(d.windows.size() >= 2);
+  CHECK(d.windows.front().name == "free");  // rest until the drive starts at 0.3 s
+}
+
+TEST_CASE("dynamic diagnosis: estimated noise is the generating sigma", "[compare]") {
+  const DynamicTable t = Measure(Base(), 12);
+  const Eigen::VectorXd s = DynamicNoise(t, {});
+  for (Eigen::Index k = 0; k < s.size(); ++k) {
+    INFO(t.channels[static_cast<size_t>(k)] << ": " << s(k) << " vs " << Sigma()(k));
+    // 500 samples: the median estimate scatters by ~ 1.25 / sqrt(500) = 6 %.
+    CHECK(std::abs(s(k) / Sigma()(k) - 1.0) < 0.2);
+  }
+}
+
+TEST_CASE("dynamic diagnosis finds each hidden effect", "[compare]") {
+  const std::vector<Hidden> hidden = {
+      {"cable_damping", "coefficient", 0.07, [](Case& c) { c.effects.cable.cable_damping = {true, 0.07}; }},
+      {"external_wrench", "force_x", 0.025, [](Case& c) { c.effects.external_wrench = {true, {0.025, 0.0, 0.0}, {0, 0, 0}}; }},
+      {"length_offset", "L2", 4.5e-5, [](Case& c) { c.effects.length_offset = {{1, 4.5e-5}}; }},
+      {"sensor_bias", "T3", 0.04, [](Case& c) { c.effects.sensor_bias = {{"T3", 0.04}}; }},
+      {"sensor_latency", "seconds", 2e-4, [](Case& c) { c.effects.sensor_latency = {true, 2e-4}; }},
+      {"aero_drag", "air_density", 1.0,
+       [](Case& c) {
+         c.effects.cable.aero_drag.listed = true;
+         c.effects.cable.aero_drag.air_density = 1.0;
+         c.effects.cable.aero_drag.cable_cd = 1.2;
+       }},
+  };
+  unsigned seed = 100;
+  for (const Hidden& h : hidden) {
+    SECTION(h.name) { CheckFound(h, seed); }
+    ++seed;
+  }
+}
+
+TEST_CASE("dynamic diagnosis finds hidden transport terms (boolean: probe)", "[compare]") {
+  Case truth = Base();
+  truth.effects.transport_terms = {true, true};
+  const DynamicDiagnosis d = Run(Measure(truth, 31));
+  REQUIRE_FALSE(d.ranking.empty());
+  CHECK(d.verdict == "transport_terms");
+  CHECK(d.ranking[0].value == 1.0);
+  CHECK(d.ranking[0].error_after <= 1.2);
+}
+
+TEST_CASE("dynamic diagnosis names a mass error as a parameter", "[compare]") {
+  Case truth = Base();
+  truth.end_effector.mass *= 1.05;
+  const DynamicDiagnosis d = Run(Measure(truth, 41));
+  REQUIRE_FALSE(d.ranking.empty());
+  CHECK(d.verdict == "mass");
+  CHECK(d.ranking[0].is_parameter);
+  CHECK(std::abs(d.ranking[0].value - 0.05) < 3.0 * d.ranking[0].stderr_);
+  CHECK(d.ranking[0].error_after <= 1.2);
+}
+
+TEST_CASE("dynamic diagnosis: extra length against an EA change is ambiguous", "[compare]") {
+  // Four cables of nearly equal length: a series compliance e / EA per cable and a relative
+  // EA change x (compliance x L / EA) differ by the 3 % spread of L only (and by where along
+  // the cable the compliance sits), cos^2 ~ 0.96 between their signatures. At 5x the smallest
+  // detectable size the data cannot tell them apart; at 1000x (0.05 m) they can, and the tool
+  // then names extra_length.
+  Case truth = Base();
+  truth.effects.cable.extra_length = {true, 2.5e-4};
+  const DynamicDiagnosis d = Run(Measure(truth, 51));
+  CHECK(d.verdict == "ambiguous");
+  const bool both = std::find(d.alternatives.begin(), d.alternatives.end(), "extra_length") != d.alternatives.end() &&
+                    std::find(d.alternatives.begin(), d.alternatives.end(), "EA") != d.alternatives.end();
+  CHECK(both);
+  const CandidateFit* f = Find(d, "extra_length", "length");
+  REQUIRE(f != nullptr);
+  CHECK(std::abs(f->value - 2.5e-4) < 3.0 * f->stderr_);
+  CHECK(f->error_after <= 1.2);
+}
+
+TEST_CASE("sensor model: latency delays and bias offsets the true values", "[compare]") {
+  Case c = Base();
+  const Trajectory tr = Simulate(c, SimulationSettingsFromCase(c));
+  REQUIRE(tr.outcome.ok());
+  Eigen::VectorXd t(3);
+  t << 0.5, 1.0, 2.0;
+  const Eigen::MatrixXd truth = SensorReadings(c, tr, t.array() - 0.03, {"x", "T1"});
+  c.effects.sensor_latency = {true, 0.03};
+  c.effects.sensor_bias = {{"T1", 0.7}};
+  const Eigen::MatrixXd read = SensorReadings(c, tr, t, {"x", "T1"});
+  CHECK((read.col(0) - truth.col(0)).cwiseAbs().maxCoeff() < 1e-15);
+  CHECK((read.col(1) - truth.col(1) - Eigen::VectorXd::Constant(3, 0.7)).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK_THROWS_WITH(SensorReadings(c, tr, t, {"T9"}), Catch::Matchers::Contains("T9"));
+}
+
+TEST_CASE("modal analysis: hanging mass axial frequency and Kelvin-Voigt damping ratio", "[compare]") {
+  // Fixed top, mass M at the bottom: (w L / c) tan(w L / c) = rho L / M, c = sqrt(EA / rho).
+  const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8, damping = 50.0;
+  Case c;
+  c.gravity = {0, 0, -g};
+  c.end_effector.type = EndEffectorType::kPointMass;
+  c.end_effector.mass = M;
+  c.end_effector.pose << 0, 0, -L * 1.003, 0, 0, 0;
+  CableType ty;
+  ty.name = "t";
+  ty.EA = EA;
+  ty.rho = rho;
+  c.cable_types.push_back(ty);
+  Cable cb;
+  cb.name = "c1";
+  cb.anchor_W = {0, 0, 0};
+  cb.length = L;
+  cb.nodes = 41;
+  c.cables.push_back(cb);
+  c.discretization.nodes = 41;
+  c.effects.cable.cable_damping = {true, damping};
+  const double cw = std::sqrt(EA / rho), ratio = rho * L / M;
+  double x = 0.5;
+  for (int it = 0; it < 100; ++it) x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
+  const double f_exact = x * cw / L / (2.0 * M_PI);
+  const ModalAnalysis m = CalcModes(c);
+  INFO(m.message);
+  REQUIRE(m.ok);
+  // The axial mode: the body mode whose shape is along z.
+  const Mode* axial = nullptr;
+  for (const Mode& md : m.modes)
+    if (!axial && md.body_fraction > 0.3 && std::abs(md.body_shape(2)) > 0.99) axial = &md;
+  REQUIRE(axial != nullptr);
+  INFO("axial " << axial->natural_frequency << " Hz vs " << f_exact << ", zeta " << axial->damping_ratio);
+  CHECK(std::abs(axial->natural_frequency / f_exact - 1.0) < 0.01);
+  // Kelvin-Voigt on the strain rate: zeta = c w / (2 EA) for the (nearly rigid-rod) mode.
+  const double zeta = damping * 2.0 * M_PI * f_exact / (2.0 * EA);
+  CHECK(std::abs(axial->damping_ratio / zeta - 1.0) < 0.1);
+}
+
+TEST_CASE("dynamic tables: bad columns and times are named", "[compare]") {
+  CHECK_THROWS_WITH(ReadDynamicTable(Data("compare/point4_lengths.csv"), Base()), Catch::Matchers::Contains("at least one measured column"));
+}
