@@ -1,5 +1,6 @@
 #include "cdpm/dynamics/simulation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -40,6 +41,44 @@ Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous)
   return row;
 }
 
+// Fixed-step RK4 has no error control: beyond its stability limit (|h lambda| <= 2.78 on the
+// negative real axis, 2.83 on the imaginary one) the cable modes grow until the tension-only
+// elements clip them, and a run can end without any error but with a wrong answer (issue 6:
+// a 8.9 kN peak for 1.8 kN on FAST 50 m, 24 kN for 0.76 kN on a single cable). Such a step is
+// refused up front. The fastest axial mode of a discretised cable is omega = 2 sqrt(EA / rho) / l
+// (lumped masses rho l on springs EA / l; du2012's is lower), the fastest damping eigenvalue
+// 4 c / (rho l^2), with l = L / (nodes - 1) at the shortest length the drive reaches. The
+// limit keeps a margin: on FAST 50 m (lumped, 21 nodes) RK4 is stable at h omega = 2.60 and
+// wrong at 2.79 (scripts/moordyn/robustness.py).
+void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end, double dt) {
+  constexpr double kLimit = 2.5;
+  double worst = 0.0, worst_l = 0.0;
+  int worst_j = 0;
+  for (double t = 0.0;; t = std::min(t + dt, t_end)) {
+    const Eigen::VectorXd L = sys.schedule().At(t);
+    for (int j = 0; j < c.num_cables(); ++j) {
+      const CableType& ty = c.type_of(j);
+      const double l = L(j) / (sys.nodes(j) - 1);
+      const CableEffects e = ResolveCableEffects(c, j);
+      const double damping = e.cable_damping.listed ? e.cable_damping.coefficient : 0.0;
+      const double lambda = std::max(2.0 * std::sqrt(ty.EA / ty.rho) / l, 4.0 * damping / (ty.rho * l * l));
+      if (lambda > worst) {
+        worst = lambda;
+        worst_l = l;
+        worst_j = j;
+      }
+    }
+    if (t >= t_end) break;
+  }
+  if (h * worst > kLimit) {
+    throw Error(c.path, 0, "simulation.integrator",
+                "an rk4 step of at most " + std::to_string(kLimit / worst) + " s (its stability limit: cable " +
+                    c.cables[worst_j].name + " has segments of " + std::to_string(worst_l) +
+                    " m, fastest mode " + std::to_string(worst) + " 1/s; a larger fixed step gives a wrong answer)",
+                "h = " + std::to_string(h) + " s (use a smaller rk4 step, fewer nodes or an adaptive integrator)");
+  }
+}
+
 }  // namespace
 
 Trajectory Simulate(const Case& c, const SimulationSettings& s) {
@@ -60,6 +99,7 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
 
   const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
   CableSystem sys(c, MakeLengthSchedule(c, L0), s.model);
+  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, sys, io.max_step, s.t_end, s.output_dt);
   const int dof = c.dof(), n = c.num_cables();
   const Pose guess = dof == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
   bool ok = false;
