@@ -17,6 +17,7 @@
 #include <catch2/catch.hpp>
 
 #include "cdpm/dynamics/simulation.hpp"
+#include "cdpm/core/error.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/csv.hpp"
 
@@ -51,9 +52,11 @@ Diff Compare(const Trajectory& tr, const CsvTable& md, const std::string& suffix
   return d;
 }
 
-Trajectory Run(Case c) {
+Trajectory Run(Case c, const std::string& integrator = "", double rk4_step = 0.0) {
   SimulationSettings s = SimulationSettingsFromCase(c);
   s.static_reference = false;
+  if (!integrator.empty()) s.integrator = integrator;
+  s.rk4_step = rk4_step;
   Trajectory tr = Simulate(c, s);
   INFO(tr.outcome.message);
   REQUIRE(tr.outcome.ok());
@@ -88,4 +91,27 @@ TEST_CASE("single cable paid out: cdpm du2012 follows MoorDyn's trajectory and t
   INFO("undamped vs damped data: max |dz| = " << wrong.z << " m, max |dT| = " << wrong.T << " N");
   CHECK(wrong.z > 2.0 * kTolZ);
   CHECK(wrong.T > 2.0 * kTolT);
+}
+
+// Robustness (issue 6): fixed-step RK4 beyond its stability limit ran to the end with a 24 kN
+// peak for 0.76 kN (du2012, h = 1.1e-3 s, MoorDyn's step at its default CFL 0.5, where MoorDyn
+// itself stops with an error). cdpm must refuse such a step instead, and give the right answer
+// at MoorDyn's RK4 step for CFL 0.15 (3.3e-4 s).
+TEST_CASE("single cable: rk4 beyond its stability limit is refused, within it agrees with MoorDyn", "[dynamics]") {
+  const CsvTable md = ReadCsv(Data("reference/moordyn/single_moordyn80.csv"));
+  const Case c = LoadCase(Data("reference/moordyn/compare/case.yaml"));
+  SimulationSettings s = SimulationSettingsFromCase(c);
+  s.integrator = "rk4";
+  s.rk4_step = 1.0 / 900.0;
+  try {
+    (void)Simulate(c, s);
+    FAIL("an unstable rk4 step was accepted");
+  } catch (const Error& e) {
+    CHECK_THAT(e.what(), Catch::Contains("stability limit"));
+  }
+  const Trajectory tr = Run(c, "rk4", 1.0 / 3000.0);
+  const Diff d = Compare(tr, md, "");
+  INFO("rk4 h = 1/3000 s: max |dz| = " << d.z << " m, max |dT| = " << d.T << " N");
+  CHECK(d.z < kTolZ);
+  CHECK(d.T < kTolT);
 }
