@@ -17,6 +17,7 @@
 #include <string>
 
 #include "cdpm/core/error.hpp"
+#include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/csv.hpp"
@@ -134,7 +135,19 @@ int main(int argc, char** argv) {
                    (dir / "failed.json").string().c_str());
       return 1;
     }
-    WriteCsvAtomically((dir / "trajectory.csv").string(), TrajectoryColumns(c), TrajectoryTable(c, tr));
+    {
+      // The measurement columns are what the sensors read (sensor_latency, sensor_bias); the
+      // static reference and vibration columns stay the true state.
+      const std::vector<std::string> cols = TrajectoryColumns(c);
+      Eigen::MatrixXd table = TrajectoryTable(c, tr);
+      if (HasSensorEffects(c)) {
+        const Eigen::VectorXd t = table.col(0);
+        const int measured = c.dof() + 2 * c.num_cables();  // x.. then T1..Tn, P1..Pn
+        const std::vector<std::string> names(cols.begin() + 1, cols.begin() + 1 + measured);
+        table.middleCols(1, measured) = SensorReadings(c, tr, t, names);
+      }
+      WriteCsvAtomically((dir / "trajectory.csv").string(), cols, table);
+    }
     if (!tr.profiles.empty()) {
       Eigen::Index rows = 0;
       for (const auto& pr : tr.profiles)

@@ -37,13 +37,15 @@ double MinimiseOnGrid(const std::function<double(double)>& f, double lo, double 
 struct Evaluator {
   const Case* base = nullptr;
   const ResidualFunction* f = nullptr;
+  const ResidualFunction* output = nullptr;  // for output_only candidates (may be empty)
   int* count = nullptr;
   // Residuals with the candidate at x (NaN-free or ok = false).
   ResidualSet At(const Candidate& cd, double x) const {
     Case k = *base;
     cd.apply(k, x);
-    ++*count;
-    ResidualSet r = (*f)(k);
+    const bool shortcut = cd.output_only && output && *output;
+    if (!shortcut) ++*count;
+    ResidualSet r = shortcut ? (*output)(k) : (*f)(k);
     if (r.ok && !r.r.allFinite()) {
       r.ok = false;
       r.message = "non-finite residuals";
@@ -119,7 +121,8 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   auto rank = [&](const Case& current, const std::vector<Candidate>& pool, const Eigen::VectorXd& r0,
                   const std::vector<Eigen::VectorXd>& fitted_sigs, int step) {
     const double chi2_0 = r0.squaredNorm();
-    Evaluator ev{&current, &residuals, &d.model_evaluations};
+    if (opt.set_physics) opt.set_physics(current);
+    Evaluator ev{&current, &residuals, &opt.output_residuals, &d.model_evaluations};
     Eigen::MatrixXd B(r0.size(), static_cast<Eigen::Index>(fitted_sigs.size()));
     for (size_t k = 0; k < fitted_sigs.size(); ++k) B.col(static_cast<Eigen::Index>(k)) = fitted_sigs[k];
     const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(B);
@@ -209,6 +212,7 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
         // Bounded Gauss-Newton from the base value, with backtracking.
         const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
         Eigen::VectorXd J = f.signature;
+        double J_at = x;
         for (int it = 0; it < 10; ++it) {
           const double jjx = J.squaredNorm();
           if (!(jjx > 0.0)) break;
@@ -229,19 +233,22 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
             }
           }
           if (!improved) break;
-          // Converged when the step is far below a standard error.
-          if (std::abs(dx) * std::sqrt(jjx) < 1e-3) break;
           Eigen::VectorXd Jn = Signature(ev, cd, x, r_x, h);
           if (Jn.size() == 0 || !(Jn.norm() > 0.0)) break;
           J = Jn;
+          J_at = x;
+          // Converged when the step was a small fraction of a standard error (chi^2 is then
+          // within ~(0.05)^2 of its minimum).
+          if (std::abs(dx) * std::sqrt(jjx) < 0.05) break;
         }
+        if (J_at == x) f.stderr_ = 1.0 / J.norm();
       }
       f.value = x;
       f.delta_chi2 = chi2_0 - chi2_x;
       f.error_after = std::sqrt(chi2_x / std::max(1, d.n));
       f.bic = chi2_x + ln_n;
       f.residual_after = r_x;
-      if (!cd.discrete) {
+      if (!cd.discrete && !(f.stderr_ > 0.0)) {
         const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
         const Eigen::VectorXd Jf = Signature(ev, cd, x, r_x, h);
         const double nj = Jf.size() ? Jf.norm() : 0.0;

@@ -286,7 +286,7 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
     for (const auto& [cc, off] : e.sensor_bias) {
       if (cc == col) b = off;
     }
-    add("sensor_bias", col, b - range, b + range, false, b, [col](Case& kk, double x) {
+    Candidate* bias = add("sensor_bias", col, b - range, b + range, false, b, [col](Case& kk, double x) {
       for (auto& [cc, off] : kk.effects.sensor_bias) {
         if (cc == col) {
           off = x;
@@ -295,12 +295,13 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
       }
       kk.effects.sensor_bias.emplace_back(col, x);
     });
+    bias->output_only = true;
   }
   {
     const double duration = t.t(t.t.size() - 1) - t.t(0);
     const double b = e.sensor_latency.listed ? e.sensor_latency.seconds : 0.0;
     add("sensor_latency", "seconds", 0.0, std::max(b, std::min(0.5, 0.25 * duration)), false, b,
-        [](Case& k, double x) { k.effects.sensor_latency = {true, x}; });
+        [](Case& k, double x) { k.effects.sensor_latency = {true, x}; })->output_only = true;
   }
   // Parameter corrections (relative to the case as given).
   add("mass", "relative_change", -0.5, 0.5, true, 0.0,
@@ -357,8 +358,28 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
     return rs;
   };
 
+  // Sensor candidates reuse the current model's trajectory: only the readings change.
+  Trajectory physics;
+  bool physics_ok = false;
+  std::string physics_message;
+  auto set_physics = [&](const Case& k) {
+    const DynamicPrediction p = PredictDynamic(k, t, s);
+    physics_ok = p.ok;
+    physics_message = p.message;
+    physics = p.trajectory;
+  };
+  const ResidualFunction output_residuals = [&](const Case& k) {
+    ResidualSet rs;
+    rs.ok = physics_ok;
+    rs.message = physics_message;
+    if (physics_ok) rs.r = whiten(SensorReadings(k, physics, t.t, t.channels));
+    return rs;
+  };
+
   DynamicDiagnosis d;
   DiagnosisOptions o;
+  o.set_physics = set_physics;
+  o.output_residuals = output_residuals;
   o.candidates = opt.candidates;
   o.stepwise = opt.stepwise;
   o.progress = opt.progress;
@@ -484,12 +505,14 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   {
     const Eigen::Index nf = K / 2;
     Eigen::VectorXd power = Eigen::VectorXd::Zero(nf + 1);
+    std::vector<std::complex<double>> twiddle(static_cast<size_t>(K));  // exp(-2 pi i m / K)
+    for (Eigen::Index m = 0; m < K; ++m)
+      twiddle[static_cast<size_t>(m)] = std::polar(1.0, -2.0 * M_PI * static_cast<double>(m) / static_cast<double>(K));
     for (Eigen::Index k = 0; k < C; ++k) {
       for (Eigen::Index f = 0; f <= nf; ++f) {
         std::complex<double> acc = 0.0;
-        const double w = -2.0 * M_PI * static_cast<double>(f) / static_cast<double>(K);
         for (Eigen::Index i = 0; i < K; ++i) {
-          if (std::isfinite(R(i, k))) acc += R(i, k) * std::polar(1.0, w * static_cast<double>(i));
+          if (std::isfinite(R(i, k))) acc += R(i, k) * twiddle[static_cast<size_t>((f * i) % K)];
         }
         // One-sided power, normalised so that the sum over f equals sum_i r_i^2.
         const double scale = (f == 0 || (K % 2 == 0 && f == nf)) ? 1.0 : 2.0;
@@ -497,14 +520,14 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
       }
     }
     const double total = power.sum();
-    const double df = 1.0 / (K * dt), fnyq = 0.5 / dt;
+    const double df = 1.0 / (static_cast<double>(K) * dt), fnyq = 0.5 / dt;
     for (double lo = 0.0, hi = std::max(2.0 * df, 0.125); lo < fnyq; lo = hi, hi *= 2.0) {
       BandError b;
       b.f_lo = lo;
       b.f_hi = std::min(hi, fnyq);
       double p = 0.0;
       for (Eigen::Index f = 0; f <= nf; ++f) {
-        const double fr = f * df;
+        const double fr = static_cast<double>(f) * df;
         if (fr >= lo && (fr < hi || (hi >= fnyq && fr <= fnyq + 1e-12))) p += power(f);
       }
       b.fraction = total > 0.0 ? p / total : 0.0;
@@ -519,7 +542,7 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
     for (size_t q = 0; q < std::min<size_t>(3, peaks.size()); ++q) {
       SpectralPeak pk;
       const Eigen::Index f = peaks[q];
-      pk.frequency = f * df;
+      pk.frequency = static_cast<double>(f) * df;
       pk.fraction = total > 0.0 ? (power(f - 1) + power(f) + power(f + 1)) / total : 0.0;
       for (const Mode& m : body) {
         if (std::isnan(pk.nearest_mode) || std::abs(m.frequency - pk.frequency) < std::abs(pk.nearest_mode - pk.frequency))

@@ -50,6 +50,9 @@ struct Candidate {
   bool discrete = false;  ///< boolean effect: values base (off) and hi (on) only
   double base = 0.0;      ///< the case's own value (the "zero" of the candidate)
   double step = 0.0;      ///< finite-difference step (0: 1e-4 of the range)
+  /// apply() changes only what the sensors report, not the physics (sensor_bias, sensor_latency):
+  /// evaluated through DiagnosisOptions::output_residuals when that is set.
+  bool output_only = false;
   std::function<void(Case&, double)> apply;  ///< set the value on a case
 };
 
@@ -98,6 +101,11 @@ struct DiagnosisOptions {
   int max_refits = 6, min_refits = 2;
   int max_steps = 5;                    ///< stepwise: most effects added
   std::function<void(const std::string&)> progress;
+  /// Optional shortcut for output_only candidates: set_physics(current) is called before the
+  /// candidates are evaluated on `current`, and output_residuals(k) is then used for cases k
+  /// that differ from it in output-side effects only (a time series reuses the simulation).
+  std::function<void(const Case&)> set_physics;
+  ResidualFunction output_residuals;
 };
 
 struct Diagnosis {

@@ -1,0 +1,159 @@
+// cdpm_compare end to end on a time series: report.json with the formats.md section 5 keys,
+// --write-case with the found effect, the lower error when the written case is compared again,
+// cdpm_dyn on the written case reproducing the measurement, and bad input named.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "cdpm/compare/dynamic_compare.hpp"
+#include "cdpm/dynamics/sensor.hpp"
+#include "cdpm/io/case_reader.hpp"
+#include "cdpm/io/csv.hpp"
+
+using namespace cdpm;
+
+namespace {
+
+std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
+std::string Exe(const std::string& name) { return std::string(CDPM_BINARY_DIR) + "/apps/" + name; }
+
+struct Run {
+  int status = -1;
+  std::string out;
+};
+Run Exec(const std::string& cmd) {
+  Run r;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  REQUIRE(p != nullptr);
+  char buf[4096];
+  while (fgets(buf, sizeof buf, p)) r.out += buf;
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// The number after "key": at its first occurrence.
+double JsonNumber(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return NAN;
+  return std::stod(json.substr(at + key.size() + 3));
+}
+
+}  // namespace
+
+TEST_CASE("cdpm_compare: time series with hidden damping, --write-case, compare again, cdpm_dyn reproduces it", "[compare]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_cli_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const Case base = LoadCase(Data("compare/point4.yaml"));
+  Case truth = base;
+  truth.effects.cable.cable_damping = {true, 0.07};
+  const Trajectory tr = Simulate(truth, SimulationSettingsFromCase(truth));
+  REQUIRE(tr.outcome.ok());
+  const std::vector<std::string> cols = {"x", "y", "z", "T1", "T2", "T3", "T4"};
+  const Eigen::VectorXd sigma = (Eigen::VectorXd(7) << 2e-4, 2e-4, 2e-4, 0.05, 0.05, 0.05, 0.05).finished();
+  const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
+  Eigen::MatrixXd m(t.size(), 8);
+  m.col(0) = t;
+  m.rightCols(7) = SensorReadings(truth, tr, t, cols);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index k = 0; k < 7; ++k) m(i, k + 1) += sigma(k) * n(rng);
+  m(10, 3) = NAN;  // a missing cell
+  std::vector<std::string> header = {"t"};
+  header.insert(header.end(), cols.begin(), cols.end());
+  const std::string measured = (dir / "measured.csv").string();
+  WriteCsvAtomically(measured, header, m);
+  const std::string noise = " --noise x=2e-4,y=2e-4,z=2e-4,T1=0.05,T2=0.05,T3=0.05,T4=0.05";
+
+  const std::string fitted = (dir / "fitted.yaml").string();
+  Run r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + measured + noise +
+               " --stepwise --write-case " + fitted + " --out " + (dir / "before").string());
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  const std::string report = Slurp((dir / "before" / "report.json").string());
+  for (const char* key : {"\"cdpm-report/1\"", "\"baseline\"", "\"channels\"", "\"rms\"", "\"nrms\"",
+                          "\"ranking\"", "\"stderr\"", "\"error_after\"", "\"significant\"", "\"alternatives\"", "\"steps\"",
+                          "\"windows\"", "\"bands\"", "\"modes\"", "\"timeline\""}) {
+    INFO(key);
+    CHECK(report.find(key) != std::string::npos);
+  }
+  CHECK(report.find("\"verdict\":\"cable_damping\"") != std::string::npos);
+  const double error_before = JsonNumber(report, "error");
+  CHECK(error_before > 1.03);  // delta chi^2 ~ 340 over 3500 cells
+  REQUIRE(std::filesystem::exists(fitted));
+  const Case written = LoadCase(fitted);
+  REQUIRE(written.effects.cable.cable_damping.listed);
+  CHECK(std::abs(written.effects.cable.cable_damping.coefficient - 0.07) < 0.015);
+
+  r = Exec(Exe("cdpm_compare") + " " + fitted + " --measured " + measured + noise + " --no-modes --out " +
+           (dir / "after").string());
+  REQUIRE(r.status == 0);
+  const std::string again = Slurp((dir / "after" / "report.json").string());
+  const double error_again = JsonNumber(again, "error");
+  INFO("error " << error_before << " -> " << error_again);
+  CHECK(error_again < error_before);
+  CHECK(error_again < 1.1);
+  CHECK(again.find("\"verdict\":\"none\"") != std::string::npos);
+
+  // cdpm_dyn on the written case: its trajectory is the measurement within the noise.
+  r = Exec(Exe("cdpm_dyn") + " " + fitted + " --out " + (dir / "dyn").string());
+  REQUIRE(r.status == 0);
+  const CsvTable dyn = ReadCsv((dir / "dyn" / "trajectory.csv").string());
+  REQUIRE(dyn.values.rows() == m.rows());
+  double s2 = 0.0;
+  int cells = 0;
+  for (size_t k = 0; k < cols.size(); ++k) {
+    const int c = dyn.ColumnIndex(cols[k]);
+    REQUIRE(c >= 0);
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      if (std::isnan(m(i, static_cast<Eigen::Index>(k) + 1))) continue;
+      s2 += std::pow((dyn.values(i, c) - m(i, static_cast<Eigen::Index>(k) + 1)) / sigma(static_cast<Eigen::Index>(k)), 2);
+      ++cells;
+    }
+  }
+  CHECK(std::sqrt(s2 / cells) < 1.1);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cdpm_compare: bad time series and options are named", "[compare]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_bad_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string bad = (dir / "bad.csv").string();
+  {
+    std::ofstream f(bad);
+    f << "t,x,Q7\n0,0,0\n0.1,0,0\n0.2,0,0\n0.3,0,0\n";
+  }
+  Run r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --out " + (dir / "o").string());
+  CHECK(r.status == 2);
+  CHECK(r.out.find("bad.csv") != std::string::npos);
+  CHECK(r.out.find("Q7") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir / "o" / "report.json"));
+  {
+    std::ofstream f(bad);
+    f << "t,x\n0,0\n0.2,0\n0.1,0\n0.3,0\n";
+  }
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --out " + (dir / "o").string());
+  CHECK(r.status == 2);
+  CHECK(r.out.find("bad.csv:4") != std::string::npos);
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --modes");
+  CHECK(r.status == 0);
+  CHECK(r.out.find("modes at t = 0 s") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}
