@@ -140,13 +140,24 @@ void WriteReport(const std::string& out_dir, const JsonWriter& w) {
   std::filesystem::rename(report.string() + ".tmp", report);
 }
 
+void CheckNoiseColumns(const std::map<std::string, double>& noise, const std::vector<std::string>& channels,
+                       const std::string& measured) {
+  for (const auto& [col, sigma] : noise) {
+    if (std::find(channels.begin(), channels.end(), col) == channels.end())
+      throw Error("", 0, "--noise", "a measured column of " + measured, "'" + col + "'");
+  }
+}
+
+void WriteFittedCase(const std::string& case_path, const Diagnosis& d, const std::string& out) {
+  std::vector<CaseChange> changes;
+  for (const auto& s : d.steps) changes.push_back({s.name, s.parameter, s.value});
+  WriteCaseWithChanges(case_path, changes, out);
+}
+
 int RunStatic(const Case& c, const std::string& case_path, const std::string& measured, const std::map<std::string, double>& noise,
               const StaticDiagnosisOptions& opt, const std::string& out_dir, const std::string& write_case) {
   const StaticTable table = ReadStaticTable(measured, c);
-  for (const auto& [col, sigma] : noise) {
-    if (std::find(table.channels.begin(), table.channels.end(), col) == table.channels.end())
-      throw Error("", 0, "--noise", "a measured column of " + measured, "'" + col + "'");
-  }
+  CheckNoiseColumns(noise, table.channels, measured);
   const Eigen::VectorXd sigma = ChannelNoise(table, noise);
   const StaticDiagnosis d = DiagnoseStatic(c, table, sigma, opt);
   if (opt.progress) std::fprintf(stderr, "\r%-60s\r", "");
@@ -181,11 +192,7 @@ int RunStatic(const Case& c, const std::string& case_path, const std::string& me
   w.EndArray();
   w.EndObject();
   WriteReport(out_dir, w);
-  if (!write_case.empty()) {
-    std::vector<CaseChange> changes;
-    for (const auto& s : d.steps) changes.push_back({s.name, s.parameter, s.value});
-    WriteCaseWithChanges(case_path, changes, write_case);
-  }
+  if (!write_case.empty()) WriteFittedCase(case_path, d, write_case);
 
   std::printf("case: %s\nmeasured: %s (%zu rows, static)\n\n", case_path.c_str(), measured.c_str(), table.poses.size());
   std::printf("baseline error %.3f (1.0 = the noise level)\n", d.error);
@@ -205,10 +212,7 @@ int RunStatic(const Case& c, const std::string& case_path, const std::string& me
 int RunDynamic(const Case& c, const std::string& case_path, const std::string& measured, const std::map<std::string, double>& noise,
                const DynamicDiagnosisOptions& opt, const std::string& out_dir, const std::string& write_case) {
   const DynamicTable table = ReadDynamicTable(measured, c);
-  for (const auto& [col, sigma] : noise) {
-    if (std::find(table.channels.begin(), table.channels.end(), col) == table.channels.end())
-      throw Error("", 0, "--noise", "a measured column of " + measured, "'" + col + "'");
-  }
+  CheckNoiseColumns(noise, table.channels, measured);
   const Eigen::VectorXd sigma = DynamicNoise(table, noise);
   const DynamicDiagnosis d = DiagnoseDynamic(c, table, sigma, opt);
   if (opt.progress) std::fprintf(stderr, "\r%-60s\r", "");
@@ -259,11 +263,7 @@ int RunDynamic(const Case& c, const std::string& case_path, const std::string& m
   w.EndObject();
   w.EndObject();
   WriteReport(out_dir, w);
-  if (!write_case.empty()) {
-    std::vector<CaseChange> changes;
-    for (const auto& s : d.steps) changes.push_back({s.name, s.parameter, s.value});
-    WriteCaseWithChanges(case_path, changes, write_case);
-  }
+  if (!write_case.empty()) WriteFittedCase(case_path, d, write_case);
 
   std::printf("case: %s\nmeasured: %s (%ld samples x %zu channels, %d cells, dynamic)\n\n", case_path.c_str(), measured.c_str(),
               static_cast<long>(table.t.size()), table.channels.size(), d.n);

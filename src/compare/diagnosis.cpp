@@ -69,6 +69,36 @@ Eigen::VectorXd Signature(const Evaluator& ev, const Candidate& cd, double x, co
 
 }  // namespace
 
+Candidate MakeCandidate(std::string name, std::string parameter, double lo, double hi, bool is_parameter, double base,
+                        std::function<void(Case&, double)> apply) {
+  Candidate cd;
+  cd.name = std::move(name);
+  cd.parameter = std::move(parameter);
+  cd.lo = lo;
+  cd.hi = hi;
+  cd.is_parameter = is_parameter;
+  cd.base = base;
+  cd.apply = std::move(apply);
+  return cd;
+}
+
+std::vector<Candidate> ParameterCandidates(const Case& c, double span) {
+  const Case base = c;
+  std::vector<Candidate> v;
+  v.push_back(MakeCandidate("EA", "relative_change", -0.5, 0.5, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
+  }));
+  v.push_back(MakeCandidate("rho", "relative_change", -0.5, 1.0, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
+  }));
+  v.push_back(MakeCandidate("mass", "relative_change", -0.5, 0.5, true, 0.0,
+                            [base](Case& k, double x) { k.end_effector.mass = base.end_effector.mass * (1.0 + x); }));
+  v.push_back(MakeCandidate("pose_offset_z", "offset", -0.05 * span, 0.05 * span, true, 0.0, [base](Case& k, double x) {
+    for (size_t i = 0; i < k.cables.size(); ++i) k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
+  }));
+  return v;
+}
+
 std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const std::vector<std::string>& names) {
   if (names.empty()) return all;
   std::vector<Candidate> out;

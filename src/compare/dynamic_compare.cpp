@@ -196,15 +196,7 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
   std::vector<Candidate> v;
   auto add = [&](std::string name, std::string par, double lo, double hi, bool is_par, double b,
                  std::function<void(Case&, double)> apply) {
-    Candidate cd;
-    cd.name = std::move(name);
-    cd.parameter = std::move(par);
-    cd.lo = lo;
-    cd.hi = hi;
-    cd.is_parameter = is_par;
-    cd.base = b;
-    cd.apply = std::move(apply);
-    v.push_back(std::move(cd));
+    v.push_back(MakeCandidate(std::move(name), std::move(par), lo, hi, is_par, b, std::move(apply)));
     return &v.back();
   };
   // Effects.
@@ -303,22 +295,13 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
     add("sensor_latency", "seconds", 0.0, std::max(b, std::min(0.5, 0.25 * duration)), false, b,
         [](Case& k, double x) { k.effects.sensor_latency = {true, x}; })->output_only = true;
   }
-  // Parameter corrections (relative to the case as given).
-  add("mass", "relative_change", -0.5, 0.5, true, 0.0,
-      [base](Case& k, double x) { k.end_effector.mass = base.end_effector.mass * (1.0 + x); });
+  // Parameter corrections (relative to the case as given): EA, rho, mass, pose_offset_z, the
+  // inertia of a rigid body and the initial pose offset.
+  for (Candidate& cd : ParameterCandidates(c, span)) v.push_back(std::move(cd));
   if (c.dof() == 6) {
     add("inertia", "relative_change", -0.5, 0.5, true, 0.0,
         [base](Case& k, double x) { k.end_effector.inertia_B = base.end_effector.inertia_B * (1.0 + x); });
   }
-  add("EA", "relative_change", -0.5, 0.5, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
-  });
-  add("rho", "relative_change", -0.5, 1.0, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
-  });
-  add("pose_offset_z", "offset", -0.05 * span, 0.05 * span, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cables.size(); ++i) k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
-  });
   for (int a = 0; a < 3; ++a) {
     add("initial_offset", axes[a], base.initial_state.pose_offset(a) - 0.05 * span,
         base.initial_state.pose_offset(a) + 0.05 * span, true, base.initial_state.pose_offset(a),

@@ -122,15 +122,7 @@ std::vector<Candidate> StaticCandidates(const Case& c) {
   std::vector<Candidate> v;
   auto add = [&](std::string name, std::string par, double lo, double hi, bool is_par, double base,
                  std::function<void(Case&, double)> apply) {
-    Candidate cd;
-    cd.name = std::move(name);
-    cd.parameter = std::move(par);
-    cd.lo = lo;
-    cd.hi = hi;
-    cd.is_parameter = is_par;
-    cd.base = base;
-    cd.apply = std::move(apply);
-    v.push_back(std::move(cd));
+    v.push_back(MakeCandidate(std::move(name), std::move(par), lo, hi, is_par, base, std::move(apply)));
   };
   add("cable_sag", "weight_factor", 0.0, 1.0, false, e.cable.cable_sag.listed ? e.cable.cable_sag.weight_factor : 0.0,
       [](Case& k, double x) {
@@ -144,19 +136,7 @@ std::vector<Candidate> StaticCandidates(const Case& c) {
         k.effects.cable.extra_length = {true, x};
         for (CableType& t : k.cable_types) t.effects.extra_length.listed = false;
       });
-  const Case base = c;
-  add("EA", "relative_change", -0.5, 0.5, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
-  });
-  add("rho", "relative_change", -0.5, 1.0, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
-  });
-  add("mass", "relative_change", -0.5, 0.5, true, 0.0,
-      [base](Case& k, double x) { k.end_effector.mass = base.end_effector.mass * (1.0 + x); });
-  add("pose_offset_z", "offset", -0.05 * span, 0.05 * span, true, 0.0, [base](Case& k, double x) {
-    // The rig's true positions sit dz above the modelled ones: shift the anchors down.
-    for (size_t i = 0; i < k.cables.size(); ++i) k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
-  });
+  for (Candidate& cd : ParameterCandidates(c, span)) v.push_back(std::move(cd));
   return v;
 }
 

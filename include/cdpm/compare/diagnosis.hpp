@@ -123,6 +123,16 @@ struct Diagnosis {
   int model_evaluations = 0;
 };
 
+/// A candidate (see Candidate) in one call.
+Candidate MakeCandidate(std::string name, std::string parameter, double lo, double hi, bool is_parameter, double base,
+                        std::function<void(Case&, double)> apply);
+
+/// The parameter corrections static and dynamic comparisons share, relative to the case `c`
+/// as given: EA, rho (every cable type scaled by 1 + x), mass (scaled by 1 + x) and
+/// pose_offset_z (the rig's true positions sit x above the modelled ones: anchors lowered by x,
+/// within +-5 % of `span`, the rig's size in m).
+std::vector<Candidate> ParameterCandidates(const Case& c, double span);
+
 /// Candidates whose name is in `names` (all when empty). @throws cdpm::Error for an unknown name.
 std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const std::vector<std::string>& names);
 
