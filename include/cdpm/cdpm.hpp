@@ -5,6 +5,7 @@
 #include "cdpm/geometry/pose.hpp"
 #include "cdpm/model/case.hpp"
 #include "cdpm/cables/cable_span.hpp"
+#include "cdpm/cables/discretised_cable.hpp"
 #include "cdpm/statics/static_model.hpp"
 #include "cdpm/statics/tension_distribution.hpp"
 #include "cdpm/statics/inverse_statics.hpp"

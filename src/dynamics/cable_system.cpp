@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cdpm/cables/cable_span.hpp"
+#include "cdpm/cables/discretised_cable.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/statics/static_model.hpp"
 
@@ -88,6 +89,13 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
   L_.resize(c.num_cables());
   Ld_.resize(c.num_cables());
   Ldd_.resize(c.num_cables());
+  for (const CableData& d : cables_) {
+    elements_.emplace_back(static_cast<std::size_t>(d.n + 1));
+    du_.emplace_back();
+    du_.back().Resize(d.n);
+  }
+  jac_pattern_ = JacobianPattern();
+  jac_pattern_.makeCompressed();
 }
 
 Pose CableSystem::BodyPose(const Eigen::Ref<const Eigen::VectorXd>& y) const {
@@ -120,51 +128,36 @@ void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, c
 }
 
 void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
-                           Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack) const {
+                           Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack,
+                           bool tangent) const {
   const CableData& d = cables_[j];
   const int n = d.n;
   const double l = L / n, ld = Ld / n;
+  const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
+  std::vector<TensionElement<double>>& el = elements_[j];
   int n_slack = 0;
-  double bad_strain = 0.0;
-  // Tension-only linear element between nodes a and b (unstretched length l0 + compliance
-  // length extra): tension and unit vector from a to b.
-  auto element = [&](int a, int b, double extra, Eigen::Vector3d& u) {
-    const Eigen::Vector3d dr = R_.col(b) - R_.col(a);
-    const double len = dr.norm();
-    u = dr / len;
-    const double eps = (len - l) / (l + extra);
-    const double eps_dot = (u.dot(V_.col(b) - V_.col(a)) - ld) / (l + extra);
-    if (eps > kMaxStrain) bad_strain = std::max(bad_strain, eps);
-    const double T = d.EA * eps + d.c * eps_dot;
-    if (!(T > 0.0)) {
-      ++n_slack;
-      return compression_ > 0.0 ? compression_ * d.EA * eps : 0.0;  // regularisation: statics only
-    }
-    return T;
+  double eps_max = 0.0;
+  // Tension-only linear element k joining nodes k-1 and k (Du Sec. 4): the first one carries
+  // the series compliance.
+  auto element = [&](int k) {
+    TensionElement<double>& e = el[k];
+    e.Eval(R_.col(k) - R_.col(k - 1), V_.col(k) - V_.col(k - 1), l, ld, p, k == 1 ? d.extra : 0.0, compression_);
+    eps_max = std::max(eps_max, e.eps);
+    if (!e.taut) ++n_slack;
   };
-  Eigen::Vector3d u_first, u_last;
-  const double T_first = element(0, 1, d.extra, u_first);
-  const double T_last = element(n - 1, n, n == 1 ? d.extra : 0.0, u_last);
-  if (T_anchor) *T_anchor = T_first;
-  if (T_attach) *T_attach = T_last;
-  f_body = -T_last * u_last;
+  element(1);
+  element(n);
+  if (T_anchor) *T_anchor = el[1].T;
+  if (T_attach) *T_attach = el[n].T;
+  f_body = -el[n].T * el[n].u;
 
   if (scheme_ == Scheme::kLumped) {
-    // Segment k joins nodes k-1 and k; T_(k) and unit vectors rp_.col(k).
-    T_(1) = T_first;
-    rp_.col(1) = u_first;
-    for (int k = 2; k < n; ++k) {
-      Eigen::Vector3d u;
-      T_(k) = element(k - 1, k, 0.0, u);
-      rp_.col(k) = u;
-    }
-    T_(n) = T_last;
-    rp_.col(n) = u_last;
+    for (int k = 2; k < n; ++k) element(k);
     const double m = d.rho * l;
     for (int i = 1; i < n; ++i) {
-      Eigen::Vector3d F = T_(i + 1) * rp_.col(i + 1) - T_(i) * rp_.col(i) + m * g_;
+      Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g_;
       if (d.air > 0.0 && d.cd > 0.0) {
-        const Eigen::Vector3d t = (rp_.col(i) + rp_.col(i + 1)).normalized();
+        const Eigen::Vector3d t = (el[i].u + el[i + 1].u).normalized();
         F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V_.col(i), t);
       }
       const int k = d.offset + 6 * (i - 1);
@@ -172,60 +165,40 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
       ydot.segment<3>(k + 3) = F / m;
     }
   } else {
-    // Du et al. Eq. 15. Strain at every node (Eq. 3 with Eq. 11; one-sided at the ends),
-    // tension-only, Kelvin-Voigt damping on the strain rate.
-    for (int i = 0; i <= n; ++i) {
-      Eigen::Vector3d r_s, v_s;
-      double h;
-      if (i == 0) {
-        r_s = (R_.col(1) - R_.col(0)) / l;
-        v_s = (V_.col(1) - V_.col(0)) / l;
-        h = l;
-      } else if (i == n) {
-        r_s = (R_.col(n) - R_.col(n - 1)) / l;
-        v_s = (V_.col(n) - V_.col(n - 1)) / l;
-        h = l;
-      } else {
-        r_s = (R_.col(i + 1) - R_.col(i - 1)) / (2.0 * l);
-        v_s = (V_.col(i + 1) - V_.col(i - 1)) / (2.0 * l);
-        h = 2.0 * l;
-      }
-      (void)h;
-      rp_.col(i) = r_s;
-      double eps = 0.5 * (r_s.squaredNorm() - 1.0);
-      double eps_dot = r_s.dot(v_s - r_s * (ld / l));
-      if (i == 0 && d.extra > 0.0) {
-        eps *= l / (l + d.extra);  // series compliance of the first element
-        eps_dot *= l / (l + d.extra);
-      }
-      if (eps > kMaxStrain) bad_strain = std::max(bad_strain, eps);
-      const double T = d.EA * eps + d.c * eps_dot;
-      const double Tc = (T > 0.0) ? T : (compression_ > 0.0 ? compression_ * d.EA * eps : 0.0);
-      T_(i) = Tc / (1.0 + eps);  // EA eps / (1 + eps), Eq. 6
-    }
+    // Du et al. Eq. 16: m_i a_i = f_i - (c v)_i - (k r)_i with the blocks of the kernel
+    // (tension-only, Kelvin-Voigt damping on the strain rate), plus drag and Eq. 8's terms.
+    Du2012Cable<double>& K = du_[j];
+    eps_max = std::max(eps_max, K.Assemble(R_.leftCols(n + 1), V_.leftCols(n + 1), l, ld, p, tangent, compression_));
     for (int i = 1; i < n; ++i) {
-      const double sd = i * Ld / n, sdd = i * Ldd / n;
-      const Eigen::Vector3d r_ss = (R_.col(i + 1) - 2.0 * R_.col(i) + R_.col(i - 1)) / (l * l);
-      Eigen::Vector3d F = (T_(i + 1) - T_(i - 1)) / (2.0 * l) * rp_.col(i) + T_(i) * r_ss + d.rho * g_;
+      const double m = K.m(i);
+      Eigen::Vector3d F = K.InternalForce(i, R_, V_) + m * g_;
       if (d.air > 0.0 && d.cd > 0.0) {
-        F += NormalDrag(d.air, d.cd, d.diameter, d.wind - V_.col(i), rp_.col(i).normalized());
+        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V_.col(i), K.rs(i).normalized());
       }
-      Eigen::Vector3d a = F / d.rho - (V_.col(i + 1) - V_.col(i - 1)) * (sd / l);  // Eq. 14b
-      if (transport_) a -= r_ss * (sd * sd) + rp_.col(i) * sdd;                  // Eq. 8
+      Eigen::Vector3d a = F / m;
+      if (transport_) {  // Eq. 8: r_ss sdot^2 + r_s sddot
+        const double sd = K.sdot(i), sdd = i * Ldd / n;
+        a -= (R_.col(i + 1) - 2.0 * R_.col(i) + R_.col(i - 1)) / (l * l) * (sd * sd) + K.rs(i) * sdd;
+      }
       const int k = d.offset + 6 * (i - 1);
       ydot.segment<3>(k) = V_.col(i);
       ydot.segment<3>(k + 3) = a;
     }
   }
   if (slack) *slack += n_slack;
-  if (bad_strain > 0.0 && failure_.empty()) {
-    failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(bad_strain) +
+  if (eps_max > kMaxStrain && failure_.empty()) {
+    failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(eps_max) +
                " (limit " + std::to_string(kMaxStrain) + "): the discretised cable has failed" +
                (scheme_ == Scheme::kDu2012 ? " (the du2012 scheme is not robust to slack cables: try scheme lumped)" : "");
   }
 }
 
 bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) const {
+  return EvalRhsImpl(t, y, ydot, false);
+}
+
+bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
+                              bool tangent) const {
   failure_.clear();
   if (!y.allFinite()) {
     failure_ = "non-finite state";
@@ -246,7 +219,7 @@ bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, 
     }
     FillNodes(j, y, pose, twist);
     Eigen::Vector3d f;
-    CableRhs(j, L_(j), Ld_(j), Ldd_(j), ydot, f, nullptr, nullptr, nullptr);
+    CableRhs(j, L_(j), Ld_(j), Ldd_(j), ydot, f, nullptr, nullptr, nullptr, tangent);
     if (!failure_.empty()) return false;
     F += f;
     M += (pose.R_WB * cables_[j].attach_B).cross(f);

@@ -123,6 +123,18 @@ std::string ValidateInputs(double t0, const Eigen::VectorXd& y0, const std::vect
       return "the sparsity pattern is " + std::to_string(pattern->rows()) + " x " +
              std::to_string(pattern->cols()) + ", the state has " + std::to_string(n) + " components";
     }
+    if (opt.jacobian) {
+      // The analytic Jacobian writes the pattern's own entries: they must be the CSC structure
+      // the solver uses, which always has the diagonal.
+      if (!pattern->isCompressed()) return "an analytic Jacobian needs a compressed sparsity pattern";
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (pattern->coeff(j, j) == 0.0) {
+          bool found = false;
+          for (Eigen::SparseMatrix<double>::InnerIterator it(*pattern, j); it; ++it) found |= it.row() == j;
+          if (!found) return "an analytic Jacobian needs the diagonal in the sparsity pattern (missing at " + std::to_string(j) + ")";
+        }
+      }
+    }
   }
   return {};
 }
@@ -309,6 +321,7 @@ class SundialsIntegrator {
   void* mem_ = nullptr;
   // Sparse FD Jacobian (implicit methods only).
   std::unique_ptr<internal::SparseFdJacobian> jac_;
+  JacobianFunction jac_fn_;  // analytic Jacobian (empty: jac_ by finite differences)
   long fd_rhs_evals_ = 0;
   // The output vector handed to the output callback; y_out_nv_ wraps its storage.
   Eigen::VectorXd y_out_;
@@ -370,6 +383,7 @@ SundialsIntegrator::SundialsIntegrator(const RhsFunction& f, double t0, const Ei
     std::copy(jac_->row_idx().begin(), jac_->row_idx().end(), SUNSparseMatrix_IndexValues(A_));
     std::fill_n(SUNSparseMatrix_Data(A_), jac_->nnz(), 0.0);
     LS_ = CheckPtr(SUNLinSol_KLU(y_, A_, ctx_), "SUNLinSol_KLU");
+    jac_fn_ = opt.jacobian;
   }
 
   switch (kind_) {
@@ -413,6 +427,8 @@ SundialsIntegrator::SundialsIntegrator(const RhsFunction& f, double t0, const Ei
       if (opt.initial_step > 0.0) Check(CVodeSetInitStep(mem_, opt.initial_step), "CVodeSetInitStep");
       Check(CVodeSetMinStep(mem_, hmin_), "CVodeSetMinStep");
       if (opt.max_order > 0) Check(CVodeSetMaxOrd(mem_, opt.max_order), "CVodeSetMaxOrd");
+      if (opt.jac_eval_frequency > 0) Check(CVodeSetJacEvalFrequency(mem_, opt.jac_eval_frequency), "CVodeSetJacEvalFrequency");
+      if (opt.lsetup_frequency > 0) Check(CVodeSetLSetupFrequency(mem_, opt.lsetup_frequency), "CVodeSetLSetupFrequency");
       Check(CVodeSetStopTime(mem_, t_stop_), "CVodeSetStopTime");
       break;
     case IntegratorKind::kArkodeDirk:
@@ -500,6 +516,13 @@ int SundialsIntegrator::EvalJacobian(double t, N_Vector y, N_Vector fy, SUNMatri
     std::copy(jac_->col_ptr().begin(), jac_->col_ptr().end(), SUNSparseMatrix_IndexPointers(J));
     std::copy(jac_->row_idx().begin(), jac_->row_idx().end(), SUNSparseMatrix_IndexValues(J));
     const Eigen::Map<const Eigen::VectorXd> y_map(N_VGetArrayPointer(y), n_);
+    if (jac_fn_) {
+      if (!jac_fn_(t, y_map, SUNSparseMatrix_Data(J))) {
+        RecordRhsFailure(t, RhsFailure::kRejected);
+        return 1;  // recoverable
+      }
+      return 0;
+    }
     const Eigen::Map<const Eigen::VectorXd> fy_map(N_VGetArrayPointer(fy), n_);
     auto eval = [&](const Eigen::Ref<const Eigen::VectorXd>& yp, Eigen::Ref<Eigen::VectorXd> fp) {
       ++fd_rhs_evals_;
@@ -584,6 +607,9 @@ IntegratorStats SundialsIntegrator::Stats() {
       Check(CVodeGetNumErrTestFails(mem_, &s.error_test_fails), "CVodeGetNumErrTestFails");
       Check(CVodeGetNumNonlinSolvConvFails(mem_, &s.nonlinear_conv_fails), "CVodeGetNumNonlinSolvConvFails");
       Check(CVodeGetNumLinSolvSetups(mem_, &s.linear_setups), "CVodeGetNumLinSolvSetups");
+      Check(CVodeGetNumNonlinSolvIters(mem_, &s.newton_iters), "CVodeGetNumNonlinSolvIters");
+      Check(CVodeGetNumLinIters(mem_, &s.linear_iters), "CVodeGetNumLinIters");
+      Check(CVodeGetLastOrder(mem_, &s.last_order), "CVodeGetLastOrder");
       Check(CVodeGetLastStep(mem_, &s.last_step), "CVodeGetLastStep");
       break;
     }
@@ -597,6 +623,7 @@ IntegratorStats SundialsIntegrator::Stats() {
       Check(ARKStepGetNumNonlinSolvConvFails(mem_, &s.nonlinear_conv_fails),
             "ARKStepGetNumNonlinSolvConvFails");
       Check(ARKStepGetNumLinSolvSetups(mem_, &s.linear_setups), "ARKStepGetNumLinSolvSetups");
+      Check(ARKStepGetNumNonlinSolvIters(mem_, &s.newton_iters), "ARKStepGetNumNonlinSolvIters");
       Check(ARKStepGetLastStep(mem_, &s.last_step), "ARKStepGetLastStep");
       break;
     }

@@ -159,6 +159,11 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     return sys.EvalRhs(t, y, yd);
   };
   const Eigen::SparseMatrix<double> pattern = sys.JacobianPattern();
+  if (!s.fd_jacobian) {
+    io.jacobian = [&sys](double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) {
+      return sys.EvalJacobian(t, y, values);
+    };
+  }
   const auto t0 = std::chrono::steady_clock::now();
   tr.outcome = Integrate(rhs, 0.0, y0, times, out, io, &pattern);
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

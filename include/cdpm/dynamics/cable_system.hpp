@@ -35,6 +35,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#include "cdpm/cables/discretised_cable.hpp"
 #include "cdpm/dynamics/length_schedule.hpp"
 #include "cdpm/geometry/pose.hpp"
 #include "cdpm/model/case.hpp"
@@ -68,8 +69,17 @@ class CableSystem {
   /// Why the last EvalRhs returned false (empty if it did not).
   const std::string& last_failure() const { return failure_; }
 
-  /// Structural nonzeros of df/dy.
+  /// Structural nonzeros of df/dy (contains the diagonal).
   Eigen::SparseMatrix<double> JacobianPattern() const;
+
+  /// The analytic df/dy at (t, y): the tangent of Du's Eq. 16 blocks (block-pentadiagonal per
+  /// cable) or of the lumped segments (block-tridiagonal), plus the arrow coupling through the
+  /// attachment nodes and the body. Writes the values in the compressed-column order of
+  /// JacobianPattern() (nnz entries). Allocation-free. The drag on cable nodes is
+  /// differentiated with respect to the node velocity only (its dependence on the cable
+  /// direction is left out: a Newton-matrix approximation). Returns false for a non-finite or
+  /// inadmissible state, like EvalRhs.
+  bool EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) const;
 
   Pose BodyPose(const Eigen::Ref<const Eigen::VectorXd>& y) const;
   /// [v; omega] in world axes.
@@ -112,7 +122,10 @@ class CableSystem {
   void FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose, const Vector6d& twist) const;
   // Node accelerations of cable j into ydot, force of the cable on the body into f_body.
   void CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
-                Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack) const;
+                Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack,
+                bool tangent = false) const;
+  bool EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
+                   bool tangent) const;
 
   Case case_;
   LengthSchedule schedule_;
@@ -131,6 +144,12 @@ class CableSystem {
   mutable Eigen::Matrix3Xd R_, V_;
   mutable Eigen::VectorXd T_, Td_, L_, Ld_, Ldd_;
   mutable Eigen::Matrix3Xd rp_;
+  // Per cable: the Eq. 16 kernel (du2012) and the tension-only elements 1..n (element k joins
+  // nodes k-1 and k; du2012 uses the first and the last), kept for the Jacobian.
+  mutable std::vector<Du2012Cable<double>> du_;
+  mutable std::vector<std::vector<TensionElement<double>>> elements_;
+  Eigen::SparseMatrix<double> jac_pattern_;  // compressed JacobianPattern()
+  mutable Eigen::VectorXd jac_scratch_;
 };
 
 }  // namespace cdpm

@@ -23,6 +23,11 @@ enum class IntegratorKind { kArkodeErk, kCvodeBdf, kArkodeDirk, kRk4 };
 const char* ToString(IntegratorKind k);
 std::optional<IntegratorKind> IntegratorKindFromString(const std::string& s);
 
+/// An analytic Jacobian for the implicit methods: writes df/dy at (t, y) as the values of the
+/// sparsity pattern passed to Integrate(), in its compressed-column order (the pattern must then
+/// contain the diagonal). Returns false for an inadmissible state (the step is retried smaller).
+using JacobianFunction = std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values)>;
+
 struct IntegratorOptions {
   IntegratorKind kind = IntegratorKind::kArkodeErk;
   double rtol = 1e-6;
@@ -34,6 +39,12 @@ struct IntegratorOptions {
   /// kCvodeBdf: highest BDF order (0 = CVODE's 5). Orders 3-5 are not A-stable: on lightly
   /// damped oscillators (cable modes) they force steps near 1 / omega_max; order 2 is A-stable.
   int max_order = 0;
+  /// kCvodeBdf / kArkodeDirk: analytic Jacobian; empty = coloured finite differences.
+  JacobianFunction jacobian;
+  /// kCvodeBdf: steps between Jacobian evaluations (0 = CVODE's 51; CVodeSetJacEvalFrequency)
+  /// and between linear-solver setups (0 = CVODE's 20; CVodeSetLSetupFrequency).
+  long jac_eval_frequency = 0;
+  long lsetup_frequency = 0;
 };
 
 struct IntegratorStats {
@@ -43,6 +54,9 @@ struct IntegratorStats {
   long error_test_fails = 0;
   long nonlinear_conv_fails = 0;
   long linear_setups = 0;
+  long newton_iters = 0;              ///< nonlinear (Newton) iterations (implicit methods)
+  long linear_iters = 0;
+  int last_order = 0;                 ///< method order of the last step (CVODE)
   double last_step = 0.0;
 };
 

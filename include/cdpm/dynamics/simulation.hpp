@@ -23,6 +23,9 @@ struct SimulationSettings {
   double rtol = 1e-6, atol = 1e-9;
   int max_order = 0;                ///< cvode_bdf: highest BDF order (0: the default of "auto", see .cpp)
   double rk4_step = 0.0;            ///< s, fixed step of rk4 (0: output_dt / 20)
+  /// Implicit integrators: the coloured finite-difference Jacobian instead of the analytic one
+  /// (CableSystem::EvalJacobian), as a fallback and a check.
+  bool fd_jacobian = false;
   DynamicOptions model;
   bool static_reference = true;     ///< compute the static pose along the path
   double static_reference_dt = 0.1; ///< s, sampling of the static reference (interpolated)

@@ -1,0 +1,217 @@
+// The analytic Jacobian df/dy of the coupled cable-plus-body system (CableSystem::EvalJacobian).
+//
+// Per cable, the interior nodes' accelerations depend on the nodes i-2..i+2 (du2012: the secant
+// blocks -k_ij / m_i, -c_ij / m_i of Du's Eq. 16 plus the rank-one terms of d tau / d r) or
+// i-1..i+1 (lumped: the segments' tangents). Node n is the attachment, r_n = p + R(q) d_B,
+// v_n = v + R(q) (omega_B x d_B): its columns are chained onto the body's states. The body's
+// rows see the last element of every cable. The structure is the arrow of JacobianPattern();
+// values go straight into its compressed-column storage, nothing is densified.
+#include <algorithm>
+#include <cmath>
+
+#include "cdpm/dynamics/cable_system.hpp"
+
+namespace cdpm {
+namespace {
+
+using Matrix34d = Eigen::Matrix<double, 3, 4>;
+
+// d(R(q / |q|) x) / dq for q = (w, x, y, z): R x = x + 2 w (u x x) + 2 u x (u x x) on the unit
+// sphere, chained with the normalisation (BodyPose normalises the state's quaternion).
+Matrix34d DRotDq(const Eigen::Vector4d& q, const Eigen::Vector3d& x) {
+  const double nq = q.norm();
+  const Eigen::Vector4d qh = q / nq;
+  const double w = qh(0);
+  const Eigen::Vector3d u = qh.tail<3>();
+  Matrix34d D;
+  D.col(0) = 2.0 * u.cross(x);
+  D.rightCols<3>() = -2.0 * w * Skew(x) +
+                     2.0 * (u * x.transpose() + u.dot(x) * Eigen::Matrix3d::Identity() - 2.0 * x * u.transpose());
+  return D * ((Eigen::Matrix4d::Identity() - qh * qh.transpose()) / nq);
+}
+
+// d(R(q / |q|)^T x) / dq: R^T is the rotation of the conjugate quaternion.
+Matrix34d DRotTDq(const Eigen::Vector4d& q, const Eigen::Vector3d& x) {
+  const Eigen::Vector4d conj(q(0), -q(1), -q(2), -q(3));
+  Matrix34d D = DRotDq(conj, x);
+  D.rightCols<3>() *= -1.0;
+  return D;
+}
+
+// Adds a dense block into CSC values over a pattern that contains it (rows r0.. contiguous in
+// every column c0..).
+class CscWriter {
+ public:
+  CscWriter(const Eigen::SparseMatrix<double>& P, double* values)
+      : outer_(P.outerIndexPtr()), inner_(P.innerIndexPtr()), values_(values) {}
+  template <class M>
+  void Add(int r0, int c0, const M& B) {
+    for (Eigen::Index cc = 0; cc < B.cols(); ++cc) {
+      const int c = c0 + static_cast<int>(cc);
+      const int* begin = inner_ + outer_[c];
+      const int* end = inner_ + outer_[c + 1];
+      const int* p = std::lower_bound(begin, end, r0);
+      double* v = values_ + (p - inner_);
+      for (Eigen::Index rr = 0; rr < B.rows(); ++rr) v[rr] += B(rr, cc);
+    }
+  }
+  void AddIdentity(int r0, int c0, int size, double s) {
+    for (int k = 0; k < size; ++k) {
+      const int c = c0 + k;
+      const int* p = std::lower_bound(inner_ + outer_[c], inner_ + outer_[c + 1], r0 + k);
+      values_[p - inner_] += s;
+    }
+  }
+
+ private:
+  const int* outer_;
+  const int* inner_;
+  double* values_;
+};
+
+}  // namespace
+
+bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) const {
+  if (jac_scratch_.size() != size_) jac_scratch_.resize(size_);  // once
+  // One pass of the right-hand side with the tangent data kept per cable.
+  if (!EvalRhsImpl(t, y, jac_scratch_, true)) return false;
+  std::fill_n(values, jac_pattern_.nonZeros(), 0.0);
+  CscWriter J(jac_pattern_, values);
+
+  const int b = body_offset_, nb = rigid_ ? 13 : 6;
+  const Pose pose = BodyPose(y);
+  const Eigen::Matrix3d& R = pose.R_WB;
+  const Eigen::Vector4d q = rigid_ ? Eigen::Vector4d(y.segment<4>(b + 6)) : Eigen::Vector4d(1, 0, 0, 0);
+  const Eigen::Vector3d w_B = rigid_ ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
+  const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+
+  // Body rows: d(F)/d(body), d(M_B)/d(body) accumulated over the cables.
+  Eigen::Matrix<double, 3, 13> dF_body = Eigen::Matrix<double, 3, 13>::Zero();
+  Eigen::Matrix<double, 3, 13> dMB_body = Eigen::Matrix<double, 3, 13>::Zero();
+  const Eigen::Matrix3d Iinv = inertia_inv_;
+
+  for (int j = 0; j < num_cables(); ++j) {
+    const CableData& d = cables_[j];
+    const int n = d.n;
+    const double l = L_(j) / n;
+    const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
+    // Attachment node n as a function of the body state: G_r = dr_n / d body, G_v = dv_n / d body.
+    Eigen::Matrix<double, 3, 13> Gr = Eigen::Matrix<double, 3, 13>::Zero(), Gv = Gr;
+    Gr.block<3, 3>(0, 0) = I3;
+    Gv.block<3, 3>(0, 3) = I3;
+    if (rigid_) {
+      Gr.block<3, 4>(0, 6) = DRotDq(q, d.attach_B);
+      Gv.block<3, 4>(0, 6) = DRotDq(q, w_B.cross(d.attach_B));
+      Gv.block<3, 3>(0, 10) = -R * Skew(d.attach_B);
+    }
+    FillNodes(j, y, pose, BodyTwist(y));  // the node velocities of this cable (drag)
+    const double m = d.rho * l;
+    // Adds d(a_i)/d(node jn) given the 3x3 derivatives of a_i with respect to r_jn, v_jn.
+    auto add_node = [&](int i, int jn, const Eigen::Matrix3d& A_r, const Eigen::Matrix3d& A_v) {
+      const int row = d.offset + 6 * (i - 1) + 3;
+      if (jn <= 0) return;  // the anchor is fixed (Eq. 32)
+      if (jn < n) {
+        const int col = d.offset + 6 * (jn - 1);
+        J.Add(row, col, A_r);
+        J.Add(row, col + 3, A_v);
+      } else {
+        const Eigen::Matrix<double, 3, 13> A = A_r * Gr + A_v * Gv;
+        J.Add(row, b, A.leftCols(nb));
+      }
+    };
+    for (int i = 1; i < n; ++i) {
+      const int row = d.offset + 6 * (i - 1);
+      J.AddIdentity(row, row + 3, 3, 1.0);  // r_i' = v_i
+      // Drag on the node: derivative with respect to its velocity.
+      Eigen::Matrix3d drag_v = Eigen::Matrix3d::Zero();
+      if (d.air > 0.0 && d.cd > 0.0) {
+        Eigen::Vector3d tdir = scheme_ == Scheme::kLumped
+                                   ? Eigen::Vector3d((elements_[j][i].u + elements_[j][i + 1].u).normalized())
+                                   : du_[j].rs(i).normalized();
+        const Eigen::Vector3d u = d.wind - V_.col(i);
+        const Eigen::Matrix3d P = I3 - tdir * tdir.transpose();
+        const Eigen::Vector3d un = P * u;
+        const double unn = un.norm();
+        const double kd = 0.5 * d.air * d.cd * d.diameter;
+        if (unn > 0.0) drag_v = -kd * (unn * I3 + un * un.transpose() / unn) * P / d.rho;  // per unit mass
+      }
+      if (scheme_ == Scheme::kLumped) {
+        // a_i = ((T u)_{i+1} - (T u)_i) / m: segment k's tangent is K_k (d / d(r_k - r_{k-1})).
+        Eigen::Matrix3d Kp, Cp, Km, Cm;
+        elements_[j][i + 1].Tangent(p, Kp, Cp);
+        elements_[j][i].Tangent(p, Km, Cm);
+        add_node(i, i - 1, Km / m, Cm / m);
+        add_node(i, i, -(Kp + Km) / m, -(Cp + Cm) / m + drag_v);
+        add_node(i, i + 1, Kp / m, Cp / m);
+      } else {
+        const Du2012Cable<double>& K = du_[j];
+        const double sd = K.sdot(i), sdd = i * Ldd_(j) / n;
+        for (int jn = std::max(0, i - 2); jn <= std::min(n, i + 2); ++jn) {
+          Eigen::Matrix3d Fr, Fv;
+          K.TangentBlock(i, jn, Fr, Fv);
+          Eigen::Matrix3d A_r = Fr / K.m(i), A_v = Fv / K.m(i);
+          if (transport_) {  // a -= r_ss sdot^2 + r_s sddot
+            const double wss = (jn == i) ? -2.0 / (l * l) : (std::abs(jn - i) == 1 ? 1.0 / (l * l) : 0.0);
+            A_r -= (wss * sd * sd + K.RsWeight(i, jn) * sdd) * I3;
+          }
+          if (jn == i) A_v += drag_v;
+          add_node(i, jn, A_r, A_v);
+        }
+      }
+    }
+    // The end force on the body, f = -T u of element n (nodes n-1, n).
+    Eigen::Matrix3d Kn, Cn;
+    elements_[j][n].Tangent(p, Kn, Cn);
+    const Eigen::Vector3d f = -elements_[j][n].T * elements_[j][n].u;
+    // df/dr_{n-1} = K, df/dv_{n-1} = C; df/d body = -K G_r - C G_v.
+    const int col = d.offset + 6 * (n - 2);
+    J.Add(b + 3, col, Kn / mass_);
+    J.Add(b + 3, col + 3, Cn / mass_);
+    const Eigen::Matrix<double, 3, 13> df_body = -Kn * Gr - Cn * Gv;
+    dF_body += df_body;
+    if (rigid_) {
+      // M_B = sum d_j x (R^T f_j) + R^T m_ext.
+      const Eigen::Matrix3d Sd_RT = Skew(d.attach_B) * R.transpose();
+      J.Add(b + 10, col, Iinv * Sd_RT * Kn);
+      J.Add(b + 10, col + 3, Iinv * Sd_RT * Cn);
+      dMB_body += Sd_RT * df_body;
+      dMB_body.block<3, 4>(0, 6) += Skew(d.attach_B) * DRotTDq(q, f);
+    }
+  }
+
+  // Body rows.
+  J.AddIdentity(b, b + 3, 3, 1.0);  // p' = v
+  if (air_density_ > 0.0) {
+    const Eigen::Vector3d u = wind_ - y.segment<3>(b + 3);
+    dF_body.block<3, 3>(0, 3) -= (air_density_ * body_cda_.cwiseProduct(u.cwiseAbs())).asDiagonal();
+  }
+  J.Add(b + 3, b, dF_body.leftCols(nb) / mass_);
+  if (rigid_) {
+    // q' = q (x) (0, w) / 2 - (|q|^2 - 1) q.
+    const double drift = q.squaredNorm() - 1.0;
+    Eigen::Matrix4d dq_dq;
+    dq_dq.row(0) << 0.0, -w_B.transpose();
+    dq_dq.block<3, 1>(1, 0) = w_B;
+    dq_dq.block<3, 3>(1, 1) = -Skew(w_B);
+    dq_dq = 0.5 * dq_dq - drift * Eigen::Matrix4d::Identity() - 2.0 * q * q.transpose();
+    Eigen::Matrix<double, 4, 3> dq_dw;
+    dq_dw.row(0) = -q.tail<3>().transpose();
+    dq_dw.bottomRows<3>() = q(0) * I3 + Skew(q.tail<3>());
+    J.Add(b + 6, b + 6, dq_dq);
+    J.Add(b + 6, b + 10, 0.5 * dq_dw);
+    // omega_B' = I^-1 (M_B - w x I w).
+    dMB_body.block<3, 4>(0, 6) += DRotTDq(q, m_ext_);
+    Eigen::Matrix<double, 3, 13> dW = Iinv * dMB_body;
+    dW.block<3, 3>(0, 10) += Iinv * (-Skew(w_B) * inertia_ + Skew(inertia_ * w_B));
+    J.Add(b + 10, b, dW);
+  }
+  for (Eigen::Index k = 0; k < jac_pattern_.nonZeros(); ++k) {
+    if (!std::isfinite(values[k])) {
+      failure_ = "non-finite Jacobian";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace cdpm
