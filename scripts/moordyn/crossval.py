@@ -2,7 +2,7 @@
 """Cross-validation of cdpm_dyn against MoorDyn v2 (issue 6).
 
     pip install moordyn numpy pyyaml
-    python3 scripts/moordyn/crossval.py [--build build-x] [--cases single,hoist,fast50m] [--quick]
+    python3 scripts/moordyn/crossval.py [--build build] [--cases single,hoist,fast50m] [--quick]
 
 Three systems, each built once as a cdpm case driven by a cable-length table
 (data/reference/moordyn/<case>.yaml + <case>_lengths.csv) and once as a MoorDyn model of the same
@@ -312,7 +312,7 @@ def damped_single(a, sysd, cache):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--build", default=os.path.join(mc.REPO, "build-x"))
+    ap.add_argument("--build", default=os.path.join(mc.REPO, "build"))
     ap.add_argument("--cache", default=os.path.join(mc.REPO, "out", "moordyn"))
     ap.add_argument("--cases", default="single,hoist,fast50m")
     ap.add_argument("--quick", action="store_true", help="skip the 81/161-node runs (no reference)")
