@@ -5,6 +5,7 @@
 #include <limits>
 
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
 #include "cdpm/core/error.hpp"
 
@@ -65,6 +66,75 @@ Eigen::VectorXd Signature(const Evaluator& ev, const Candidate& cd, double x, co
   const ResidualSet r1 = ev.At(cd, x + dir * h);
   if (!r1.ok) return {};
   return -(r1.r - r_x) / (dir * h);
+}
+
+}  // namespace
+
+namespace {
+
+// Bounded Gauss-Newton on several candidates at once (booleans held fixed), from `values`;
+// standard errors from (J^T J)^-1. False when no model run succeeded (values unchanged).
+bool JointRefit(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
+                std::vector<double>* values, std::vector<double>* se, Eigen::VectorXd* r_out, int* count) {
+  const size_t m = cands.size();
+  auto build = [&](const std::vector<double>& x) {
+    Case k = c;
+    for (size_t i = 0; i < m; ++i) cands[i].apply(k, x[i]);
+    return k;
+  };
+  auto eval = [&](const std::vector<double>& x, Eigen::VectorXd* r) {
+    ++*count;
+    const ResidualSet rs = residuals(build(x));
+    if (!rs.ok || !rs.r.allFinite()) return false;
+    *r = rs.r;
+    return true;
+  };
+  std::vector<double> x = *values;
+  Eigen::VectorXd r;
+  if (!eval(x, &r)) return false;
+  se->assign(m, NAN);
+  Eigen::MatrixXd J;
+  for (int it = 0; it < 4; ++it) {
+    J = Eigen::MatrixXd::Zero(r.size(), static_cast<Eigen::Index>(m));
+    for (size_t i = 0; i < m; ++i) {
+      const Candidate& cd = cands[i];
+      if (cd.discrete) continue;
+      const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+      const double dir = x[i] + h <= cd.hi ? 1.0 : -1.0;
+      std::vector<double> xh = x;
+      xh[i] += dir * h;
+      Eigen::VectorXd rh;
+      if (eval(xh, &rh)) J.col(static_cast<Eigen::Index>(i)) = -(rh - r) / (dir * h);
+    }
+    const Eigen::VectorXd dx = J.colPivHouseholderQr().solve(r);
+    bool improved = false;
+    double scale = 1.0, moved = 0.0;
+    for (int bt = 0; bt < 4 && !improved; ++bt, scale *= 0.5) {
+      std::vector<double> xn = x;
+      for (size_t i = 0; i < m; ++i) {
+        if (!cands[i].discrete) xn[i] = std::clamp(x[i] + scale * dx(static_cast<Eigen::Index>(i)), cands[i].lo, cands[i].hi);
+      }
+      Eigen::VectorXd rn;
+      if (eval(xn, &rn) && rn.squaredNorm() < r.squaredNorm()) {
+        Eigen::VectorXd step(static_cast<Eigen::Index>(m));
+        for (size_t i = 0; i < m; ++i) step(static_cast<Eigen::Index>(i)) = xn[i] - x[i];
+        moved = (J * step).norm();
+        x = xn;
+        r = rn;
+        improved = true;
+      }
+    }
+    if (!improved || moved < 0.05) break;
+  }
+  const Eigen::MatrixXd JtJ = J.transpose() * J;
+  const Eigen::MatrixXd cov = JtJ.completeOrthogonalDecomposition().pseudoInverse();
+  for (size_t i = 0; i < m; ++i) {
+    const double v = cov(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i));
+    (*se)[i] = cands[i].discrete || !(v > 0.0) ? NAN : std::sqrt(v);
+  }
+  *values = x;
+  *r_out = r;
+  return true;
 }
 
 }  // namespace
@@ -285,7 +355,10 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
         f.stderr_ = nj > 0.0 ? 1.0 / nj : NAN;
       }
     }
-    for (CandidateFit& f : fits) f.significant = f.refitted && f.delta_chi2 > d.significance_threshold;
+    // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
+    // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
+    const double threshold = SignificanceThreshold(static_cast<int>(cands.size()) * step);
+    for (CandidateFit& f : fits) f.significant = f.refitted && f.delta_chi2 > threshold;
 
     // Confounding: pairwise cos^2 and R^2 on all the others.
     for (size_t i = 0; i < fits.size(); ++i) {
@@ -352,6 +425,8 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
     std::vector<CandidateFit> fits = d.ranking;
     std::vector<Candidate> pool = cands;
     std::vector<Eigen::VectorXd> fitted_sigs;
+    std::vector<Candidate> added;
+    std::vector<double> values;
     while (!fits.empty() && fits[0].significant) {
       const CandidateFit best = fits[0];
       const auto it = std::find_if(pool.begin(), pool.end(), [&](const Candidate& s) {
@@ -362,7 +437,26 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
       d.residual_after = best.residual_after;
       d.steps.push_back({best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after});
       fitted_sigs.push_back(best.signature);
+      added.push_back(*it);
+      values.push_back(best.value);
       pool.erase(it);
+      if (added.size() >= 2) {
+        // Refit everything added so far together: each was fitted with the later ones absent,
+        // and what it absorbed of their signatures would otherwise be left to other candidates.
+        if (opt.progress) opt.progress("step " + std::to_string(d.steps.size()) + ": joint refit of " + std::to_string(added.size()));
+        std::vector<double> se;
+        Eigen::VectorXd r;
+        if (JointRefit(c, added, residuals, &values, &se, &r, &d.model_evaluations)) {
+          current = c;
+          for (size_t i = 0; i < added.size(); ++i) added[i].apply(current, values[i]);
+          d.residual_after = r;
+          for (size_t i = 0; i < added.size(); ++i) {
+            d.steps[i].value = values[i];
+            d.steps[i].stderr_ = se[i];
+          }
+          d.steps.back().error = std::sqrt(r.squaredNorm() / std::max(1, d.n));
+        }
+      }
       if (!opt.stepwise || pool.empty() || static_cast<int>(d.steps.size()) >= opt.max_steps) break;
       // The other candidates' bases stay where they were (nothing else was changed).
       fits = rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1);

@@ -19,7 +19,9 @@
 ///    linear estimate (expensive models); standard error 1 / |s| at the fit (the Gauss-Newton
 ///    curvature: chi^2 rises by 1 at one standard error when sigma is right).
 ///  - Significant: delta chi^2 above the 95 % point of chi^2(1), Bonferroni-corrected over the
-///    candidates screened. Ranking by delta chi^2 (equivalently BIC, every candidate having one
+///    candidates screened (times k at the k-th stepwise ranking, so that the whole stepwise
+///    procedure keeps a 5 % chance of adding something that is not there). Stepwise, everything
+///    added so far is refitted jointly (bounded Gauss-Newton) after each addition. Ranking by delta chi^2 (equivalently BIC, every candidate having one
 ///    parameter).
 ///  - Confounding: the largest cos^2 between the candidate's signature and another's (and which),
 ///    and the fraction of its signature all the others together can absorb (R^2 of its
