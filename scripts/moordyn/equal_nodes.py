@@ -9,7 +9,8 @@ distance of the end-effector over time relative to the converged reference's vib
 amplitude, split into the driven part and the rest (FAST 50 m: the path ends at t = 10 s), the
 largest rotation difference relative to the rotational amplitude, and the largest tension
 difference relative to the reference's largest tension change; then every run against the
-converged reference in the same windows. Writes data/reference/moordyn/equal_nodes.csv.
+converged reference in the same windows. Writes data/reference/moordyn/equal_nodes.csv and
+fast50m_reference.csv (the converged reference at the output rate: pose, vibration, tensions).
 """
 import argparse
 import os
@@ -48,7 +49,20 @@ def main():
                 return None
             tr = pickle.load(open(p, "rb"))[1]
             return cv.as_run(tr, dof, n, False) if tr is not None else None
-        ref, _, vib, vib_rot, _ = cv.build_reference(cache, dof, n)
+        ref, ref_tr, vib, vib_rot, _ = cv.build_reference(cache, dof, n)
+        # the reference at the full output rate, for peer_bench.py (bench/run)
+        cols = {"t": ref["t"]} if key == "fast50m" else None
+        if cols is not None:
+            for c in ["x", "y", "z", "alpha", "beta", "gamma"][:dof]:
+                cols[c] = ref_tr[c]
+            cols["vib_trans"] = ref_tr["vib_trans"]
+            if dof == 6:
+                cols["vib_rot"] = ref_tr["vib_rot"]
+            for j in range(n):
+                cols["T%d" % (j + 1)] = ref["T"][:, j]
+            for j in range(n):
+                cols["P%d" % (j + 1)] = ref["P"][:, j]
+            mc.write_csv(os.path.join(cv.DATA, key + "_reference.csv"), list(cols), cols, fmt="%.12g")
         T_all = np.hstack([ref["T"], ref["P"]])
         dT_ref = float(np.max(np.abs(T_all - T_all[0])))
         print("\n### %s: vibration amplitude %.3g mm%s, tension change %.4g N\n" % (

@@ -5,8 +5,8 @@
 
 Both codes run the committed case data/reference/moordyn/fast50m.yaml (lengths table
 fast50m_lengths.csv, made by crossval.py); the error of a run is its largest distance from the
-converged cdpm reference (the x, y, z columns of data/reference/moordyn/fast50m_compare.csv,
-every 0.05 s) relative to the reference's vibration amplitude. Wall times: cdpm_dyn's
+converged cdpm reference (the x, y, z columns of data/reference/moordyn/fast50m_reference.csv,
+every 0.01 s) relative to the reference's vibration amplitude. Wall times: cdpm_dyn's
 integration time (summary.json wall_seconds: no equilibrium solve, no static reference); MoorDyn:
 the time spent inside moordyn.Step() (no initial-condition solve, no Python-side length updates).
 Every run here is fresh (nothing cached). For each MoorDyn run, the fastest cdpm run that is at
@@ -25,13 +25,13 @@ import crossval as cv  # noqa: E402
 import mdcommon as mc  # noqa: E402
 
 # (label, scheme, nodes, rk4 step or None for the case's integrator: auto = adaptive ERK, rtol 1e-6).
-# The rk4 steps are just inside cdpm's stability bound (2.5 / omega_max: 3.64e-4 s at 21 nodes),
-# chosen so that 20 steps (cdpm_dyn's output interval) divide the 0.05 s of the reference.
+# The rk4 steps are just inside cdpm's stability bound (2.5 / omega_max: 3.43e-4 s at 21 nodes, c5 being shortest at q2),
+# chosen so that cdpm_dyn's output interval (20 steps) divides the reference's 0.01 s.
 CDPM_RUNS = [("cdpm du2012 21 nodes, ERK", "du2012", 21, None), ("cdpm lumped 21 nodes, ERK", "lumped", 21, None),
              ("cdpm du2012 41 nodes, ERK", "du2012", 41, None), ("cdpm lumped 41 nodes, ERK", "lumped", 41, None),
-             ("cdpm du2012 21 nodes, rk4 h = 1/2800 s", "du2012", 21, 1.0 / 2800),
-             ("cdpm lumped 21 nodes, rk4 h = 1/2800 s", "lumped", 21, 1.0 / 2800),
-             ("cdpm lumped 41 nodes, rk4 h = 1/5600 s", "lumped", 41, 1.0 / 5600)]
+             ("cdpm du2012 21 nodes, rk4 h = 1/4000 s", "du2012", 21, 1.0 / 4000),
+             ("cdpm lumped 21 nodes, rk4 h = 1/4000 s", "lumped", 21, 1.0 / 4000),
+             ("cdpm lumped 41 nodes, rk4 h = 1/8000 s", "lumped", 41, 1.0 / 8000)]
 MD_RUNS = [("MoorDyn 20 segments, RK4, CFL 0.15", 20, 0.15), ("MoorDyn 40 segments, RK4, CFL 0.15", 40, 0.15)]
 
 
@@ -41,7 +41,7 @@ def main():
     ap.add_argument("--json", default=None, help="also write the results here")
     a = ap.parse_args()
     case = os.path.join(cv.DATA, "fast50m.yaml")
-    ref = mc.read_csv(os.path.join(cv.DATA, "fast50m_compare.csv"))
+    ref = mc.read_csv(os.path.join(cv.DATA, "fast50m_reference.csv"))
     t_ref = ref["t"]
     p_ref = np.column_stack([ref[c] for c in ("x", "y", "z")])
     vib = float(np.max(ref["vib_trans"]))
