@@ -16,6 +16,7 @@
 #include "cdpm/compare/dynamic_compare.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/io/case_reader.hpp"
+#include "cdpm/io/case_writer.hpp"
 #include "cdpm/io/csv.hpp"
 
 using namespace cdpm;
@@ -155,5 +156,37 @@ TEST_CASE("cdpm_compare: bad time series and options are named", "[compare]") {
   r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --modes");
   CHECK(r.status == 0);
   CHECK(r.out.find("modes at t = 0 s") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("write-case: every dynamic candidate kind is written so that the reader gives it back", "[compare]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_write_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string out = (dir / "w.yaml").string();
+  WriteCaseWithChanges(Data("compare/point4.yaml"),
+                       {{"cable_damping", "coefficient", 0.5},
+                        {"aero_drag", "air_density", 1.2},
+                        {"external_wrench", "force_z", -0.3},
+                        {"transport_terms", "enabled", 1.0},
+                        {"length_offset", "L3", 0.001},
+                        {"sensor_bias", "T2", 0.02},
+                        {"sensor_latency", "seconds", 0.004},
+                        {"initial_offset", "y", 0.002},
+                        {"mass", "relative_change", 0.1}},
+                       out);
+  const Case c = LoadCase(out);
+  CHECK(c.effects.cable.cable_damping.coefficient == 0.5);
+  CHECK(c.effects.cable.aero_drag.air_density == 1.2);
+  CHECK(c.effects.cable.aero_drag.cable_cd == 1.2);
+  CHECK(c.effects.external_wrench.force.z() == -0.3);
+  CHECK(c.effects.transport_terms.enabled);
+  REQUIRE(c.effects.length_offset.size() == 1);
+  CHECK(c.effects.length_offset[0].first == 2);
+  REQUIRE(c.effects.sensor_bias.size() == 1);
+  CHECK(c.effects.sensor_bias[0].first == "T2");
+  CHECK(c.effects.sensor_latency.seconds == 0.004);
+  CHECK(c.initial_state.pose_offset(1) == 0.002);
+  CHECK(std::abs(c.end_effector.mass - 11.0) < 1e-12);
+  CHECK(c.drive.kind == Drive::Kind::kLengths);  // the relative length table still found
   std::filesystem::remove_all(dir);
 }
