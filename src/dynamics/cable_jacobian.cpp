@@ -5,7 +5,9 @@
 // i-1..i+1 (lumped: the segments' tangents). Node n is the attachment, r_n = p + R(q) d_B,
 // v_n = v + R(q) (omega_B x d_B): its columns are chained onto the body's states. The body's
 // rows see the last element of every cable. The structure is the arrow of JacobianPattern();
-// values go straight into its compressed-column storage, nothing is densified.
+// values go straight into its compressed-column storage, nothing is densified. With a pulley
+// the exit node and the free length follow node 1; the Jacobian leaves that dependence out
+// (it is of order r / l, and only the Newton matrix sees it).
 #include <algorithm>
 #include <cmath>
 
@@ -93,7 +95,7 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
   for (int j = 0; j < num_cables(); ++j) {
     const CableData& d = cables_[j];
     const int n = d.n;
-    const double l = L_(j) / n;
+    const double l = (L_(j) + pulley_dL_(j)) / n;  // pulley_dL_ is 0 without a pulley
     const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
     // Attachment node n as a function of the body state: G_r = dr_n / d body, G_v = dv_n / d body.
     Eigen::Matrix<double, 3, 13> Gr = Eigen::Matrix<double, 3, 13>::Zero(), Gv = Gr;

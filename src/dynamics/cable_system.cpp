@@ -54,10 +54,6 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
   int offset = 0, max_nodes = 0;
   for (int j = 0; j < c.num_cables(); ++j) {
     const CableEffects e = ResolveCableEffects(c, j);
-    if (e.pulley.listed && e.pulley.radius > 0.0) {
-      throw Error(c.path, 0, "effects.pulley", "no pulley in dynamic runs (not implemented yet)",
-                  "radius " + std::to_string(e.pulley.radius) + " m on cable " + c.cables[j].name);
-    }
     CableData d;
     d.n = (opt.nodes > 0 ? opt.nodes : c.cables[j].nodes) - 1;
     if (d.n < 2) throw Error(c.path, 0, "nodes", "at least 3 nodes per cable", std::to_string(d.n + 1));
@@ -74,6 +70,18 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     d.extra = e.extra_length.listed ? e.extra_length.length : 0.0;
     d.anchor = c.cables[j].anchor_W;
     d.attach_B = rigid_ ? c.cables[j].attachment_B : Eigen::Vector3d::Zero();
+    if (e.pulley.listed && e.pulley.radius > 0.0) {
+      // Reference: the span from the anchor to the attachment at the case's pose.
+      const Pose ref = rigid_ ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
+      const Eigen::Vector3d to = ref.p_W + ref.R_WB * d.attach_B - d.anchor;
+      const Eigen::Vector3d up = g_.norm() > 0.0 ? Eigen::Vector3d(-g_.normalized()) : Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d inflow = e.pulley.axis ? Eigen::Vector3d(e.pulley.axis->normalized()) : up;
+      if (to.norm() <= e.pulley.radius || to.normalized().cross(inflow).norm() < 1e-9) {
+        throw Error(c.path, 0, "effects.pulley", "a span leaving the pulley at an angle to its inflow direction",
+                    "cable " + c.cables[j].name + " along the inflow direction or within the radius");
+      }
+      d.pulley.emplace(e.pulley.radius, d.anchor, to.normalized(), inflow, e.pulley.axis.has_value());
+    }
     d.offset = offset;
     offset += 6 * (d.n - 1);
     max_nodes = std::max(max_nodes, d.n + 1);
@@ -89,6 +97,8 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
   L_.resize(c.num_cables());
   Ld_.resize(c.num_cables());
   Ldd_.resize(c.num_cables());
+  pulley_dL_.setZero(c.num_cables());
+  pulley_dLd_.setZero(c.num_cables());
   for (const CableData& d : cables_) {
     elements_.emplace_back(static_cast<std::size_t>(d.n + 1));
     du_.emplace_back();
@@ -125,6 +135,24 @@ void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, c
   const Eigen::Vector3d arm = pose.R_WB * d.attach_B;
   R_.col(d.n) = pose.p_W + arm;
   V_.col(d.n) = twist.head<3>() + twist.tail<3>().cross(arm);
+  if (d.pulley) {
+    // The exit point follows node 1; its velocity and the wrap rate by a central difference
+    // along node 1's velocity (the geometry is smooth; step 1e-6 m).
+    const PulleyGeometry& P = *d.pulley;
+    const Eigen::Vector3d B = R_.col(1), vB = V_.col(1);
+    const PulleyGeometry::Exit ex = P.ExitToward(B);
+    R_.col(0) = ex.T;
+    pulley_dL_(j) = P.FreeLengthChange(ex);
+    const double speed = vB.norm();
+    if (speed > 0.0) {
+      const double h = 1e-6 / speed;  // s
+      const PulleyGeometry::Exit ep = P.ExitToward(B + h * vB), em = P.ExitToward(B - h * vB);
+      V_.col(0) = (ep.T - em.T) / (2.0 * h);
+      pulley_dLd_(j) = (P.FreeLengthChange(ep) - P.FreeLengthChange(em)) / (2.0 * h);
+    } else {
+      pulley_dLd_(j) = 0.0;
+    }
+  }
 }
 
 void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
@@ -132,6 +160,10 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
                            bool tangent) const {
   const CableData& d = cables_[j];
   const int n = d.n;
+  if (d.pulley) {  // the wrapped arc (FillNodes): free length and its rate
+    L += pulley_dL_(j);
+    Ld += pulley_dLd_(j);
+  }
   const double l = L / n, ld = Ld / n;
   const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
   std::vector<TensionElement<double>>& el = elements_[j];
@@ -245,23 +277,32 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
 }
 
 Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
+  // Exact structure: r_i' = v_i (identity only); v_i' depends on the nodes i-2..i+2 (du2012:
+  // the stencils of tau_{i+-1}) or i-1..i+1 (lumped), both r and v; the last two nodes see the
+  // body through the attachment, the body sees the last element of every cable.
   std::vector<Eigen::Triplet<double>> trip;
   const int nb = rigid_ ? 13 : 6, b = body_offset_;
+  const int reach = scheme_ == Scheme::kLumped ? 1 : 2;
   auto block = [&](int r0, int nr, int c0, int nc) {
     for (int r = 0; r < nr; ++r)
       for (int cc = 0; cc < nc; ++cc) trip.emplace_back(r0 + r, c0 + cc, 1.0);
   };
+  auto identity = [&](int r0, int c0, int size) {
+    for (int k = 0; k < size; ++k) trip.emplace_back(r0 + k, c0 + k, 1.0);
+  };
   for (const CableData& d : cables_) {
     for (int i = 1; i < d.n; ++i) {
       const int ri = d.offset + 6 * (i - 1);
-      for (int k = std::max(1, i - 2); k <= std::min(d.n - 1, i + 2); ++k) block(ri, 6, d.offset + 6 * (k - 1), 6);
-      if (i >= d.n - 2) {
-        block(ri, 6, b, nb);  // the attachment moves with the body
-        block(b, nb, ri, 6);  // the end force depends on the last nodes
-      }
+      identity(ri, ri, 3);  // the Newton matrix I - gamma J needs the diagonal
+      identity(ri, ri + 3, 3);
+      for (int k = std::max(1, i - reach); k <= std::min(d.n - 1, i + reach); ++k) block(ri + 3, 3, d.offset + 6 * (k - 1), 6);
+      if (i >= d.n - reach) block(ri + 3, 3, b, nb);  // the attachment moves with the body
+      if (i == d.n - 1) block(b + 3, nb - 3, ri, 6);   // the end force depends on the last node
     }
   }
-  block(b, nb, b, nb);
+  identity(b, b, 3);
+  identity(b, b + 3, 3);
+  block(b + 3, nb - 3, b, nb);
   Eigen::SparseMatrix<double> P(size_, size_);
   P.setFromTriplets(trip.begin(), trip.end(), [](double a, double) { return a; });
   return P;
@@ -311,7 +352,7 @@ double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y)
   for (int j = 0; j < num_cables(); ++j) {
     const CableData& d = cables_[j];
     FillNodes(j, y, pose, twist);
-    const double l = L_(j) / d.n, m = d.rho * l;
+    const double l = (L_(j) + (d.pulley ? pulley_dL_(j) : 0.0)) / d.n, m = d.rho * l;
     for (int i = 1; i < d.n; ++i) E += 0.5 * m * V_.col(i).squaredNorm() - m * g_.dot(R_.col(i));
     for (int k = 1; k <= d.n; ++k) {
       const double extra = (k == 1) ? d.extra : 0.0;

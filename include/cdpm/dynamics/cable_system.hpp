@@ -20,7 +20,9 @@
 /// (quadratic normal drag on the nodes, per-axis drag on the body, relative to the wind),
 /// external_wrench, extra_length (series compliance of the first element: its strain is
 /// computed over l + length), transport_terms (du2012), length_offset (in the schedule).
-/// pulley is not implemented in the dynamics yet: a case that asks for it is rejected.
+/// pulley (PulleyGeometry): node 0 is the exit point on the wheel, which follows the direction to
+/// node 1, and the free length is L - r (beta - beta_ref) (the commanded length counts the
+/// wrapped arc from the reference at the case's pose); with `axis` the wheel swivels.
 ///
 /// End-effector: a rigid body with a unit quaternion (no gimbal lock) and body-frame angular
 /// velocity (Newton-Euler, Eq. 28), or a point mass.
@@ -29,6 +31,7 @@
 /// order; then the body: [p (3), v (3)] and for a rigid body [q (w, x, y, z), omega_B (3)].
 /// The Jacobian is block-tridiagonal per cable plus the arrow coupling through the body.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +39,7 @@
 #include <Eigen/SparseCore>
 
 #include "cdpm/cables/discretised_cable.hpp"
+#include "cdpm/cables/pulley.hpp"
 #include "cdpm/dynamics/length_schedule.hpp"
 #include "cdpm/geometry/pose.hpp"
 #include "cdpm/model/case.hpp"
@@ -118,6 +122,7 @@ class CableSystem {
     Eigen::Vector3d wind = Eigen::Vector3d::Zero();
     Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
     Eigen::Vector3d attach_B = Eigen::Vector3d::Zero();
+    std::optional<PulleyGeometry> pulley;  // radius > 0 only
   };
   void FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose, const Vector6d& twist) const;
   // Node accelerations of cable j into ydot, force of the cable on the body into f_body.
@@ -143,6 +148,9 @@ class CableSystem {
   mutable double compression_ = 0.0;  // compressive stiffness factor (equilibrium solves only)
   mutable Eigen::Matrix3Xd R_, V_;
   mutable Eigen::VectorXd T_, Td_, L_, Ld_, Ldd_;
+  // Pulley: change of the free length from the wrap (m) and its rate (m/s), per cable, set by
+  // FillNodes (the exit node follows node 1) and added by CableRhs.
+  mutable Eigen::VectorXd pulley_dL_, pulley_dLd_;
   mutable Eigen::Matrix3Xd rp_;
   // Per cable: the Eq. 16 kernel (du2012) and the tension-only elements 1..n (element k joins
   // nodes k-1 and k; du2012 uses the first and the last), kept for the Jacobian.
