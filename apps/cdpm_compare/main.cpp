@@ -3,7 +3,7 @@
 // diagnosed by the same screening, refit, ranking and verdict (cdpm/compare/diagnosis.hpp).
 //
 //   cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]
-//                [--stepwise] [--write-case OUT.yaml] [--no-modes] --out DIR
+//                [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] --out DIR
 //   cdpm_compare CASE.yaml --modes [--t T] [--out DIR]      (modal analysis alone)
 //
 // Writes DIR/report.json (formats.md section 5, plus where the model fails and the measured and
@@ -38,7 +38,7 @@ using namespace cdpm;
 
 constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
-    "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] --out DIR\n"
+    "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
 std::vector<std::string> Split(const std::string& s, char sep) {
@@ -298,6 +298,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> candidates;
   bool stepwise = false, modes_only = false, modes = true;
   double modes_t = 0.0;
+  int threads = 0;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -311,6 +312,16 @@ int main(int argc, char** argv) {
       else if (a == "--stepwise") stepwise = true;
       else if (a == "--modes") modes_only = true;
       else if (a == "--no-modes") modes = false;
+      else if (a == "--threads") {
+        const std::string v = next();
+        size_t used = 0;
+        try {
+          threads = std::stoi(v, &used);
+        } catch (...) {
+          used = 0;
+        }
+        if (used != v.size() || threads < 0) throw Error("", 0, "--threads", "a thread count >= 0 (0: all cores)", "'" + v + "'");
+      }
       else if (a == "--t") {
         const std::string v = next();
         size_t used = 0;
@@ -380,6 +391,7 @@ int main(int argc, char** argv) {
         opt.candidates = candidates;
         opt.stepwise = stepwise;
         opt.modes = modes;
+        opt.threads = threads;
         if (tty) opt.progress = progress;
         return RunDynamic(c, case_path, measured, noise, opt, out_dir, write_case);
       }

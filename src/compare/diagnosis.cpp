@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <atomic>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <thread>
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -58,6 +62,40 @@ struct Evaluator {
     return r.ok ? r.r.squaredNorm() : kInf;
   }
 };
+
+// Runs body(i, evaluator) for i < n on up to `threads` threads (0: the hardware's), each with
+// its own copy of `ev` counting into its own counter; the counts are added to ev's at the end.
+// The model evaluations are independent (every run builds its own system and solver).
+// Exceptions are rethrown on the calling thread.
+template <class Body>
+void ParallelFor(size_t n, int threads, const Evaluator& ev, const Body& body) {
+  size_t nt = threads > 0 ? static_cast<size_t>(threads) : std::max(1u, std::thread::hardware_concurrency());
+  nt = std::min(nt, n);
+  if (nt <= 1) {
+    for (size_t i = 0; i < n; ++i) body(i, ev);
+    return;
+  }
+  std::atomic<size_t> next{0};
+  std::vector<int> counts(nt, 0);
+  std::vector<std::exception_ptr> errors(nt);
+  std::vector<std::thread> pool;
+  for (size_t w = 0; w < nt; ++w) {
+    pool.emplace_back([&, w] {
+      Evaluator mine = ev;
+      mine.count = &counts[w];
+      try {
+        for (size_t i = next++; i < n; i = next++) body(i, mine);
+      } catch (...) {
+        errors[w] = std::current_exception();
+        next = n;
+      }
+    });
+  }
+  for (std::thread& t : pool) t.join();
+  for (size_t w = 0; w < nt; ++w) *ev.count += counts[w];
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
 
 // d(model)/dx whitened = -d r / dx, one-sided within the bounds; empty when the step fails.
 Eigen::VectorXd Signature(const Evaluator& ev, const Candidate& cd, double x, const Eigen::VectorXd& r_x, double h) {
@@ -222,7 +260,13 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
                   const std::vector<Eigen::VectorXd>& fitted_sigs, int step) {
     const double chi2_0 = r0.squaredNorm();
     if (opt.set_physics) opt.set_physics(current);
-    Evaluator ev{&current, &residuals, &opt.output_residuals, &d.model_evaluations};
+    const Evaluator ev_main{&current, &residuals, &opt.output_residuals, &d.model_evaluations};
+    std::mutex progress_mutex;
+    auto progress = [&](const std::string& msg) {
+      if (!opt.progress) return;
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      opt.progress(msg);
+    };
     Eigen::MatrixXd B(r0.size(), static_cast<Eigen::Index>(fitted_sigs.size()));
     for (size_t k = 0; k < fitted_sigs.size(); ++k) B.col(static_cast<Eigen::Index>(k)) = fitted_sigs[k];
     const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(B);
@@ -232,11 +276,10 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
 
     std::vector<CandidateFit> fits(pool.size());
     std::vector<double> chi2_probe(pool.size(), kInf);
-    for (size_t i = 0; i < pool.size(); ++i) {
+    auto screen = [&](size_t i, const Evaluator& ev) {
       const Candidate& cd = pool[i];
       CandidateFit& f = fits[i];
-      if (opt.progress)
-        opt.progress("step " + std::to_string(step) + ": screening " + std::to_string(i + 1) + "/" +
+      progress("step " + std::to_string(step) + ": screening " + std::to_string(i + 1) + "/" +
                      std::to_string(pool.size()) + " " + cd.name + "." + cd.parameter);
       f.name = cd.name;
       f.parameter = cd.parameter;
@@ -271,14 +314,15 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
       const double jj = sp.squaredNorm();
       f.score = jj > 0.0 ? std::pow(sp.dot(r0), 2) / jj : 0.0;
       if (cd.discrete) f.score = std::max(0.0, chi2_0 - chi2_probe[i]);
-    }
+    };
+    ParallelFor(pool.size(), opt.threads, ev_main, screen);
 
     // Leaders by score.
     std::vector<size_t> order(pool.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return fits[a].score > fits[b].score; });
     const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
-    for (size_t k = 0; k < order.size(); ++k) {
+    auto refit = [&](size_t k, const Evaluator& ev) {
       const size_t i = order[k];
       const Candidate& cd = pool[i];
       CandidateFit& f = fits[i];
@@ -292,9 +336,9 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
         f.error_after = std::sqrt(std::max(0.0, chi2_0 - f.score) / std::max(1, d.n));
         f.bic = chi2_0 - f.score + ln_n;
         if (jj > 0.0 && !cd.discrete) f.stderr_ = 1.0 / std::sqrt(jj);
-        continue;
+        return;
       }
-      if (opt.progress) opt.progress("step " + std::to_string(step) + ": refitting " + cd.name + "." + cd.parameter);
+      progress("step " + std::to_string(step) + ": refitting " + cd.name + "." + cd.parameter);
       f.refitted = true;
       double x = cd.base, chi2_x = chi2_0;
       Eigen::VectorXd r_x = r0;
@@ -354,7 +398,8 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
         const double nj = Jf.size() ? Jf.norm() : 0.0;
         f.stderr_ = nj > 0.0 ? 1.0 / nj : NAN;
       }
-    }
+    };
+    ParallelFor(order.size(), opt.threads, ev_main, refit);
     // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
     // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
     const double threshold = SignificanceThreshold(static_cast<int>(cands.size()) * step);

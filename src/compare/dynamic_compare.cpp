@@ -367,6 +367,7 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   o.stepwise = opt.stepwise;
   o.progress = opt.progress;
   o.grid = 0;
+  o.threads = opt.threads;
   static_cast<Diagnosis&>(d) = Diagnose(c, DynamicCandidates(c, t), residuals, o);
   d.channels = t.channels;
   d.sigma = sigma;
@@ -409,6 +410,14 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   // Windows: forced (some length rate above 1 % of its peak) and free, as contiguous spans.
   std::vector<int> forced(static_cast<size_t>(K), 0);
   for (Eigen::Index i = 0; i < K; ++i) forced[static_cast<size_t>(i)] = peak_rate > 0.0 && rate_at(i) > 0.01 * peak_rate;
+  // A rate hovering at the threshold (the end of a ramp) would cut slivers of a few samples:
+  // runs shorter than 0.1 s join the window before them.
+  for (size_t i0 = 0, i = 1; i <= forced.size(); ++i) {
+    if (i < forced.size() && forced[i] == forced[i0]) continue;
+    if (i0 > 0 && t.t(static_cast<Eigen::Index>(i - 1)) - t.t(static_cast<Eigen::Index>(i0)) < 0.1)
+      for (size_t q = i0; q < i; ++q) forced[q] = forced[i0 - 1];
+    i0 = i;
+  }
   {
     Eigen::Index i0 = 0;
     for (Eigen::Index i = 1; i <= K; ++i) {

@@ -102,6 +102,9 @@ struct DiagnosisOptions {
   double leader_fraction = 0.2;
   int max_refits = 6, min_refits = 2;
   int max_steps = 5;                    ///< stepwise: most effects added
+  /// Threads for the candidates' model runs (0: all cores). The ResidualFunction is called
+  /// concurrently and must be thread-safe (output_residuals too; set_physics is not).
+  int threads = 1;
   std::function<void(const std::string&)> progress;
   /// Optional shortcut for output_only candidates: set_physics(current) is called before the
   /// candidates are evaluated on `current`, and output_residuals(k) is then used for cases k

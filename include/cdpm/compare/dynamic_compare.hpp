@@ -108,6 +108,7 @@ struct DynamicDiagnosisOptions {
   std::vector<std::string> candidates;  ///< empty = all
   bool stepwise = false;
   bool modes = true;                    ///< modal analysis at the initial pose
+  int threads = 1;                      ///< model runs in parallel (0: all cores)
   std::function<void(const std::string&)> progress;
 };
 
