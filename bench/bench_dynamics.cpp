@@ -117,16 +117,19 @@ void BM_Fast50mLine(benchmark::State& st, LineRun run) {
   s.max_order = run.max_order;
   s.fd_jacobian = run.fd_jacobian;
   s.rk4_step = 1e-4;
-  double wall = 0.0, t_end = 0.0;
+  double wall = 0.0, cpu = 0.0, t_end = 0.0;
   cdpm::Trajectory tr;
   for (auto _ : st) {
     tr = cdpm::Simulate(Fast50m(), s);
     if (!tr.outcome.ok()) st.SkipWithError(tr.outcome.message.c_str());
     wall += tr.wall_seconds;
+    cpu += tr.cpu_seconds;
     t_end = tr.t.back();
   }
   const cdpm::IntegratorStats& is = tr.outcome.stats;
   st.counters["real_time_factor"] = t_end * static_cast<double>(st.iterations()) / wall;
+  // On a shared machine the wall clock includes waiting for the core: CPU time is the measure.
+  st.counters["real_time_factor_cpu"] = t_end * static_cast<double>(st.iterations()) / cpu;
   st.counters["steps"] = static_cast<double>(is.steps);
   st.counters["rhs_evals"] = static_cast<double>(is.rhs_evals);
   st.counters["jac_evals"] = static_cast<double>(is.jac_evals);

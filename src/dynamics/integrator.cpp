@@ -383,6 +383,7 @@ SundialsIntegrator::SundialsIntegrator(const RhsFunction& f, double t0, const Ei
     std::copy(jac_->row_idx().begin(), jac_->row_idx().end(), SUNSparseMatrix_IndexValues(A_));
     std::fill_n(SUNSparseMatrix_Data(A_), jac_->nnz(), 0.0);
     LS_ = CheckPtr(SUNLinSol_KLU(y_, A_, ctx_), "SUNLinSol_KLU");
+    if (opt.klu_ordering >= 0) Check(SUNLinSol_KLUSetOrdering(LS_, opt.klu_ordering), "SUNLinSol_KLUSetOrdering");
     jac_fn_ = opt.jacobian;
   }
 
@@ -429,6 +430,7 @@ SundialsIntegrator::SundialsIntegrator(const RhsFunction& f, double t0, const Ei
       if (opt.max_order > 0) Check(CVodeSetMaxOrd(mem_, opt.max_order), "CVodeSetMaxOrd");
       if (opt.jac_eval_frequency > 0) Check(CVodeSetJacEvalFrequency(mem_, opt.jac_eval_frequency), "CVodeSetJacEvalFrequency");
       if (opt.lsetup_frequency > 0) Check(CVodeSetLSetupFrequency(mem_, opt.lsetup_frequency), "CVodeSetLSetupFrequency");
+      if (opt.dgmax_lsetup > 0.0) Check(CVodeSetDeltaGammaMaxLSetup(mem_, opt.dgmax_lsetup), "CVodeSetDeltaGammaMaxLSetup");
       Check(CVodeSetStopTime(mem_, t_stop_), "CVodeSetStopTime");
       break;
     case IntegratorKind::kArkodeDirk:

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 
 #include "cdpm/core/error.hpp"
@@ -164,8 +165,11 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
       return sys.EvalJacobian(t, y, values);
     };
   }
+  if (s.tune_integrator) s.tune_integrator(io);
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   tr.outcome = Integrate(rhs, 0.0, y0, times, out, io, &pattern);
+  tr.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!tr.outcome.ok() && !sys.last_failure().empty()) tr.outcome.message += "; the model said: " + sys.last_failure();
 

@@ -45,6 +45,11 @@ struct IntegratorOptions {
   /// and between linear-solver setups (0 = CVODE's 20; CVodeSetLSetupFrequency).
   long jac_eval_frequency = 0;
   long lsetup_frequency = 0;
+  /// kCvodeBdf: relative change of gamma = h * beta_0 that forces a linear-solver setup
+  /// (0 = CVODE's 0.3; CVodeSetDeltaGammaMaxLSetup).
+  double dgmax_lsetup = 0.0;
+  /// KLU fill-reducing ordering: -1 = SUNDIALS' default (COLAMD), 0 = AMD, 1 = COLAMD, 2 = natural.
+  int klu_ordering = -1;
 };
 
 struct IntegratorStats {

@@ -26,6 +26,9 @@ struct SimulationSettings {
   /// Implicit integrators: the coloured finite-difference Jacobian instead of the analytic one
   /// (CableSystem::EvalJacobian), as a fallback and a check.
   bool fd_jacobian = false;
+  /// Expert tuning: called with the integrator options just before the run (e.g. the CVODE
+  /// setup frequencies or the KLU ordering of IntegratorOptions); may be empty.
+  std::function<void(IntegratorOptions&)> tune_integrator;
   DynamicOptions model;
   bool static_reference = true;     ///< compute the static pose along the path
   double static_reference_dt = 0.1; ///< s, sampling of the static reference (interpolated)
@@ -54,6 +57,7 @@ struct Trajectory {
   IntegrationOutcome outcome;    ///< ok() false: the run failed at outcome.t_reached
   std::string integrator;        ///< the integrator actually used
   double wall_seconds = 0.0;     ///< integration only
+  double cpu_seconds = 0.0;      ///< integration only, process CPU time (robust on a busy machine)
   int nodes = 0;                 ///< nodes of cable 1
 };
 
