@@ -243,6 +243,11 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
         k.effects.cable.extra_length = {true, x};
         for (CableType& ty : k.cable_types) ty.effects.extra_length.listed = false;
       });
+  add("pulley", "radius", 0.0, 0.05 * span, false, e.cable.pulley.listed ? e.cable.pulley.radius : 0.0, [](Case& k, double x) {
+    k.effects.cable.pulley.listed = true;
+    k.effects.cable.pulley.radius = x;
+    for (CableType& ty : k.cable_types) ty.effects.pulley.listed = false;
+  });
   if (c.discretization.scheme == Scheme::kDu2012 && !e.transport_terms.enabled) {
     Candidate* cd = add("transport_terms", "enabled", 0.0, 1.0, false, 0.0,
                         [](Case& k, double x) { k.effects.transport_terms = {true, x > 0.5}; });

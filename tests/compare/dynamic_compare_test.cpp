@@ -141,6 +141,7 @@ TEST_CASE("dynamic diagnosis finds each hidden effect", "[compare]") {
       {"length_offset", "L2", 4.5e-5, [](Case& c) { c.effects.length_offset = {{1, 4.5e-5}}; }},
       {"sensor_bias", "T3", 0.04, [](Case& c) { c.effects.sensor_bias = {{"T3", 0.04}}; }},
       {"sensor_latency", "seconds", 2e-4, [](Case& c) { c.effects.sensor_latency = {true, 2e-4}; }},
+      {"pulley", "radius", 0.022, [](Case& c) { c.effects.cable.pulley = {true, 0.022, std::nullopt}; }},
       {"aero_drag", "air_density", 1.0,
        [](Case& c) {
          c.effects.cable.aero_drag.listed = true;

@@ -67,8 +67,8 @@ Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, 
 /// (torque_x/y/z for a rigid body), extra_length.length, transport_terms.enabled (boolean,
 /// du2012 scheme), length_offset.Lj per cable, sensor_bias per measured column,
 /// sensor_latency.seconds; parameter corrections mass, inertia (rigid body), EA, rho (relative
-/// changes), pose_offset_z (anchors) and initial_offset x/y/z (initial_state.pose_offset).
-/// `pulley` is not a candidate while the dynamics do not model it.
+/// changes), pose_offset_z (anchors) and initial_offset x/y/z (initial_state.pose_offset);
+/// pulley.radius (every cable, fixed pulleys: the swivel axis is the case's if it gives one).
 std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t);
 
 /// Error over a time window (cells whose time falls in it).
