@@ -1,5 +1,7 @@
-// Dynamics benchmarks (Google Benchmark): RHS and Jacobian cost against the number of cable
-// nodes (must grow linearly), and the FAST 50 m 14 s line-motion run per integrator.
+// Dynamics benchmarks (Google Benchmark): RHS, coloured-FD and analytic Jacobian cost against the
+// number of cable nodes (must grow linearly), and the FAST 50 m 14 s line-motion run per
+// integrator with its solver statistics; CDPM_BENCH_ACCURACY=1 adds the error against a tight
+// reference run. On a shared machine read real_time_factor_cpu (CPU time of the integration).
 #include <cstdlib>
 #include <map>
 #include <string>

@@ -23,7 +23,11 @@ SimulationSettings SimulationSettingsFromCase(const Case& c) {
 
 namespace {
 
-// The integrator for "auto": see README (Dynamics, integrators) for the benchmark behind it.
+// The integrator for "auto": ERK, the fastest with error control on both seed cases (FAST 50 m
+// line motion 3.9 s CPU against 7.2 s for BDF with the analytic Jacobian and 30 s for DIRK; the
+// planar example 3.1 s against 15 s for BDF). The undamped axial cable modes are excited above the
+// tolerance, so the implicit methods must resolve them as well and take no longer steps than
+// ERK's stability limit; see README (cdpm_dyn, integrators; Benchmarks).
 IntegratorKind AutoIntegrator() { return IntegratorKind::kArkodeErk; }
 
 Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous) {

@@ -11,7 +11,10 @@
 
 #include <Eigen/Dense>
 
+#include "cdpm/dynamics/cable_system.hpp"
 #include "cdpm/dynamics/integrator.hpp"
+#include "cdpm/io/case_reader.hpp"
+#include "cdpm/statics/inverse_statics.hpp"
 // Test hook: the Jacobian builder is private to src/ (it is plain Eigen, no SUNDIALS).
 #include "../../src/dynamics/sparse_fd_jacobian.hpp"
 
@@ -651,6 +654,37 @@ TEST_CASE("no heap allocation between right-hand side calls once a run is set up
       CHECK(o.stats.jac_evals > 1);
     }
     CHECK(mallocs_at_last - mallocs_at_10 == 0);
+  }
+}
+
+TEST_CASE("the coupled system's RHS and analytic Jacobian do not allocate", "[dynamics]") {
+  // FAST 50 m (rigid body, six cables) with every effect the kernels evaluate, and a pulley on
+  // every cable: after a first call, repeated RHS and Jacobian evaluations allocate nothing.
+  cdpm::Case c = cdpm::LoadCase(std::string(CDPM_DATA_DIR) + "/fast50m.yaml");
+  c.effects.cable.cable_damping = {true, 100.0};
+  c.effects.cable.pulley.listed = true;
+  c.effects.cable.pulley.radius = 0.1;
+  c.effects.transport_terms = {true, true};
+  for (const cdpm::Scheme scheme : {cdpm::Scheme::kDu2012, cdpm::Scheme::kLumped}) {
+    cdpm::DynamicOptions o;
+    o.nodes = 9;
+    o.scheme = scheme;
+    const cdpm::CableSystem sys(c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
+    bool ok = false;
+    std::string msg;
+    VectorXd y = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose), &ok, &msg);
+    REQUIRE(ok);
+    for (int j = 0; j < sys.num_cables(); ++j) y(sys.node_offset(j) + 3) = 0.01;  // moving nodes
+    VectorXd f(sys.size());
+    std::vector<double> values(static_cast<size_t>(sys.JacobianPattern().nonZeros()));
+    REQUIRE(sys.EvalRhs(0.5, y, f));
+    REQUIRE(sys.EvalJacobian(0.5, y, values.data()));
+    const long before = g_mallocs.load();
+    for (int k = 0; k < 10; ++k) {
+      REQUIRE(sys.EvalRhs(0.5 + 0.01 * k, y, f));
+      REQUIRE(sys.EvalJacobian(0.5 + 0.01 * k, y, values.data()));
+    }
+    CHECK(g_mallocs.load() - before == 0);
   }
 }
 #endif

@@ -3,9 +3,9 @@
 /// Time integration of y' = f(t, y) for the coupled cable-plus-body system, behind a small
 /// interface that keeps SUNDIALS out of public headers.
 ///  - kArkodeErk: ARKODE ERKStep, adaptive explicit Runge-Kutta (Dormand-Prince 5(4))
-///  - kCvodeBdf:  CVODE BDF with Newton iterations and a sparse (KLU) Jacobian assembled by
-///                finite differences with column colouring over the structure's sparsity
-///                pattern (never dense)
+///  - kCvodeBdf:  CVODE BDF with Newton iterations and a sparse (KLU) Jacobian: the caller's
+///                analytic one (IntegratorOptions::jacobian) or finite differences with column
+///                colouring over the structure's sparsity pattern (never dense)
 ///  - kArkodeDirk: ARKODE ARKStep, adaptive diagonally implicit RK with the same sparse Jacobian
 ///  - kRk4:       the classical fixed-step 4th-order Runge-Kutta of Du et al. (step = max_step)
 
