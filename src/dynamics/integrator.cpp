@@ -267,6 +267,57 @@ bool IsRhsFlag(int flag) {
 // Integrate() call, and drives it in one-step mode: each call takes one internal step, outputs
 // are interpolated with the solver's dense output, and the last good time and state stay known
 // for the failure report (and for ERKStep's retries, below).
+// Vector kernels for the serial N_Vector: the distribution's SUNDIALS build spends ~19
+// instructions per element in N_VLinearSum (measured with callgrind: a third of an ERK run),
+// so the hot operations are replaced by Eigen's vectorised loops. Every vector the solvers
+// use is a clone of y_ and inherits these ops; all are contiguous serial arrays.
+using VecMap = Eigen::Map<Eigen::VectorXd>;
+VecMap Vec(N_Vector v) { return VecMap(N_VGetArrayPointer(v), static_cast<Eigen::Index>(N_VGetLength_Serial(v))); }
+
+void FastLinearSum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
+  VecMap zz = Vec(z);
+  zz = a * Vec(x) + b * Vec(y);  // element-wise: aliasing of z with x or y is safe
+}
+void FastScale(sunrealtype c, N_Vector x, N_Vector z) {
+  VecMap zz = Vec(z);
+  zz = c * Vec(x);
+}
+sunrealtype FastWrmsNorm(N_Vector x, N_Vector w) {
+  const VecMap xx = Vec(x);
+  return std::sqrt(xx.cwiseProduct(Vec(w)).squaredNorm() / static_cast<double>(xx.size()));
+}
+int FastLinearCombination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
+  VecMap zz = Vec(z);
+  int k0 = 1;
+  if (X[0] == z) {
+    if (c[0] != 1.0) zz *= c[0];
+  } else {
+    // z may be one of the other X[i]: then accumulate it first, in place.
+    int alias = -1;
+    for (int i = 1; i < nv; ++i) alias = (X[i] == z) ? i : alias;
+    if (alias < 0) {
+      zz = c[0] * Vec(X[0]);
+    } else {
+      zz = c[alias] * zz + c[0] * Vec(X[0]);
+      for (int i = 1; i < nv; ++i) {
+        if (i != alias) zz += c[i] * Vec(X[i]);
+      }
+      return 0;
+    }
+  }
+  // Two vectors per pass: half the passes over z.
+  int i = k0;
+  for (; i + 1 < nv; i += 2) zz += c[i] * Vec(X[i]) + c[i + 1] * Vec(X[i + 1]);
+  if (i < nv) zz += c[i] * Vec(X[i]);
+  return 0;
+}
+void UseFastOps(N_Vector v) {
+  v->ops->nvlinearsum = FastLinearSum;
+  v->ops->nvscale = FastScale;
+  v->ops->nvwrmsnorm = FastWrmsNorm;
+  v->ops->nvlinearcombination = FastLinearCombination;
+}
+
 class SundialsIntegrator {
  public:
   SundialsIntegrator(const RhsFunction& f, double t0, const Eigen::VectorXd& y0, double t_stop,
@@ -369,6 +420,7 @@ SundialsIntegrator::SundialsIntegrator(const RhsFunction& f, double t0, const Ei
   Check(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
   const auto n = static_cast<sunindextype>(n_);
   y_ = CheckPtr(N_VNew_Serial(n, ctx_), "N_VNew_Serial");
+  UseFastOps(y_);
   Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(y_), n_) = y0;
   y_out_nv_ = CheckPtr(N_VMake_Serial(n, y_out_.data(), ctx_), "N_VMake_Serial");
   if (opt.atol_vector.size() > 0) {
