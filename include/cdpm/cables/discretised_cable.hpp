@@ -118,24 +118,25 @@ class Du2012Cable {
     const int n = n_;
     l_ = l;
     S eps_max = S(-1);
+    const S inv_l = S(1) / l, inv_2l = S(0.5) * inv_l, ld_l = ld * inv_l;
     for (int m = 0; m <= n; ++m) {
       if (m == 0) {
-        rs_[0] = (R.col(1) - R.col(0)) / l;
-        vs_[0] = (V.col(1) - V.col(0)) / l;
+        rs_[0] = (R.col(1) - R.col(0)) * inv_l;
+        vs_[0] = (V.col(1) - V.col(0)) * inv_l;
       } else if (m == n) {
-        rs_[n] = (R.col(n) - R.col(n - 1)) / l;
-        vs_[n] = (V.col(n) - V.col(n - 1)) / l;
+        rs_[n] = (R.col(n) - R.col(n - 1)) * inv_l;
+        vs_[n] = (V.col(n) - V.col(n - 1)) * inv_l;
       } else {
-        rs_[m] = (R.col(m + 1) - R.col(m - 1)) / (S(2) * l);
-        vs_[m] = (V.col(m + 1) - V.col(m - 1)) / (S(2) * l);
+        rs_[m] = (R.col(m + 1) - R.col(m - 1)) * inv_2l;
+        vs_[m] = (V.col(m + 1) - V.col(m - 1)) * inv_2l;
       }
       const Vector3T<S>& rs = rs_[m];
       const Vector3T<S>& vs = vs_[m];
       // Series compliance of the first element: its strain is taken over l + extra.
       const S sc = (m == 0 && p.extra > 0.0) ? l / (l + p.extra) : S(1);
-      const S eps = sc * S(0.5) * (rs.squaredNorm() - S(1));
-      const Vector3T<S> deps_dot_drs = vs - S(2) * (ld / l) * rs;
-      const S eps_dot = sc * (rs.dot(vs) - rs.squaredNorm() * (ld / l));
+      const S rs2 = rs.squaredNorm();
+      const S eps = sc * S(0.5) * (rs2 - S(1));  // Eq. 3
+      const S eps_dot = sc * (rs.dot(vs) - rs2 * ld_l);
       eps_max = max(eps_max, eps);
       eps_[m] = eps;
       const S T = p.EA * eps + p.c_kv * eps_dot;
@@ -143,6 +144,7 @@ class Du2012Cable {
       if (T > S(0)) {
         tau_[m] = T / one_eps;  // EA eps / (1 + eps), Eq. 6
         if (tangent) {
+          const Vector3T<S> deps_dot_drs = vs - S(2) * ld_l * rs;
           const S dtau_deps = p.EA / one_eps - tau_[m] / one_eps;
           const S dtau_depsd = p.c_kv / one_eps;
           gr_[m] = sc * (dtau_deps * rs + dtau_depsd * deps_dot_drs);
@@ -157,12 +159,13 @@ class Du2012Cable {
       }
     }
     // Eq. 16 blocks (k_ij I, c_i I: isotropic, stored as their scalars).
+    const S inv_4l = S(0.25) * inv_l;
     for (int i = 1; i < n; ++i) {
-      const S dtau = tau_[i + 1] - tau_[i - 1];
+      const S dtau = tau_[i + 1] - tau_[i - 1], tau_l = tau_[i] * inv_l;
       m_[i] = p.rho * l;
-      k_.lower(i) = dtau / (S(4) * l) - tau_[i] / l;
-      k_.diag(i) = S(2) * tau_[i] / l;
-      k_.upper(i) = -dtau / (S(4) * l) - tau_[i] / l;
+      k_.lower(i) = dtau * inv_4l - tau_l;
+      k_.diag(i) = S(2) * tau_l;
+      k_.upper(i) = -dtau * inv_4l - tau_l;
       sd_[i] = S(i) * ld;  // sdot_i = i Ldot / n
       const S ci = -p.rho * sd_[i];
       c_.lower(i) = ci;
