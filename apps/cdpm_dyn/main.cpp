@@ -178,6 +178,10 @@ int main(int argc, char** argv) {
     w.Key("steps").Value(static_cast<double>(st.steps)).Key("rhs_evals").Value(static_cast<double>(st.rhs_evals));
     w.Key("error_test_fails").Value(static_cast<double>(st.error_test_fails));
     w.Key("nonlinear_conv_fails").Value(static_cast<double>(st.nonlinear_conv_fails));
+    w.Key("jac_evals").Value(static_cast<double>(st.jac_evals));
+    w.Key("linear_setups").Value(static_cast<double>(st.linear_setups));
+    w.Key("newton_iters").Value(static_cast<double>(st.newton_iters));
+    w.Key("cpu_seconds").Value(tr.cpu_seconds);
     w.EndObject();
     WriteAtomically(dir / "summary.json", w.str() + "\n");
 
@@ -192,6 +196,10 @@ int main(int argc, char** argv) {
                 "%.3f s wall, %.0fx real time\n",
                 st.steps, st.rhs_evals, st.error_test_fails, st.nonlinear_conv_fails, tr.wall_seconds,
                 tr.t.back() / tr.wall_seconds);
+    if (st.jac_evals > 0) {
+      std::printf("implicit: %ld Jacobians, %ld linear-solver setups, %ld Newton iterations\n", st.jac_evals,
+                  st.linear_setups, st.newton_iters);
+    }
     return 0;
   } catch (const Error& e) {
     std::fprintf(stderr, "\ncdpm_dyn: %s\n", e.what());
