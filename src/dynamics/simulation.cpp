@@ -24,8 +24,8 @@ SimulationSettings SimulationSettingsFromCase(const Case& c) {
 namespace {
 
 // The integrator for "auto": ERK, the fastest with error control on both seed cases (FAST 50 m
-// line motion 3.9 s CPU against 7.2 s for BDF with the analytic Jacobian and 30 s for DIRK; the
-// planar example 3.1 s against 15 s for BDF). The undamped axial cable modes are excited above the
+// line motion 1.5 s CPU against 3.7 s for BDF with the analytic Jacobian and 17 s for DIRK; the
+// planar example 1.3 s against 8.5 s for BDF). The undamped axial cable modes are excited above the
 // tolerance, so the implicit methods must resolve them as well and take no longer steps than
 // ERK's stability limit; see README (cdpm_dyn, integrators; Benchmarks).
 IntegratorKind AutoIntegrator() { return IntegratorKind::kArkodeErk; }
