@@ -25,7 +25,7 @@ namespace {
 
 // The integrator for "auto": ERK, the fastest with error control on both seed cases (FAST 50 m
 // line motion 1.5 s CPU against 3.7 s for BDF with the analytic Jacobian and 17 s for DIRK; the
-// planar example 1.3 s against 8.5 s for BDF). The undamped axial cable modes are excited above the
+// planar example 1.6 s against 8.7 s for BDF, process CPU). The undamped axial cable modes are excited above the
 // tolerance, so the implicit methods must resolve them as well and take no longer steps than
 // ERK's stability limit; see README (cdpm_dyn, integrators; Benchmarks).
 IntegratorKind AutoIntegrator() { return IntegratorKind::kArkodeErk; }
