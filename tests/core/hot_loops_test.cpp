@@ -2,6 +2,10 @@
 // dynamic right-hand side are run with every global operator new of this test program
 // counting. Replacing operator new catches what EIGEN_RUNTIME_NO_MALLOC cannot (std::vector,
 // std::string, std::function, code compiled without the macro), and needs no special build.
+// Under AddressSanitizer the replacement fights ASan's own operator new (allocations made by
+// its interceptor before ours is reached come back to our delete: alloc-dealloc-mismatch), so
+// the file is empty there; the Release run of the suite covers it.
+#if !defined(__SANITIZE_ADDRESS__)
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -131,3 +135,5 @@ TEST_CASE("the dynamic right-hand side does not allocate, both schemes", "[core]
     CHECK(n == 0);
   }
 }
+
+#endif  // !__SANITIZE_ADDRESS__
