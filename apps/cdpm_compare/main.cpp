@@ -176,10 +176,18 @@ int RunStatic(const Case& c, const std::string& case_path, const std::string& me
   }
   w.EndObject().EndObject();
   WriteDiagnosis(w, d);
+  const StaticWhere where = WhereStaticFails(c, table, d.model, sigma);
+  w.Key("where").BeginObject().Key("correlation").BeginObject();
+  for (size_t v = 0; v < where.variables.size(); ++v) w.Key(where.variables[v]).Value(where.correlation(static_cast<Eigen::Index>(v)));
+  w.EndObject().Key("strongest").Value(where.strongest).Key("strongest_correlation").Value(where.strongest_correlation);
+  w.EndObject();
   w.Key("rows").BeginArray();
   for (size_t i = 0; i < table.poses.size(); ++i) {
     const auto r = static_cast<Eigen::Index>(i);
     w.BeginObject().Key("pose").Value(Eigen::VectorXd(table.poses[i].head(c.dof())));
+    w.Key("residual_mean").Value(where.mean(r)).Key("residual_nrms").Value(where.nrms(r));
+    for (size_t v = c.dof() == 6 ? 6 : 3; v < where.variables.size(); ++v)
+      w.Key(where.variables[v]).Value(where.values(r, static_cast<Eigen::Index>(v)));
     const Eigen::MatrixXd* parts[3] = {&table.values, &d.model, &after};
     const char* names[3] = {"measured", "model", "model_after"};
     for (int p = 0; p < 3; ++p) {
@@ -203,6 +211,12 @@ int RunStatic(const Case& c, const std::string& case_path, const std::string& me
   }
   std::printf("where it fails (measured / model per row):");
   for (Eigen::Index i = 0; i < table.values.rows(); ++i) std::printf(" %.3f", table.values(i, 0) / d.model(i, 0));
+  std::printf("\n  correlation of the rows' mean whitened residual with:");
+  for (size_t v = 0; v < where.variables.size(); ++v) {
+    const double r = where.correlation(static_cast<Eigen::Index>(v));
+    if (!std::isnan(r)) std::printf(" %s %+.2f", where.variables[v].c_str(), r);
+  }
+  if (!where.strongest.empty()) std::printf("\n  strongest: %s (%+.2f)", where.strongest.c_str(), where.strongest_correlation);
   std::printf("\n");
   PrintDiagnosis(d);
   std::printf("report: %s\n", (std::filesystem::path(out_dir) / "report.json").string().c_str());

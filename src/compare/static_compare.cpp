@@ -15,6 +15,8 @@ namespace {
 const char* kPoseCols[6] = {"x", "y", "z", "alpha", "beta", "gamma"};
 const char* kStiffCols[6] = {"Kxx", "Kyy", "Kzz", "Kxy", "Kxz", "Kyz"};
 const int kStiffIdx[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 
@@ -91,6 +93,72 @@ Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t) {
     }
   }
   return out;
+}
+
+StaticWhere WhereStaticFails(const Case& c, const StaticTable& t, const Eigen::MatrixXd& model,
+                             const Eigen::VectorXd& sigma) {
+  const StaticSettings s = StaticSettingsFromCase(c);
+  const int npose = c.dof() == 6 ? 6 : 3;
+  StaticWhere w;
+  for (int k = 0; k < npose; ++k) w.variables.emplace_back(kPoseCols[k]);
+  for (const char* v : {"T_max", "T_min", "inclination_max"}) w.variables.emplace_back(v);
+  const auto rows = static_cast<Eigen::Index>(t.poses.size());
+  const auto nvar = static_cast<Eigen::Index>(w.variables.size());
+  w.values = Eigen::MatrixXd::Constant(rows, nvar, NAN);
+  w.mean = Eigen::VectorXd::Constant(rows, NAN);
+  w.nrms = Eigen::VectorXd::Constant(rows, NAN);
+  const Eigen::Vector3d up = c.gravity.norm() > 0.0 ? Eigen::Vector3d(-c.gravity.normalized()) : Eigen::Vector3d::UnitZ();
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    const Vector6d& q = t.poses[static_cast<size_t>(i)];
+    for (int k = 0; k < npose; ++k) w.values(i, k) = q(k);
+    double sum = 0.0, sum2 = 0.0;
+    int n = 0;
+    for (Eigen::Index k = 0; k < t.values.cols(); ++k) {
+      if (std::isnan(t.values(i, k)) || std::isnan(model(i, k))) continue;
+      const double r = (t.values(i, k) - model(i, k)) / sigma(k);
+      sum += r;
+      sum2 += r * r;
+      ++n;
+    }
+    if (n > 0) {
+      w.mean(i) = sum / n;
+      w.nrms(i) = std::sqrt(sum2 / n);
+    }
+    const Pose pose = c.dof() == 6 ? Pose::FromVector(q) : Pose::FromPosition(q.head<3>());
+    const StaticsResult r = SolveInverseStatics(c, s, pose);
+    if (!r.ok()) continue;
+    double tmax = -kInf, tmin = kInf, incl = 0.0;
+    for (int j = 0; j < c.num_cables(); ++j) {
+      tmax = std::max(tmax, r.cables[j].tension_B);
+      tmin = std::min(tmin, r.cables[j].tension_B);
+      const Eigen::Vector3d b = pose.p_W + pose.R_WB * c.cables[j].attachment_B;
+      const Eigen::Vector3d u = (c.cables[j].anchor_W - b).normalized();
+      incl = std::max(incl, std::acos(std::clamp(std::abs(u.dot(up)), 0.0, 1.0)) * 180.0 / kPi);
+    }
+    w.values(i, npose) = tmax;
+    w.values(i, npose + 1) = tmin;
+    w.values(i, npose + 2) = incl;
+  }
+  w.correlation = Eigen::VectorXd::Constant(nvar, NAN);
+  for (Eigen::Index v = 0; v < nvar; ++v) {
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    int n = 0;
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      const double x = w.values(i, v), y = w.mean(i);
+      if (std::isnan(x) || std::isnan(y)) continue;
+      sx += x, sy += y, sxx += x * x, syy += y * y, sxy += x * y;
+      ++n;
+    }
+    if (n < 3) continue;
+    const double vx = sxx - sx * sx / n, vy = syy - sy * sy / n, cxy = sxy - sx * sy / n;
+    if (!(vx > 1e-12 * std::max(1.0, sxx)) || !(vy > 0.0)) continue;  // does not vary
+    w.correlation(v) = cxy / std::sqrt(vx * vy);
+    if (std::abs(w.correlation(v)) > std::abs(w.strongest_correlation)) {
+      w.strongest_correlation = w.correlation(v);
+      w.strongest = w.variables[static_cast<size_t>(v)];
+    }
+  }
+  return w;
 }
 
 Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, double>& given) {

@@ -97,3 +97,29 @@ TEST_CASE("static tables: bad columns are named", "[compare]") {
   const Case base = LoadCase(Data("fast4_model.yaml"));
   CHECK_THROWS_WITH(ReadStaticTable(Data("fast4_model.yaml"), base), Catch::Matchers::Contains("fast4_model.yaml"));
 }
+
+TEST_CASE("where a static model fails: the residual's correlation with pose, tension and inclination", "[compare]") {
+  const Case c = LoadCase(Data("fast4_model.yaml"));
+  SECTION("a residual that grows along x is attributed to x, not to z") {
+    StaticTable t = Survey(c);
+    const Eigen::VectorXd sigma = 0.01 * t.values.colwise().mean().cwiseAbs().transpose();
+    const Eigen::MatrixXd model = t.values;
+    t = Noisy(t, sigma, 7);
+    for (Eigen::Index i = 0; i < t.values.rows(); ++i)
+      for (Eigen::Index k = 0; k < t.values.cols(); ++k) t.values(i, k) += 5.0 * sigma(k) * t.poses[static_cast<size_t>(i)](0) / 0.12;
+    const StaticWhere w = WhereStaticFails(c, t, model, sigma);
+    REQUIRE(w.variables.size() == 6);  // x y z T_max T_min inclination_max
+    INFO("r(x) " << w.correlation(0) << " r(z) " << w.correlation(2) << " strongest " << w.strongest);
+    CHECK(w.correlation(0) > 0.9);
+    CHECK(std::abs(w.correlation(2)) < 0.3);
+    CHECK((w.strongest == "x" || w.strongest == "y"));  // y = 0.05 x on this grid
+  }
+  SECTION("Yao's Table V: the model is too stiff at the bottom and too soft at the top") {
+    const StaticTable t = ReadStaticTable(Data("yao_table5.csv"), c);
+    const Eigen::VectorXd sigma = ChannelNoise(t, {});
+    const StaticWhere w = WhereStaticFails(c, t, PredictStatic(c, t), sigma);
+    INFO("r(z) " << w.correlation(2) << " strongest " << w.strongest);
+    CHECK(w.correlation(2) > 0.8);          // measured / model runs from 0.82 (z = 0.35 m) to 1.18 (0.55 m)
+    CHECK(std::isnan(w.correlation(0)));    // x does not vary along the table
+  }
+}

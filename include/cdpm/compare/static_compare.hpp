@@ -54,6 +54,22 @@ struct StaticDiagnosisOptions {
   std::function<void(const std::string&)> progress;
 };
 
+/// Where a static model fails: per row the whitened residuals' signed mean and RMS over the
+/// measured channels next to the row's explanatory variables, and the Pearson correlation of
+/// the signed mean with each variable that varies over the table. Variables: the pose
+/// coordinates, the model's largest and smallest attachment tension, and the largest cable
+/// inclination (degrees between a cable's chord and the vertical).
+struct StaticWhere {
+  std::vector<std::string> variables;        ///< names (x, y, z, [alpha..gamma], T_max, T_min, inclination_max)
+  Eigen::MatrixXd values;                    ///< rows x variables (NaN where the row has no equilibrium)
+  Eigen::VectorXd mean, nrms;                ///< rows: signed mean and RMS of (measured - model) / sigma
+  Eigen::VectorXd correlation;               ///< per variable, NaN when it does not vary
+  std::string strongest;                     ///< the variable with the largest |correlation|
+  double strongest_correlation = 0.0;
+};
+StaticWhere WhereStaticFails(const Case& c, const StaticTable& t, const Eigen::MatrixXd& model,
+                             const Eigen::VectorXd& sigma);
+
 StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t, const Eigen::VectorXd& sigma,
                                const StaticDiagnosisOptions& opt = {});
 
