@@ -1,6 +1,7 @@
 // cdpm_static as a user runs it: exit status, JSON keys, the infeasible verdict, bad input.
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <sys/wait.h>
@@ -61,4 +62,18 @@ TEST_CASE("cdpm_static: bad input exits 2 with a message naming the problem", "[
   r = Exec(Data("does_not_exist.yaml"));
   CHECK(r.status == 2);
   CHECK_THAT(r.out, Catch::Matchers::Contains("does_not_exist.yaml"));
+}
+
+TEST_CASE("cdpm_static says that its statics ignores a pulley", "[apps]") {
+  const std::string dir = std::string(CDPM_BINARY_DIR) + "/cdpm_static_pulley";
+  REQUIRE(std::system(("mkdir -p " + dir).c_str()) == 0);
+  const std::string path = dir + "/pulley.yaml";
+  // fast50m.yaml with a pulley on every cable (its drive is a pose path: no relative files).
+  REQUIRE(std::system(("sed 's/^effects:$/effects:\\n  pulley: {radius: 0.1}/' " + Data("fast50m.yaml") + " > " + path).c_str()) == 0);
+  const Run r = Exec(path);
+  INFO(r.out);
+  CHECK(r.status == 0);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("effects.pulley is not modelled by the statics"));
+  const Run plain = Exec(Data("fast50m.yaml"));
+  CHECK_THAT(plain.out, !Catch::Matchers::Contains("pulley"));
 }
