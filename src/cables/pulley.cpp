@@ -45,6 +45,7 @@ PulleyGeometry::Exit PulleyGeometry::ExitToward(const Eigen::Vector3d& B) const 
   // travel direction (sin beta, cos beta). The span B - P(beta) is along the tangent: in the
   // frame (u, t) = ((-cos, sin), (sin, cos)) D = r u + s t, s = sqrt(d^2 - r^2).
   const double d2 = dx * dx + dy * dy;
+  out.outside = d2 > r_ * r_;
   const double s = std::sqrt(std::max(d2 - r_ * r_, 0.0));
   double beta = M_PI - std::atan2(s, r_) - std::atan2(dy, dx);
   beta = std::fmod(beta, 2.0 * M_PI);

@@ -141,6 +141,11 @@ void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, c
     const PulleyGeometry& P = *d.pulley;
     const Eigen::Vector3d B = R_.col(1), vB = V_.col(1);
     const PulleyGeometry::Exit ex = P.ExitToward(B);
+    if (!ex.outside && failure_.empty()) {
+      // No tangent from inside the wheel: the state is inadmissible, not a pulley geometry.
+      failure_ = "cable " + case_.cables[j].name + ": node 1 is inside its pulley wheel (radius " +
+                 std::to_string(P.radius()) + " m): use fewer nodes or a smaller radius";
+    }
     R_.col(0) = ex.T;
     pulley_dL_(j) = P.FreeLengthChange(ex);
     const double speed = vB.norm();

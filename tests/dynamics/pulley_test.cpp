@@ -133,3 +133,16 @@ TEST_CASE("pulley: the exit point is the anchor at the reference, and radius 0 i
   REQUIRE(b.EvalRhs(0.3, y, fb));
   CHECK((fa - fb).cwiseAbs().maxCoeff() == 0.0);
 }
+
+TEST_CASE("pulley: a span end inside the wheel is flagged, not given a tangent", "[dynamics]") {
+  const Eigen::Vector3d anchor(1.0, 2.0, 3.0), e_ref = Eigen::Vector3d(0.3, -0.2, -0.9).normalized();
+  const Eigen::Vector3d a = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d m = (-a - (-a).dot(e_ref) * e_ref).normalized();  // towards the wheel's centre
+  const double r = 0.2;
+  for (const bool swivel : {false, true}) {
+    INFO("swivel " << swivel);
+    const PulleyGeometry P(r, anchor, e_ref, a, swivel);
+    CHECK(P.ExitToward(anchor + 7.0 * e_ref).outside);
+    CHECK_FALSE(P.ExitToward(anchor + 0.5 * r * m).outside);  // halfway to the centre
+  }
+}

@@ -35,6 +35,7 @@ class PulleyGeometry {
   struct Exit {
     Eigen::Vector3d T = Eigen::Vector3d::Zero();  ///< exit (tangent) point, m
     double wrap = 0.0;                             ///< beta, rad, in [0, 2 pi)
+    bool outside = true;                           ///< B is outside the wheel (else T is meaningless)
   };
   /// The exit point and wrap angle for a free span towards B (B outside the wheel).
   Exit ExitToward(const Eigen::Vector3d& B) const;
