@@ -90,7 +90,7 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
   // Body rows: d(F)/d(body), d(M_B)/d(body) accumulated over the cables.
   Eigen::Matrix<double, 3, 13> dF_body = Eigen::Matrix<double, 3, 13>::Zero();
   Eigen::Matrix<double, 3, 13> dMB_body = Eigen::Matrix<double, 3, 13>::Zero();
-  const Eigen::Matrix3d Iinv = inertia_inv_;
+  const Matrix6d& E = body_.E;  // of the EvalRhsImpl pass above
 
   for (int j = 0; j < num_cables(); ++j) {
     const CableData& d = cables_[j];
@@ -161,23 +161,34 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
         }
       }
     }
-    // The end force on the body, f = -T u of element n (nodes n-1, n).
+    // The end force on the body, f = -T u of element n (nodes n-1, n), plus the weight of the
+    // half segment riding on it (lumped; constant in y).
     Eigen::Matrix3d Kn, Cn;
     elements_[j][n].Tangent(p, Kn, Cn);
-    const Eigen::Vector3d f = -elements_[j][n].T * elements_[j][n].u;
-    // df/dr_{n-1} = K, df/dv_{n-1} = C; df/d body = -K G_r - C G_v.
+    const Eigen::Vector3d f = -elements_[j][n].T * elements_[j][n].u + m_end_(j) * g_;
+    // df/dr_{n-1} = K, df/dv_{n-1} = C; df/d body = -K G_r - C G_v. The body's accelerations
+    // are E G (SolveBody) with G = [R^T F; M_B - ...] the body-frame generalised force.
     const int col = d.offset + 6 * (n - 2);
-    J.Add(b + 3, col, Kn / mass_);
-    J.Add(b + 3, col + 3, Cn / mass_);
-    const Eigen::Matrix<double, 3, 13> df_body = -Kn * Gr - Cn * Gv;
-    dF_body += df_body;
     if (rigid_) {
       // M_B = sum d_j x (R^T f_j) + R^T m_ext.
       const Eigen::Matrix3d Sd_RT = Skew(d.attach_B) * R.transpose();
-      J.Add(b + 10, col, Iinv * Sd_RT * Kn);
-      J.Add(b + 10, col + 3, Iinv * Sd_RT * Cn);
+      Eigen::Matrix<double, 6, 3> Gk, Gc;
+      Gk << R.transpose() * Kn, Sd_RT * Kn;
+      Gc << R.transpose() * Cn, Sd_RT * Cn;
+      const Eigen::Matrix<double, 6, 3> Ak = E * Gk, Ac = E * Gc;
+      J.Add(b + 3, col, Ak.topRows<3>());
+      J.Add(b + 3, col + 3, Ac.topRows<3>());
+      J.Add(b + 10, col, Ak.bottomRows<3>());
+      J.Add(b + 10, col + 3, Ac.bottomRows<3>());
+      const Eigen::Matrix<double, 3, 13> df_body = -Kn * Gr - Cn * Gv;
+      dF_body += df_body;
       dMB_body += Sd_RT * df_body;
       dMB_body.block<3, 4>(0, 6) += Skew(d.attach_B) * DRotTDq(q, f);
+    } else {
+      const Eigen::Matrix3d Et = E.topLeftCorner<3, 3>();
+      J.Add(b + 3, col, Et * Kn);
+      J.Add(b + 3, col + 3, Et * Cn);
+      dF_body += -Kn * Gr - Cn * Gv;
     }
   }
 
@@ -187,8 +198,9 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
     const Eigen::Vector3d u = wind_ - y.segment<3>(b + 3);
     dF_body.block<3, 3>(0, 3) -= (air_density_ * body_cda_.cwiseProduct(u.cwiseAbs())).asDiagonal();
   }
-  J.Add(b + 3, b, dF_body.leftCols(nb) / mass_);
-  if (rigid_) {
+  if (!rigid_) {
+    J.Add(b + 3, b, E.topLeftCorner<3, 3>() * dF_body.leftCols(nb));
+  } else {
     // q' = q (x) (0, w) / 2 - (|q|^2 - 1) q.
     const double drift = q.squaredNorm() - 1.0;
     Eigen::Matrix4d dq_dq;
@@ -201,11 +213,27 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
     dq_dw.bottomRows<3>() = q(0) * I3 + Skew(q.tail<3>());
     J.Add(b + 6, b + 6, dq_dq);
     J.Add(b + 6, b + 10, 0.5 * dq_dw);
-    // omega_B' = I^-1 (M_B - w x I w).
+    // d G / d body: G = [R^T F - sum m w x (w x d); M_B - w x I w - sum m d x (w x (w x d))].
+    Eigen::Matrix<double, 6, 13> dG = Eigen::Matrix<double, 6, 13>::Zero();
+    dG.topRows<3>() = R.transpose() * dF_body;
+    dG.block<3, 4>(0, 6) += DRotTDq(q, body_.F_W);
     dMB_body.block<3, 4>(0, 6) += DRotTDq(q, m_ext_);
-    Eigen::Matrix<double, 3, 13> dW = Iinv * dMB_body;
-    dW.block<3, 3>(0, 10) += Iinv * (-Skew(w_B) * inertia_ + Skew(inertia_ * w_B));
-    J.Add(b + 10, b, dW);
+    dG.bottomRows<3>() = dMB_body;
+    dG.block<3, 3>(3, 10) += -Skew(w_B) * inertia_ + Skew(inertia_ * w_B);
+    for (int j = 0; j < num_cables(); ++j) {
+      const double m = m_end_(j);
+      if (m == 0.0) continue;
+      const Eigen::Vector3d& dj = cables_[j].attach_B;
+      // v = w x (w x d) = w (w . d) - d |w|^2.
+      const Eigen::Matrix3d dv = w_B.dot(dj) * I3 + w_B * dj.transpose() - 2.0 * dj * w_B.transpose();
+      dG.block<3, 3>(0, 10) -= m * dv;
+      dG.block<3, 3>(3, 10) -= m * Skew(dj) * dv;
+    }
+    Eigen::Matrix<double, 6, 13> dA = E * dG;
+    // a_W = R a_B: R's own dependence on q.
+    dA.block<3, 4>(0, 6) += DRotDq(q, R.transpose() * body_.acc.head<3>());
+    J.Add(b + 3, b, dA.topRows<3>());
+    J.Add(b + 10, b, dA.bottomRows<3>());
   }
   for (Eigen::Index k = 0; k < jac_pattern_.nonZeros(); ++k) {
     if (!std::isfinite(values[k])) {

@@ -30,6 +30,7 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     : case_(c), schedule_(std::move(schedule)) {
   scheme_ = opt.scheme.value_or(c.discretization.scheme);
   rigid_ = c.end_effector.type == EndEffectorType::kRigidBody;
+  end_mass_ = scheme_ == Scheme::kLumped;
   transport_ = c.effects.transport_terms.listed && c.effects.transport_terms.enabled;
   mass_ = c.end_effector.mass;
   if (rigid_) {
@@ -99,6 +100,7 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
   Ldd_.resize(c.num_cables());
   pulley_dL_.setZero(c.num_cables());
   pulley_dLd_.setZero(c.num_cables());
+  m_end_.setZero(c.num_cables());
   for (const CableData& d : cables_) {
     elements_.emplace_back(static_cast<std::size_t>(d.n + 1));
     du_.emplace_back();
@@ -186,7 +188,11 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   element(n);
   if (T_anchor) *T_anchor = el[1].T;
   if (T_attach) *T_attach = el[n].T;
-  f_body = -el[n].T * el[n].u;
+  // Lumped: the attachment's half segment rides on the body (its weight here, its inertia in
+  // SolveBody).
+  const double m_end = end_mass_ ? 0.5 * d.rho * l : 0.0;
+  m_end_(j) = m_end;
+  f_body = -el[n].T * el[n].u + m_end * g_;
 
   if (scheme_ == Scheme::kLumped) {
     for (int k = 2; k < n; ++k) element(k);
@@ -263,9 +269,10 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   }
   const int b = body_offset_;
   ydot.segment<3>(b) = twist.head<3>();
-  ydot.segment<3>(b + 3) = F / mass_;
+  const Eigen::Vector3d w = rigid_ ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
+  body_ = SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero());
+  ydot.segment<3>(b + 3) = body_.acc.head<3>();
   if (rigid_) {
-    const Eigen::Vector3d w = y.segment<3>(b + 10);
     const Eigen::Quaterniond q = QuatOf(y, b + 6);
     // qdot = q (x) (0, w) / 2, with a gentle pull back to |q| = 1 against drift.
     const Eigen::Quaterniond qw(0.0, w.x(), w.y(), w.z());
@@ -275,10 +282,60 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     ydot(b + 7) = 0.5 * qd.x() - drift * q.x();
     ydot(b + 8) = 0.5 * qd.y() - drift * q.y();
     ydot(b + 9) = 0.5 * qd.z() - drift * q.z();
-    const Eigen::Vector3d M_B = pose.R_WB.transpose() * M;
-    ydot.segment<3>(b + 10) = inertia_inv_ * (M_B - w.cross(inertia_ * w));  // Euler's equations
+    ydot.segment<3>(b + 10) = body_.acc.tail<3>();  // Euler's equations (with the end masses)
   }
   return ydot.allFinite();
+}
+
+CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vector3d& w, const Eigen::Vector3d& F_W,
+                                              const Eigen::Vector3d& M_B) const {
+  BodyAccel out;
+  out.F_W = F_W;
+  out.acc.setZero();
+  out.E.setZero();
+  const Eigen::Matrix3d& R = pose.R_WB;
+  const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+  double mt = mass_;
+  for (int j = 0; j < num_cables(); ++j) mt += m_end_(j);
+  if (!rigid_) {  // the end masses sit at the point mass
+    out.acc.head<3>() = F_W / mt;
+    out.E.topLeftCorner<3, 3>() = I3 / mt;
+    return out;
+  }
+  const Eigen::Vector3d Iw = inertia_ * w;
+  if (!end_mass_) {  // Newton and Euler decouple
+    out.acc.head<3>() = F_W / mass_;
+    out.acc.tail<3>() = inertia_inv_ * (M_B - w.cross(Iw));
+    out.E.topLeftCorner<3, 3>() = R / mass_;
+    out.E.bottomRightCorner<3, 3>() = inertia_inv_;
+    return out;
+  }
+  // Point masses m_j rigidly at the attachments d_j (body frame), about the body's origin, in
+  // body axes with a_B = R^T a_W and alpha = omega_B':
+  //   [mt I, -S; S, J] [a_B; alpha] = [R^T F - sum m w x (w x d); M_B - w x I w - sum m d x (w x (w x d))]
+  // with S = sum m [d x] and J = I - sum m [d x]^2: symmetric positive definite.
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero(), J = inertia_;
+  Vector6d G;
+  G.head<3>() = R.transpose() * F_W;
+  G.tail<3>() = M_B - w.cross(Iw);
+  for (int j = 0; j < num_cables(); ++j) {
+    const double m = m_end_(j);
+    if (m == 0.0) continue;
+    const Eigen::Vector3d& d = cables_[j].attach_B;
+    const Eigen::Matrix3d Sd = Skew(d);
+    S += m * Sd;
+    J -= m * Sd * Sd;
+    const Eigen::Vector3d wwd = w.cross(w.cross(d));
+    G.head<3>() -= m * wwd;
+    G.tail<3>() -= m * d.cross(wwd);
+  }
+  Matrix6d M6;
+  M6 << mt * I3, -S, S, J;
+  const Matrix6d Minv = M6.inverse();  // fixed size: no allocation
+  out.E.topRows<3>() = R * Minv.topRows<3>();
+  out.E.bottomRows<3>() = Minv.bottomRows<3>();
+  out.acc = out.E * G;
+  return out;
 }
 
 Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
@@ -359,6 +416,7 @@ double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y)
     FillNodes(j, y, pose, twist);
     const double l = (L_(j) + (d.pulley ? pulley_dL_(j) : 0.0)) / d.n, m = d.rho * l;
     for (int i = 1; i < d.n; ++i) E += 0.5 * m * V_.col(i).squaredNorm() - m * g_.dot(R_.col(i));
+    if (end_mass_) E += 0.25 * m * V_.col(d.n).squaredNorm() - 0.5 * m * g_.dot(R_.col(d.n));  // the half segment on the body
     for (int k = 1; k <= d.n; ++k) {
       const double extra = (k == 1) ? d.extra : 0.0;
       const double s = (R_.col(k) - R_.col(k - 1)).norm() - l;

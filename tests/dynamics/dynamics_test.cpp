@@ -8,6 +8,7 @@
 
 #include "cdpm/dynamics/cable_system.hpp"
 #include "cdpm/dynamics/integrator.hpp"
+#include "cdpm/dynamics/modal.hpp"
 #include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
@@ -132,32 +133,53 @@ TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 node
   }
 }
 
-TEST_CASE("hanging mass: axial frequency with the cable's mass within 1 %", "[dynamics]") {
-  // Fixed top, mass M at the bottom: (w L / c) tan(w L / c) = rho L / M, c = sqrt(EA / rho).
+namespace {
+
+// Relative error of the hanging mass's axial frequency against the closed form
+// (w L / c) tan(w L / c) = rho L / M, c = sqrt(EA / rho): the discrete system's own eigenvalue
+// (modal analysis at the equilibrium), so that nothing but the discretisation is measured.
+double HangingMassFrequencyError(Scheme scheme, int nodes) {
   const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8;
   const double cw = std::sqrt(EA / rho), ratio = rho * L / M;
   double x = 0.5;
   for (int it = 0; it < 100; ++it) x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
   const double f_exact = x * cw / L / (2.0 * M_PI);
+  const Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L * 1.003}, M, {0, 0, -g}, nodes, scheme);
+  DynamicOptions o;
+  o.scheme = scheme;
+  const ModalAnalysis m = CalcModes(c, 0.0, o);
+  INFO(m.message);
+  REQUIRE(m.ok);
+  // The axial mode: the body moves along z (the pendulum modes move it sideways).
+  double f = 0.0, best = 0.0;
+  for (const Mode& mode : m.modes) {
+    const double share = std::abs(mode.body_shape(2)) * mode.body_fraction;
+    if (share > best) best = share, f = mode.natural_frequency;
+  }
+  INFO("scheme " << ToString(scheme) << " " << nodes << " nodes: " << f << " Hz vs closed form " << f_exact);
+  return f / f_exact - 1.0;
+}
+
+}  // namespace
+
+TEST_CASE("hanging mass: axial frequency with the cable's mass within 1 %", "[dynamics]") {
   for (Scheme scheme : {Scheme::kLumped, Scheme::kDu2012}) {
-    const Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 41, scheme);
-    const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
-    bool ok = false;
-    std::string msg;
-    Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003}), &ok, &msg);
-    INFO(msg);
-    REQUIRE(ok);
-    const double z_eq = sys.BodyPose(y0).p_W.z();
-    Vector6d off = Vector6d::Zero();
-    off(2) = -1e-4;
-    sys.ApplyInitialOffset(y0, off, Vector6d::Zero());
-    const Run r = Integrate(sys, y0, 6.0 / f_exact, 0.005 / f_exact, IntegratorKind::kArkodeErk, 1e-9, 1e-13);
-    REQUIRE(r.outcome.ok());
-    std::vector<double> s;
-    for (const auto& y : r.y) s.push_back(sys.BodyPose(y).p_W.z() - z_eq);
-    const double f = 1.0 / Period(r.t, s);
-    INFO("scheme " << ToString(scheme) << ": " << f << " Hz vs closed form " << f_exact);
-    CHECK(std::abs(f / f_exact - 1.0) < 0.01);
+    const double e = HangingMassFrequencyError(scheme, 41);
+    INFO("scheme " << ToString(scheme) << ": relative error " << e);
+    CHECK(std::abs(e) < 0.01);
+  }
+}
+
+TEST_CASE("hanging mass: the frequency converges under refinement, the lumped scheme at second order", "[dynamics]") {
+  for (Scheme scheme : {Scheme::kLumped, Scheme::kDu2012}) {
+    const double e11 = HangingMassFrequencyError(scheme, 11), e21 = HangingMassFrequencyError(scheme, 21),
+                 e41 = HangingMassFrequencyError(scheme, 41);
+    const double p1 = std::log2(std::abs(e11 / e21)), p2 = std::log2(std::abs(e21 / e41));
+    WARN("hanging mass, " << ToString(scheme) << ": errors " << e11 << " / " << e21 << " / " << e41
+                          << " at 11 / 21 / 41 nodes, observed order " << p1 << ", " << p2);
+    CHECK(std::abs(e21) < std::abs(e11));
+    CHECK(std::abs(e41) < std::abs(e21));
+    if (scheme == Scheme::kLumped) CHECK(p2 > 1.8);
   }
 }
 
@@ -312,7 +334,9 @@ TEST_CASE("aero_drag: a steady wind holds a hanging mass at the drag angle", "[d
   sys.EvalRhs(0.0, y, yd_rest);
   ymove.segment<3>(sys.body_offset() + 3) = Eigen::Vector3d(wind, 0.0, 0.0);
   sys.EvalRhs(0.0, ymove, yd);
-  CHECK(yd(sys.body_offset() + 3) - yd_rest(sys.body_offset() + 3) == Approx(-F / M).epsilon(1e-6));
+  // The lumped scheme's half segment at the attachment (rho l / 2) moves with the body.
+  const double M_moving = M + 0.5 * 0.01 * 10.0 / 20.0;
+  CHECK(yd(sys.body_offset() + 3) - yd_rest(sys.body_offset() + 3) == Approx(-F / M_moving).epsilon(1e-6));
 }
 
 TEST_CASE("extra_length: the axial frequency follows the series compliance EA / (L + length)", "[dynamics]") {

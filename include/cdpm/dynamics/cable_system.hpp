@@ -13,7 +13,10 @@
 ///    With `transport_terms` the terms r_ss sdot^2 + r_s sddot of Eq. 8 are kept.
 ///  - lumped: conservative lumped masses rho l at the interior nodes joined by tension-only
 ///    elastic segments: node forces are differences of segment tensions; with fixed lengths
-///    and no damping the energy (Energy()) is conserved exactly by the continuous flow.
+///    and no damping the energy (Energy()) is conserved exactly by the continuous flow. The
+///    half segment at the attachment, rho l / 2, rides on the end-effector (its weight, and its
+///    inertia in the body's coupled 6x6 mass matrix: MoorDyn's lumping); without it the scheme
+///    converges at first order only (the body would miss rho L / (2 n) per cable).
 /// Neither scheme lets a cable push: every tension is clamped at zero.
 ///
 /// Effects: cable_damping (Kelvin-Voigt: T = EA eps + c deps/dt, MoorDyn's BA), aero_drag
@@ -156,6 +159,20 @@ class CableSystem {
   // nodes k-1 and k; du2012 uses the first and the last), kept for the Jacobian.
   mutable std::vector<Du2012Cable<double>> du_;
   mutable std::vector<std::vector<TensionElement<double>>> elements_;
+  // Lumped scheme: the attachment's half-segment mass per cable (kg), set by CableRhs, and the
+  // body's accelerations from the coupled mass matrix it creates.
+  bool end_mass_ = false;
+  mutable Eigen::VectorXd m_end_;
+  struct BodyAccel {
+    Vector6d acc;        // [a_W (world linear acceleration); omega_B' (body frame)]
+    Matrix6d E;          // d acc / d G: blockdiag(R, I) M6^-1, G the body-frame generalised force
+    Eigen::Vector3d F_W;  // total world force on the body (cables incl. end weights, gravity, drag, external)
+  };
+  // Solves the body's Newton-Euler equations with the end masses; F_W and M_B (body frame,
+  // about the origin) are the applied force and moment.
+  BodyAccel SolveBody(const Pose& pose, const Eigen::Vector3d& w_B, const Eigen::Vector3d& F_W,
+                      const Eigen::Vector3d& M_B) const;
+  mutable BodyAccel body_;  // of the last EvalRhs (EvalJacobian uses it)
   Eigen::SparseMatrix<double> jac_pattern_;  // compressed JacobianPattern()
   mutable Eigen::VectorXd jac_scratch_;
 };
