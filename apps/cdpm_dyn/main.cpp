@@ -193,9 +193,9 @@ int main(int argc, char** argv) {
                 std::min(tr.T_anchor.minCoeff(), tr.T_attach.minCoeff()),
                 std::max(tr.T_anchor.maxCoeff(), tr.T_attach.maxCoeff()), slack_samples);
     std::printf("solver: %ld steps, %ld RHS evaluations, %ld error-test failures, %ld convergence failures; "
-                "%.3f s wall, %.0fx real time\n",
+                "%.3f s wall, %.*fx real time\n",
                 st.steps, st.rhs_evals, st.error_test_fails, st.nonlinear_conv_fails, tr.wall_seconds,
-                tr.t.back() / tr.wall_seconds);
+                tr.t.back() / tr.wall_seconds < 10.0 ? 2 : 0, tr.t.back() / tr.wall_seconds);
     if (st.jac_evals > 0) {
       std::printf("implicit: %ld Jacobians, %ld linear-solver setups, %ld Newton iterations\n", st.jac_evals,
                   st.linear_setups, st.newton_iters);

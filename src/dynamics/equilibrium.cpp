@@ -111,8 +111,21 @@ Eigen::VectorXd CableSystem::Equilibrate(double t, Eigen::VectorXd y, bool* ok, 
   const internal::KinsolOutcome out = outer.Solve(x, wrench, {}, 1e-12, 1e-15, 100);
   Eigen::VectorXd f(nb);
   const bool have = wrench(x, f);
-  if (!have || !(out.converged || f.cwiseAbs().maxCoeff() < 1e-10)) {
-    if (message) *message = "static equilibrium of the discretised system failed: " + (failure.empty() ? out.message : failure);
+  // The inner solves leave each node's force at ~1e-14 EA, and the end forces sum those along
+  // the chain: with 81 nodes per cable the wrench balance cannot get below ~1e-10 of the weight
+  // (FAST 50 m: 1.1e-10), where KINSOL's line search stops. 1e-8 of the weight is a pose error
+  // of ~1e-10 m on a FAST-like rig (1e-5 N against ~1e5 N/m).
+  constexpr double kWrenchTol = 1e-8;
+  if (!have || !(out.converged || f.cwiseAbs().maxCoeff() < kWrenchTol)) {
+    if (message) {
+      *message = "static equilibrium of the discretised system failed: " + (failure.empty() ? out.message : failure);
+      if (have) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, " (wrench residual %.3g of the weight, tolerance %.3g)", f.cwiseAbs().maxCoeff(),
+                      kWrenchTol);
+        *message += buf;
+      }
+    }
     return y;
   }
   *ok = true;

@@ -99,6 +99,29 @@ TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]")
   }
 }
 
+TEST_CASE("the discrete equilibrium is found at fine discretisations too (FAST 50 m, 81 and 161 nodes)", "[dynamics]") {
+  // Regression: at 81 lumped nodes the wrench balance stalled at 1.1e-10 of the weight (the
+  // inner solves' noise summed along the chain) and the start was refused.
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  for (Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
+    for (int nodes : {81, 161}) {
+      DynamicOptions o;
+      o.scheme = scheme;
+      o.nodes = nodes;
+      const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+      bool ok = false;
+      std::string msg;
+      const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+      INFO(ToString(scheme) << ", " << nodes << " nodes: " << msg);
+      REQUIRE(ok);
+      // At rest there: the body's acceleration is a tiny fraction of g.
+      Eigen::VectorXd yd(sys.size());
+      REQUIRE(sys.EvalRhs(0.0, y0, yd));
+      CHECK(yd.segment<3>(sys.body_offset() + 3).norm() < 1e-6 * 9.8);
+    }
+  }
+}
+
 TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 nodes", "[dynamics]") {
   // No gravity, a (practically) immovable end mass: a string of chord 1 m under tension T.
   const double EA = 1e4, rho = 1.0, chord = 1.0, L = 0.99;
