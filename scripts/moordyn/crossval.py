@@ -12,7 +12,7 @@ mass and inertia, anchors and attachments) driven by the same table:
   hoist    a vertical hoist: 100 m to 8 m with a 100 kg weight at 2 m/s (2 s velocity ramps)
   fast50m  the FAST 50 m line motion (data/fast50m.yaml): its lengths L1..L6(t) as cdpm_dyn
            computes them (the knots of its pose_path schedule, every 0.02 s)
-Every run is compared with a converged cdpm reference (see REFERENCE_DESC) by
+Every run is compared with a converged cdpm reference (see REF_ORDER, reference_desc) by
 the largest and the RMS distance of the end-effector over time, relative to the reference's
 vibration amplitude (max |p - p_static|), and by the largest tension difference relative to the
 reference's largest tension change.
@@ -37,10 +37,31 @@ DATA = os.path.join(mc.REPO, "data", "reference", "moordyn")
 FAST_EA, FAST_RHO = 2.39e6, 0.14        # Du et al. Table 2 (data/fast50m.yaml)
 G = 9.8
 # The converged reference: cdpm's lumped scheme at 81 and 161 nodes, rtol 1e-8, extrapolated to
-# infinitely many nodes assuming first-order convergence (Richardson): x_ref = 2 x_161 - x_81.
-# First order because the lumped scheme leaves the attachment's half segment (mass and weight
-# rho L / (2 n)) out of the end force; MoorDyn lumps it onto the end-effector (README).
-REFERENCE_DESC = "REFERENCE: cdpm lumped, 2 x (161 nodes) - (81 nodes), rtol 1e-8 (Richardson)"
+# infinitely many nodes (Richardson) with the order REF_ORDER[case], x_ref = x_161 + (x_161 - x_81)
+# / (2^p - 1), or the 161-node run where the order is None. The lumped scheme carries the
+# attachment's half segment on the end-effector as MoorDyn does (commit c94e669), and the orders
+# are the observed ones (observed_orders, data/reference/moordyn/convergence.csv; 41 / 81 / 161 nodes):
+#  - single, hoist: the position converges at order 2.00 -> (4 x_161 - x_81) / 3. The tensions
+#    (of the first and last element, as MoorDyn's are computed in mdcommon) at order 1.00 (hoist,
+#    damped single; 1.35 on the undamped single): an element's tension is the cable's at l / 2
+#    from the end, O(l) off (rho g l / 2 of weight) -> 2 x_161 - x_81.
+#  - fast50m: not cleanly second order: 2.0 up to t = 2 s, 1.9-2.0 up to 5 s, 1.5-1.7 over the
+#    whole run (position 1.54, rotation 1.70, tensions 1.57; the velocity steps at t = 0 and 10 s
+#    excite many modes whose phases drift apart; 21 / 41 / 81 nodes are not yet asymptotic, 0.1-0.5)
+#    -> no extrapolation: the 161-node run, whose uncertainty is about its distance from the
+#    81-node run (run lu81r against the reference in summary.csv: 6.0 % of the vibration amplitude).
+REF_ORDER = {"single": {"pose": 2, "tension": 1}, "hoist": {"pose": 2, "tension": 1},
+             "fast50m": {"pose": None, "tension": None}}
+
+
+def reference_desc(key):
+    def one(p):
+        return {None: "161 nodes (not extrapolated)", 1: "2 x (161 nodes) - (81 nodes) (first order)",
+                2: "(4 x (161 nodes) - (81 nodes)) / 3 (second order)"}[p]
+    o = REF_ORDER[key]
+    if o["pose"] is None and o["tension"] is None:
+        return "REFERENCE: cdpm lumped, 161 nodes, rtol 1e-8 (not extrapolated: not cleanly second order)"
+    return "REFERENCE: cdpm lumped, rtol 1e-8, Richardson: pose %s, tensions %s" % (one(o["pose"]), one(o["tension"]))
 
 
 # ------------------------------------------------------------------ the systems
@@ -116,7 +137,7 @@ def system_fast50m(build, cache):
         t=tr["t"][idx], L=L, t_end=14.0, output_dt=0.01)
 
 
-def write_case(sysd, key, nodes=21, mass=None, directory=DATA, file_name=None, effects="{}"):
+def write_case(sysd, key, nodes=21, directory=DATA, file_name=None, effects="{}"):
     """The cdpm case of a system (lengths table next to it); returns the path."""
     n = len(sysd["cables"])
     lengths = os.path.join(DATA, key + "_lengths.csv")
@@ -125,7 +146,7 @@ def write_case(sysd, key, nodes=21, mass=None, directory=DATA, file_name=None, e
         mc.write_csv(lengths, cols, np.column_stack([sysd["t"], sysd["L"]]), fmt="%.17g")
     rel = os.path.relpath(lengths, directory)
     ee = {"type": "point_mass" if sysd["point_mass"] else "rigid_body",
-          "mass": sysd["mass"] if mass is None else mass, "pose": sysd["pose"]}
+          "mass": sysd["mass"], "pose": sysd["pose"]}
     if not sysd["point_mass"]:
         ee["inertia"] = sysd["inertia"]
     # length: L(0) of the table, so that cdpm does not need inverse statics at the guess pose.
@@ -137,17 +158,12 @@ def write_case(sysd, key, nodes=21, mass=None, directory=DATA, file_name=None, e
         simulation={"t_end": sysd["t_end"], "output_dt": sysd["output_dt"], "integrator": "auto",
                     "rtol": 1.0e-6, "atol": 1.0e-9})
     os.makedirs(directory, exist_ok=True)
-    path = os.path.join(directory, file_name or (key + ".yaml" if mass is None else "%s_m%.6f.yaml" % (key, mass)))
+    path = os.path.join(directory, file_name or key + ".yaml")
     with open(path + ".tmp", "w") as f:
         f.write("# Generated by scripts/moordyn/crossval.py: the cdpm side of the MoorDyn cross-validation.\n")
         f.write(text)
     mc.replace_if_changed(path + ".tmp", path)
     return path
-
-
-def end_mass(sysd, nodes):
-    """Mass of the attachment's half segments at t = 0 (what MoorDyn lumps onto the end-effector)."""
-    return sysd["rho"] * float(np.sum(sysd["L"][0])) / (2.0 * (nodes - 1))
 
 
 # ------------------------------------------------------------------ runs (cached)
@@ -164,6 +180,34 @@ def cached_cdpm(build, case, out, args):
     with open(stamp, "w") as f:
         f.write(key)
     return res, tr
+
+
+EQ_FAILED = "static equilibrium of the discretised system failed"
+GUESS_DZ = 1e-3   # m: the shifted start guess of the equilibrium solve (cached_cdpm_guess)
+
+
+def cached_cdpm_guess(build, case, sysd, key, cache, out, args):
+    """cached_cdpm, and where cdpm_dyn's static equilibrium at t = 0 fails from the case's pose
+    guess (KINSol: 'The line search algorithm was unable to find an iterate sufficiently distinct
+    from the current iterate'; with the lumped scheme on FAST 50 m at 61, 71, 81, 101 and 121 nodes
+    from the case's guess, not at 21, 41, 91 or 161; at 81 nodes it succeeds from z - 20, - 10 and
+    + 1 mm and fails from - 1 and + 10 mm), the same run from a start guess GUESS_DZ higher. The
+    equilibrium it finds is the same (from z - 20, - 10 and + 1 mm: within 1e-11 m and 1e-11 rad).
+    Returns (status, trajectory, True if the shifted guess was used)."""
+    flag = os.path.join(out, "guess_shifted.json")
+    first = json.dumps([case, args, os.path.getmtime(case), os.path.getmtime(mc.cdpm_exe(build))])
+    if not (os.path.exists(flag) and open(flag).read() == first):
+        res, tr = cached_cdpm(build, case, out, args)
+        if tr is not None or EQ_FAILED not in res.get("stderr", ""):
+            return res, tr, False
+    pose = list(sysd["pose"])
+    pose[2] += GUESS_DZ
+    c2 = write_case(dict(sysd, pose=pose), key, directory=os.path.join(cache, "cases"),
+                    file_name="%s_guess_dz%g.yaml" % (key, GUESS_DZ))
+    res, tr = cached_cdpm(build, c2, out, args)
+    with open(flag, "w") as f:
+        f.write(first)
+    return res, tr, True
 
 
 def cached_moordyn(cache, label, sysd, **kw):
@@ -211,19 +255,47 @@ def compare(run, ref, dof):
     return dp, dr, dT
 
 
-def build_reference(cache, dof, n):
-    """The extrapolated reference from the cached runs lu81r and lu161: (run dict, columns with
-    pose and vibration, vibration amplitude (m), rotation amplitude (rad), where the static pose
-    came from)."""
+def extrapolate(hi, lo, order):
+    """Richardson from runs at 2 h (lo) and h (hi) for an error O(h^order); order None: hi."""
+    return hi if order is None else hi + (hi - lo) / (2.0 ** order - 1.0)
+
+
+def observed_orders(cache, dof, n):
+    """The observed order of convergence of the lumped scheme from the cached runs lu41r, lu81r and
+    lu161 (all rtol 1e-8; 40, 80, 160 elements): p = log2(d(41, 81) / d(81, 161)), d the largest
+    difference over the run of the position, rotation angle or tensions (both ends, all cables).
+    Returns a list of dicts (quantity, d_41_81, d_81_161, order)."""
+    def load(label):
+        with open(os.path.join(cache, label, "result.pkl"), "rb") as f:
+            return as_run(pickle.load(f)[1], dof, n, False)
+    r41, r81, r161 = load("lu41r"), load("lu81r"), load("lu161")
+    out = []
+    d1, d2 = compare(r41, r81, dof), compare(r81, r161, dof)
+    for k, q in enumerate(("position", "rotation", "tension")):
+        if q == "rotation" and dof != 6:
+            continue
+        a_, b_ = float(d1[k].max()), float(d2[k].max())
+        out.append(dict(quantity=q, d_41_81=a_, d_81_161=b_, order=math.log2(a_ / b_) if b_ > 0 else float("nan")))
+    return out
+
+
+def build_reference(cache, dof, n, key):
+    """The extrapolated reference (REF_ORDER[key]) from the cached runs lu81r and lu161: (run dict,
+    columns with pose and vibration, vibration amplitude (m), rotation amplitude (rad), where the
+    static pose came from)."""
+    order = REF_ORDER[key]
+
     def load(label):
         with open(os.path.join(cache, label, "result.pkl"), "rb") as f:
             return pickle.load(f)
     lo = as_run(load("lu81r")[1], dof, n, False)
     hi = as_run(load("lu161")[1], dof, n, False)
-    ref = {k: (2.0 * hi[k] - lo[k]) if k != "t" else hi[k] for k in hi}
+    ref = {k: extrapolate(hi[k], lo[k], order["pose" if k == "pose" else "tension"]) if k != "t" else hi[k]
+           for k in hi}
     # The vibration is measured about the static pose along the path, extrapolated the same
     # way. cdpm_dyn's static reference fails on the vertical single cable at >= 81 nodes
-    # (README: a cdpm bug); then the static pose comes from the finest run where it succeeded.
+    # (README: a cdpm bug), and with the lumped scheme on FAST 50 m at 81 and 161 nodes (54 and 121
+    # of 1401 outputs); then the static pose comes from the finest run where it succeeded.
     static = {}
     for label in ("lu161", "lu81r", "lu41", "lu21"):
         if not os.path.exists(os.path.join(cache, label, "result.pkl")):
@@ -231,8 +303,10 @@ def build_reference(cache, dof, n):
         r2, tr2 = load(label)
         if r2.get("static_reference_failures", 1) == 0:
             static[label] = mc.cdpm_static_pose(tr2, dof)
-    if "lu161" in static and "lu81r" in static:
-        ps, static_from = 2.0 * static["lu161"] - static["lu81r"], "extrapolated like the reference"
+    if "lu161" in static and order["pose"] is None:
+        ps, static_from = static["lu161"], "run lu161"
+    elif "lu161" in static and "lu81r" in static:
+        ps, static_from = extrapolate(static["lu161"], static["lu81r"], order["pose"]), "extrapolated like the reference"
     else:
         label = next(l for l in ("lu161", "lu81r", "lu41", "lu21") if l in static)
         ps, static_from = static[label], "run " + label
@@ -248,7 +322,7 @@ def build_reference(cache, dof, n):
 BA_SINGLE = 1200.0  # N s: Kelvin-Voigt cable damping for the damped single-cable comparison
 
 
-def damped_single(a, sysd, cache):
+def damped_single(a, sysd, cache, conv_rows):
     """The single cable with internal damping on purpose: cdpm's cable_damping (coefficient, N s)
     against MoorDyn's BA (N s), both Kelvin-Voigt, T = EA eps + c d(eps)/dt. The damping ratio of
     the 6.2 Hz bounce is about BA / (L 2 sqrt(k m)) = 1 %. One difference is known: MoorDyn's
@@ -261,19 +335,16 @@ def damped_single(a, sysd, cache):
                       effects=eff)
     runs = {}
 
-    def cdpm(label, desc, scheme, nodes, rtol=None, with_end_mass=False):
-        m = sysd["mass"] + (end_mass(sysd, nodes) if with_end_mass else 0.0)
-        c = write_case(sysd, "single", nodes, mass=m, directory=os.path.join(cdir, "cases"), effects=eff,
-                       file_name="single_damped_m%.6f.yaml" % m) if with_end_mass else case
+    def cdpm(label, desc, scheme, nodes, rtol=None):
+        c = case
         args = ["--scheme", scheme, "--nodes", nodes] + (["--rtol", rtol] if rtol else [])
         res, tr = cached_cdpm(a.build, c, os.path.join(cdir, label), [str(x) for x in args])
         runs[label] = (desc, as_run(tr, dof, n, False) if tr is not None else None, res.get("wall_seconds"),
                        "ok" if tr is not None else res.get("message", "failed"))
         return tr
     cdpm("du21", "cdpm du2012, 21 nodes, cable_damping %g N s" % BA_SINGLE, "du2012", 21)
-    cdpm("lu21", "cdpm lumped, 21 nodes, cable_damping %g N s" % BA_SINGLE, "lumped", 21)
-    tr_m = cdpm("lu21m", "cdpm lumped, 21 nodes, + half-segment masses, cable_damping %g N s" % BA_SINGLE,
-                "lumped", 21, with_end_mass=True)
+    tr_lu21 = cdpm("lu21", "cdpm lumped, 21 nodes, cable_damping %g N s" % BA_SINGLE, "lumped", 21)
+    cdpm("lu41r", "cdpm lumped, 41 nodes, rtol 1e-8, damped", "lumped", 41, rtol=1e-8)
     cdpm("lu81r", "cdpm lumped, 81 nodes, rtol 1e-8, damped", "lumped", 81, rtol=1e-8)
     cdpm("lu161", "cdpm lumped, 161 nodes, rtol 1e-8, damped", "lumped", 161, rtol=1e-8)
     t_out = np.round(np.arange(0, int(round(sysd["t_end"] / sysd["output_dt"])) + 1) * sysd["output_dt"], 10)
@@ -281,7 +352,7 @@ def damped_single(a, sysd, cache):
     # (the damping eigenvalues ~ 4 BA / (rho l^2) leave RK4's stability region); these CFL numbers
     # keep h 4 BA / (rho l^2) < 2.
     for label, nseg, cfl in (("md20_cfl015", 20, 0.15), ("md20", 20, 0.04), ("md80", 80, 0.01)):
-        kw = moordyn_model(sysd, nseg, sysd["mass"], mc.cdpm_pose(tr_m, dof)[0].tolist())
+        kw = moordyn_model(sysd, nseg, sysd["mass"], mc.cdpm_pose(tr_lu21, dof)[0].tolist())
         kw.update(t_out=t_out, tscheme="RK4", cfl=cfl, BA=BA_SINGLE)
         r = cached_moordyn(cdir, label, sysd, **kw)
         runs[label] = ("MoorDyn %d segments, RK4, CFL %g, BA %g N s" % (nseg, cfl, BA_SINGLE),
@@ -290,7 +361,12 @@ def damped_single(a, sysd, cache):
     undamped = None
     with open(os.path.join(cache, "lu161", "result.pkl"), "rb") as f:
         undamped = as_run(pickle.load(f)[1], dof, n, False)
-    ref, _, vib, _, _ = build_reference(cdir, dof, n)
+    for o in observed_orders(cdir, dof, n):
+        conv_rows.append(dict(case=key, ref_order=REF_ORDER["single"][
+            "tension" if o["quantity"] == "tension" else "pose"], **o))
+        print("  damped: %-8s |x41 - x81| = %.4g, |x81 - x161| = %.4g, order %.2f" % (
+            o["quantity"], o["d_41_81"], o["d_81_161"], o["order"]))
+    ref, _, vib, _, _ = build_reference(cdir, dof, n, "single")
     print("\n### single cable with cable damping %g N s (MoorDyn BA)\n" % BA_SINGLE)
     print("reference (Richardson, damped) vibration amplitude %.4g mm; the damping moves the undamped reference "
           "by up to %.4g mm\n" % (1e3 * vib, 1e3 * compare(ref, undamped, dof)[0].max()))
@@ -318,7 +394,7 @@ def main():
     ap.add_argument("--quick", action="store_true", help="skip the 81/161-node runs (no reference)")
     a = ap.parse_args()
     os.makedirs(DATA, exist_ok=True)
-    summary_rows = []
+    summary_rows, conv_rows = [], []
     for key in a.cases.split(","):
         cache = os.path.join(a.cache, key)
         os.makedirs(cache, exist_ok=True)
@@ -331,12 +407,15 @@ def main():
 
         runs = {}   # label -> (description, run dict, wall seconds, status)
 
-        def cdpm(label, desc, scheme, nodes, rtol=None, with_end_mass=False, integrator=None):
-            m = sysd["mass"] + (end_mass(sysd, nodes) if with_end_mass else 0.0)
-            c = write_case(sysd, key, nodes, mass=m, directory=os.path.join(cache, "cases")) if with_end_mass else case
+        def cdpm(label, desc, scheme, nodes, rtol=None, integrator=None):
+            c = case
             args = ["--scheme", scheme, "--nodes", nodes] + (["--rtol", rtol] if rtol else []) + (
                 ["--integrator", integrator] if integrator else [])
-            res, tr = cached_cdpm(a.build, c, os.path.join(cache, label), [str(x) for x in args])
+            res, tr, shifted = cached_cdpm_guess(a.build, c, sysd, key, cache, os.path.join(cache, label),
+                                                 [str(x) for x in args])
+            if shifted:
+                desc += " (equilibrium start guess z + %g mm: from the case's guess cdpm's solver fails)" % (
+                    1e3 * GUESS_DZ)
             if tr is None:
                 print("  %s: cdpm FAILED: %s" % (label, res.get("stderr", "")), flush=True)
                 runs[label] = (desc, None, None, res.get("message", "failed"))
@@ -356,25 +435,25 @@ def main():
                 print("  %s: MoorDyn %s at t = %.3f s" % (label, r["status"], r["t_reached"]), flush=True)
             return r
 
-        # cdpm at the shipped node count, both schemes; lumped with MoorDyn's end lumping.
+        # cdpm at the shipped node count and finer, both schemes. The lumped scheme is MoorDyn's
+        # discrete model (the attachment's half segment rides on the end-effector in both).
         cdpm("du21", "cdpm du2012, 21 nodes", "du2012", 21)
-        cdpm("lu21", "cdpm lumped, 21 nodes", "lumped", 21)
-        tr_m = cdpm("lu21m", "cdpm lumped, 21 nodes, + half-segment masses on the end-effector", "lumped", 21,
-                    with_end_mass=True)
+        tr_lu21 = cdpm("lu21", "cdpm lumped, 21 nodes", "lumped", 21)
         for nn in (41, 81):
             cdpm("lu%d" % nn, "cdpm lumped, %d nodes" % nn, "lumped", nn)
             cdpm("du%d" % nn, "cdpm du2012, %d nodes" % nn, "du2012", nn)
-            cdpm("lu%dm" % nn, "cdpm lumped, %d nodes, + half-segment masses" % nn, "lumped", nn, with_end_mass=True)
         if not a.quick:
-            # The reference: cdpm's lumped scheme at 81 and 161 nodes (rtol 1e-8), extrapolated
-            # (Richardson, first order: its error is O(1/n), see README) -> 2 x(161) - x(81).
+            # The reference: cdpm's lumped scheme at 81 and 161 nodes (rtol 1e-8), extrapolated to
+            # infinitely many nodes (REF_ORDER, reference_desc); lu41r gives the observed order
+            # of convergence (observed_orders) that the extrapolation rests on.
+            cdpm("lu41r", "cdpm lumped, 41 nodes, rtol 1e-8", "lumped", 41, rtol=1e-8)
             cdpm("lu81r", "cdpm lumped, 81 nodes, rtol 1e-8", "lumped", 81, rtol=1e-8)
             cdpm("lu161", "cdpm lumped, 161 nodes, rtol 1e-8", "lumped", 161, rtol=1e-8)
             cdpm("du161", "cdpm du2012, 161 nodes, rtol 1e-8", "du2012", 161, rtol=1e-8)
 
         # MoorDyn: its IC solver starts from the equilibrium of its own discrete model, which is
-        # cdpm's lumped model plus the half-segment masses on the end-effector (run lu21m).
-        pose0 = mc.cdpm_pose(tr_m, dof)[0].tolist() if tr_m is not None else sysd["pose"]
+        # cdpm's lumped model at 21 nodes (run lu21).
+        pose0 = mc.cdpm_pose(tr_lu21, dof)[0].tolist() if tr_lu21 is not None else sysd["pose"]
         # MoorDyn fixes its time step from the CFL number at t = 0; segments that shorten (the
         # hoist) raise the CFL number with them, so the step is chosen for the shortest length.
         k = float(np.min(sysd["L"] / sysd["L"][0]))
@@ -382,9 +461,6 @@ def main():
         at = "" if k > 0.99 else " (at the shortest length)"
         m_md = sysd["mass"]
         moordyn("md20", "MoorDyn 20 segments, RK4, CFL 0.15" + at, 20, m_md, pose0, tscheme="RK4", cfl=cfl(0.15))
-        moordyn("md20c", "MoorDyn 20 segments, RK4, CFL 0.15%s, end-effector mass - half segments (= cdpm lumped)"
-                % at, 20, m_md - end_mass(sysd, 21), runs["lu21"][1]["pose"][0].tolist() if runs["lu21"][1] else pose0,
-                tscheme="RK4", cfl=cfl(0.15))
         moordyn("md20_cfl05", "MoorDyn 20 segments, RK4, CFL 0.05" + at, 20, m_md, pose0, tscheme="RK4",
                 cfl=cfl(0.05))
         for ns in (40, 80):
@@ -394,8 +470,16 @@ def main():
         if not all(l in runs and runs[l][1] is not None for l in ("lu81r", "lu161")):
             print("  (no reference: --quick or a reference run failed)")
             continue
-        ref, ref_tr, vib, vib_rot, static_from = build_reference(cache, dof, n)
-        runs = dict([("ref", (REFERENCE_DESC, ref, None, "ok"))] + list(runs.items()))
+        if "lu41r" in runs and runs["lu41r"][1] is not None:
+            print("observed order of the lumped scheme (41 / 81 / 161 nodes, rtol 1e-8; reference extrapolated "
+                  "with order %s):" % REF_ORDER[key])
+            for o in observed_orders(cache, dof, n):
+                conv_rows.append(dict(case=key, ref_order=REF_ORDER[key][
+                    "tension" if o["quantity"] == "tension" else "pose"], **o))
+                print("  %-8s |x41 - x81| = %.4g, |x81 - x161| = %.4g, order %.2f" % (
+                    o["quantity"], o["d_41_81"], o["d_81_161"], o["order"]))
+        ref, ref_tr, vib, vib_rot, static_from = build_reference(cache, dof, n, key)
+        runs = dict([("ref", (reference_desc(key), ref, None, "ok"))] + list(runs.items()))
         T_all = np.hstack([ref["T"], ref["P"]])
         dT_ref = float(np.max(np.abs(T_all - T_all[0])))
         print("reference: vibration amplitude %.4g mm%s (static pose: %s); largest tension change %.4g N\n" % (
@@ -438,7 +522,7 @@ def main():
                 full[:len(dT)] = dT
                 cmp_cols["dT_" + label] = full
         if key == "single":
-            summary_rows += damped_single(a, sysd, cache)
+            summary_rows += damped_single(a, sysd, cache, conv_rows)
         step = max(1, int(round(0.05 / sysd["output_dt"])))
         cols = list(cmp_cols)
         table = np.column_stack([np.asarray(cmp_cols[c], float)[::step] for c in cols])
@@ -474,6 +558,35 @@ def main():
                     vals.append('"%s"' % v if "," in v else v)
                 f.write(",".join(vals) + "\n")
         os.replace(path + ".tmp", path)
+    if conv_rows:
+        write_rows(os.path.join(DATA, "convergence.csv"), conv_rows,
+                   ["case", "quantity", "d_41_81", "d_81_161", "order", "ref_order"],
+                   "# scripts/moordyn/crossval.py: observed order of convergence of cdpm's lumped scheme, "
+                   "order = log2(d_41_81 / d_81_161), d the largest difference over the run between the runs at "
+                   "41, 81 and 161 nodes (rtol 1e-8) of the end-effector position (m), its rotation (rad) or the "
+                   "tensions (N, all cables, both ends); ref_order: the order the reference is extrapolated with "
+                   "(empty: not extrapolated, the 161-node run)\n")
+
+
+def write_rows(path, rows, cols, header):
+    """A CSV of dict rows; the rows of cases not in `rows` are kept from the existing file."""
+    old = []
+    if os.path.exists(path):
+        import csv
+        with open(path) as f:
+            done = {r["case"] for r in rows}
+            old = [r for r in csv.DictReader(l for l in f if not l.startswith("#")) if r["case"] not in done]
+    with open(path + ".tmp", "w") as f:
+        f.write(header)
+        f.write(",".join(cols) + "\n")
+        for r in old + rows:
+            vals = []
+            for c in cols:
+                v = r.get(c, "")
+                v = "%.6g" % v if isinstance(v, float) else str(v if v is not None else "")
+                vals.append('"%s"' % v if "," in v else v)
+            f.write(",".join(vals) + "\n")
+    os.replace(path + ".tmp", path)
 
 
 if __name__ == "__main__":

@@ -23,10 +23,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import crossval as cv  # noqa: E402
 import mdcommon as mc  # noqa: E402
 
-PAIRS = [("du21", "md20"), ("lu21", "md20"), ("lu21m", "md20"), ("lu21", "md20c"), ("du41", "md40"),
-         ("lu41", "md40"), ("lu41m", "md40"), ("du81", "md80"), ("lu81", "md80"), ("du21", "lu21"),
-         ("du81", "lu81"), ("du161", "lu161")]
-TO_REF = ["du21", "lu21", "lu21m", "md20", "du41", "lu41", "md40", "du81", "lu81", "md80", "du161", "lu161"]
+# lu<n> and MoorDyn at n - 1 segments are the same discrete model (the attachment's half segment on
+# the end-effector in both); they differ in the time integration only (adaptive ERK against RK4).
+PAIRS = [("du21", "md20"), ("lu21", "md20"), ("du41", "md40"), ("lu41", "md40"), ("du81", "md80"),
+         ("lu81", "md80"), ("du21", "lu21"), ("du81", "lu81"), ("du161", "lu161")]
+TO_REF = ["du21", "lu21", "md20", "du41", "lu41", "md40", "du81", "lu81", "md80", "du161", "lu161"]
 T_DRIVE_END = {"single": 5.22, "hoist": 48.5, "fast50m": 10.0}
 
 
@@ -49,7 +50,7 @@ def main():
                 return None
             tr = pickle.load(open(p, "rb"))[1]
             return cv.as_run(tr, dof, n, False) if tr is not None else None
-        ref, ref_tr, vib, vib_rot, _ = cv.build_reference(cache, dof, n)
+        ref, ref_tr, vib, vib_rot, _ = cv.build_reference(cache, dof, n, key)
         # the reference at the full output rate, for peer_bench.py (bench/run)
         cols = {"t": ref["t"]} if key == "fast50m" else None
         if cols is not None:
@@ -94,8 +95,8 @@ def main():
         f.write("# scripts/moordyn/equal_nodes.py: run a against run b (ref = crossval.py's converged reference); "
                 "*_rel relative to the reference's vibration amplitude (dist), rotational amplitude (rot) or "
                 "largest tension change (dT); driven / after: before / after the drive ends. Labels as in "
-                "summary.csv (du = cdpm du2012, lu = cdpm lumped, m = + half-segment masses, md = MoorDyn RK4 "
-                "CFL 0.15, md20c = MoorDyn without the half-segment masses)\n")
+                "summary.csv (du = cdpm du2012, lu = cdpm lumped, md = MoorDyn RK4 CFL 0.15; the number: "
+                "nodes, segments for MoorDyn)\n")
         f.write(",".join(cols) + "\n")
         for r in rows:
             f.write(",".join(r[c] if isinstance(r[c], str) else "%.6g" % r[c] for c in cols) + "\n")

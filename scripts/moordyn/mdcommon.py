@@ -411,7 +411,12 @@ def run_moordyn(*, cables, EA, rho, nseg, schedule, t_end, t_out, body=None, poi
             wall += time.perf_counter() - t0
             Lk = L1
             if k_out < K and i + 1 == out_steps[k_out]:
-                sample(k_out)
+                try:
+                    sample(k_out)
+                except Exception as e:  # a blown-up state can also raise when it is read
+                    res["status"] = "error: %s (reading the state)" % e
+                    res["t_reached"] = t + dt_couple
+                    break
                 ok = np.all(np.isfinite(pose[k_out])) and np.all(np.isfinite(T[k_out]))
                 if not ok and res["status"] == "ok":
                     res["status"] = "nan"

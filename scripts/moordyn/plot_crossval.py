@@ -4,8 +4,10 @@
     /usr/bin/python3 scripts/moordyn/plot_crossval.py [--out docs]     # Debian's python3-matplotlib
 
 For each case in data/reference/moordyn/<case>_compare.csv: the distance of every run from the
-converged reference over time, in % of the reference's vibration amplitude, cdpm (du2012,
-lumped) and MoorDyn side by side at each node count -> <out>/moordyn_<case>.png.
+reference over time (crossval.py: converged by extrapolation on single and hoist, cdpm lumped at
+161 nodes on fast50m), in % of the reference's vibration amplitude, cdpm (du2012, lumped) and
+MoorDyn side by side at each node count -> <out>/moordyn_<case>.png. cdpm lumped and MoorDyn at
+n - 1 segments are the same discrete model, so their curves lie on top of each other.
 matplotlib is imported only here, so the other scripts run on interpreters without it (on a
 machine whose python3 on PATH is another interpreter, use /usr/bin/python3 or
 apt install python3-matplotlib).
@@ -17,8 +19,8 @@ import os
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(REPO, "data", "reference", "moordyn")
 RUNS = [("du21", "cdpm du2012 21", "C0", "-"), ("lu21", "cdpm lumped 21", "C1", "-"), ("md20", "MoorDyn 20 seg.", "k", "-"),
-        ("du41", "cdpm du2012 41", "C0", "--"), ("md40", "MoorDyn 40 seg.", "k", "--"),
-        ("du81", "cdpm du2012 81", "C0", ":"), ("md80", "MoorDyn 80 seg.", "k", ":")]
+        ("du41", "cdpm du2012 41", "C0", "--"), ("lu41", "cdpm lumped 41", "C1", "--"), ("md40", "MoorDyn 40 seg.", "k", "--"),
+        ("du81", "cdpm du2012 81", "C0", ":"), ("lu81", "cdpm lumped 81", "C1", ":"), ("md80", "MoorDyn 80 seg.", "k", ":")]
 
 
 def read(path):
@@ -57,7 +59,7 @@ def main():
                 ax.plot(d["t"], [100 * v / vib for v in d[col]], color=colour, ls=style, lw=1, label=name)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("distance from the reference [% of vib. amplitude]")
-        ax.set_title("%s: cdpm and MoorDyn against the converged reference (vibration %.3g mm)" % (key, 1e3 * vib))
+        ax.set_title("%s: cdpm and MoorDyn against the reference (vibration %.3g mm)" % (key, 1e3 * vib))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, ncol=2)
         fig.tight_layout()

@@ -34,8 +34,8 @@ import mdcommon as mc  # noqa: E402
 TOL = 0.10   # 'right': within 10 % of the vibration amplitude / of the peak tension
 
 
-def reference(cache, dof, n):
-    ref, _, vib, _, _ = cv.build_reference(cache, dof, n)
+def reference(cache, dof, n, key):
+    ref, _, vib, _, _ = cv.build_reference(cache, dof, n, key)
     return ref, vib
 
 
@@ -66,9 +66,9 @@ def main():
         sysd = {"single": cv.system_single, "hoist": cv.system_hoist}.get(key)
         sysd = sysd() if sysd else cv.system_fast50m(a.build, cache)
         dof = 3 if sysd["point_mass"] else 6
-        ref, vib = reference(cache, dof, len(sysd["cables"]))
+        ref, vib = reference(cache, dof, len(sysd["cables"]), key)
         case = cv.write_case(sysd, key)
-        with open(os.path.join(cache, "lu21m", "result.pkl"), "rb") as f:
+        with open(os.path.join(cache, "lu21", "result.pkl"), "rb") as f:  # MoorDyn's discrete model
             pose0 = mc.cdpm_pose(pickle.load(f)[1], dof)[0].tolist()
         t_out = np.round(np.arange(0, int(round(sysd["t_end"] / sysd["output_dt"])) + 1) * sysd["output_dt"], 10)
 
