@@ -6,6 +6,7 @@
 #include "cdpm/cables/cable_span.hpp"
 #include "cdpm/cables/discretised_cable.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/finite.hpp"
 #include "cdpm/statics/static_model.hpp"
 
 namespace cdpm {
@@ -71,6 +72,8 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     d.extra = e.extra_length.listed ? e.extra_length.length : 0.0;
     d.anchor = c.cables[j].anchor_W;
     d.attach_B = rigid_ ? c.cables[j].attachment_B : Eigen::Vector3d::Zero();
+    d.skew_B = Skew(d.attach_B);
+    d.skew2_B = d.skew_B * d.skew_B;
     if (e.pulley.listed && e.pulley.radius > 0.0) {
       // Reference: the span from the anchor to the attachment at the case's pose.
       const Pose ref = rigid_ ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
@@ -243,7 +246,7 @@ bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, 
 bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
                               bool tangent) const {
   failure_.clear();
-  if (!y.allFinite()) {
+  if (!AllFinite(y)) {
     failure_ = "non-finite state";
     return false;
   }
@@ -270,7 +273,7 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   const int b = body_offset_;
   ydot.segment<3>(b) = twist.head<3>();
   const Eigen::Vector3d w = rigid_ ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
-  body_ = SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero());
+  body_ = SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero(), tangent);
   ydot.segment<3>(b + 3) = body_.acc.head<3>();
   if (rigid_) {
     const Eigen::Quaterniond q = QuatOf(y, b + 6);
@@ -284,11 +287,11 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     ydot(b + 9) = 0.5 * qd.z() - drift * q.z();
     ydot.segment<3>(b + 10) = body_.acc.tail<3>();  // Euler's equations (with the end masses)
   }
-  return ydot.allFinite();
+  return AllFinite(ydot);
 }
 
 CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vector3d& w, const Eigen::Vector3d& F_W,
-                                              const Eigen::Vector3d& M_B) const {
+                                              const Eigen::Vector3d& M_B, bool want_E) const {
   BodyAccel out;
   out.F_W = F_W;
   out.acc.setZero();
@@ -312,29 +315,34 @@ CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vec
   }
   // Point masses m_j rigidly at the attachments d_j (body frame), about the body's origin, in
   // body axes with a_B = R^T a_W and alpha = omega_B':
-  //   [mt I, -S; S, J] [a_B; alpha] = [R^T F - sum m w x (w x d); M_B - w x I w - sum m d x (w x (w x d))]
-  // with S = sum m [d x] and J = I - sum m [d x]^2: symmetric positive definite.
+  //   [mt I, -S; S, J] [a_B; alpha] = [G1; G2],
+  //   G1 = R^T F - sum m w x (w x d),  G2 = M_B - w x I w - sum m d x (w x (w x d)),
+  // with S = sum m [d x] and J = I - sum m [d x]^2 (symmetric positive definite). By the Schur
+  // complement Z = (J + S S / mt)^-1 (the inertia about the centre of mass):
+  //   alpha = Z (G2 - S G1 / mt),  a_B = (G1 + S alpha) / mt.
   Eigen::Matrix3d S = Eigen::Matrix3d::Zero(), J = inertia_;
-  Vector6d G;
-  G.head<3>() = R.transpose() * F_W;
-  G.tail<3>() = M_B - w.cross(Iw);
+  Eigen::Vector3d G1 = R.transpose() * F_W, G2 = M_B - w.cross(Iw);
   for (int j = 0; j < num_cables(); ++j) {
     const double m = m_end_(j);
     if (m == 0.0) continue;
     const Eigen::Vector3d& d = cables_[j].attach_B;
-    const Eigen::Matrix3d Sd = Skew(d);
-    S += m * Sd;
-    J -= m * Sd * Sd;
+    S += m * cables_[j].skew_B;
+    J -= m * cables_[j].skew2_B;
     const Eigen::Vector3d wwd = w.cross(w.cross(d));
-    G.head<3>() -= m * wwd;
-    G.tail<3>() -= m * d.cross(wwd);
+    G1 -= m * wwd;
+    G2 -= m * d.cross(wwd);
   }
-  Matrix6d M6;
-  M6 << mt * I3, -S, S, J;
-  const Matrix6d Minv = M6.inverse();  // fixed size: no allocation
-  out.E.topRows<3>() = R * Minv.topRows<3>();
-  out.E.bottomRows<3>() = Minv.bottomRows<3>();
-  out.acc = out.E * G;
+  const Eigen::Matrix3d Z = (J + S * S / mt).inverse();  // 3x3: cofactors, no allocation
+  const Eigen::Vector3d alpha = Z * (G2 - S * G1 / mt);
+  out.acc.head<3>() = R * ((G1 + S * alpha) / mt);
+  out.acc.tail<3>() = alpha;
+  if (want_E) {  // M6^-1 = [A, B; C, D]: D = Z, C = -Z S / mt, B = S Z / mt, A = (I + S C) / mt
+    const Eigen::Matrix3d C = -Z * S / mt;
+    out.E.topLeftCorner<3, 3>() = R * ((I3 + S * C) / mt);
+    out.E.topRightCorner<3, 3>() = R * (S * Z / mt);
+    out.E.bottomLeftCorner<3, 3>() = C;
+    out.E.bottomRightCorner<3, 3>() = Z;
+  }
   return out;
 }
 

@@ -125,6 +125,7 @@ class CableSystem {
     Eigen::Vector3d wind = Eigen::Vector3d::Zero();
     Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
     Eigen::Vector3d attach_B = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d skew_B = Eigen::Matrix3d::Zero(), skew2_B = Eigen::Matrix3d::Zero();  // [d x], [d x]^2
     std::optional<PulleyGeometry> pulley;  // radius > 0 only
   };
   void FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose, const Vector6d& twist) const;
@@ -169,9 +170,10 @@ class CableSystem {
     Eigen::Vector3d F_W;  // total world force on the body (cables incl. end weights, gravity, drag, external)
   };
   // Solves the body's Newton-Euler equations with the end masses; F_W and M_B (body frame,
-  // about the origin) are the applied force and moment.
+  // about the origin) are the applied force and moment. E is filled only with want_E (the
+  // Jacobian needs it, the RHS does not).
   BodyAccel SolveBody(const Pose& pose, const Eigen::Vector3d& w_B, const Eigen::Vector3d& F_W,
-                      const Eigen::Vector3d& M_B) const;
+                      const Eigen::Vector3d& M_B, bool want_E) const;
   mutable BodyAccel body_;  // of the last EvalRhs (EvalJacobian uses it)
   Eigen::SparseMatrix<double> jac_pattern_;  // compressed JacobianPattern()
   mutable Eigen::VectorXd jac_scratch_;
