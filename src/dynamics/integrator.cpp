@@ -20,6 +20,7 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/finite.hpp"
 #include "sparse_fd_jacobian.hpp"
 
 namespace cdpm {
@@ -162,7 +163,7 @@ IntegrationOutcome IntegrateRk4(const RhsFunction& f, double t0, const Eigen::Ve
     const char* cause = nullptr;
     if (!f(ts, ys, ks)) {
       cause = "the right-hand side rejected the state (returned false)";
-    } else if (!ks.allFinite()) {
+    } else if (!AllFinite(ks)) {
       cause = "non-finite derivative";
     }
     if (cause == nullptr) return {};
@@ -200,7 +201,7 @@ IntegrationOutcome IntegrateRk4(const RhsFunction& f, double t0, const Eigen::Ve
         }
         if (!err.empty()) return Failed(t, err, st);
         yt = y + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-        if (!yt.allFinite()) {
+        if (!AllFinite(yt)) {
           return Failed(t,
                         "RK4: non-finite state at t = " + TimeStr(t_next) + " s (step from t = " +
                             TimeStr(t) + " s, h = " + StepStr(hs) + ")",
@@ -543,7 +544,7 @@ int SundialsIntegrator::EvalRhs(double t, N_Vector y, N_Vector ydot) noexcept {
     // Maps onto SUNDIALS' storage: no copy, no allocation.
     const Eigen::Map<const Eigen::VectorXd> y_map(N_VGetArrayPointer(y), n_);
     Eigen::Map<Eigen::VectorXd> ydot_map(N_VGetArrayPointer(ydot), n_);
-    if (!y_map.allFinite()) {
+    if (!AllFinite(y_map)) {
       RecordRhsFailure(t, RhsFailure::kNonFiniteState);
       return 1;  // recoverable: the solver retries with a smaller step
     }
@@ -551,7 +552,7 @@ int SundialsIntegrator::EvalRhs(double t, N_Vector y, N_Vector ydot) noexcept {
       RecordRhsFailure(t, RhsFailure::kRejected);
       return 1;
     }
-    if (!ydot_map.allFinite()) {
+    if (!AllFinite(ydot_map)) {
       RecordRhsFailure(t, RhsFailure::kNonFiniteDerivative);
       return 1;
     }
@@ -584,7 +585,7 @@ int SundialsIntegrator::EvalJacobian(double t, N_Vector y, N_Vector fy, SUNMatri
         RecordRhsFailure(t, RhsFailure::kRejected);
         return false;
       }
-      if (!fp.allFinite()) {
+      if (!AllFinite(fp)) {
         RecordRhsFailure(t, RhsFailure::kNonFiniteDerivative);
         return false;
       }
