@@ -32,21 +32,17 @@ Eigen::VectorXd CableSystem::Equilibrate(double t, Eigen::VectorXd y, bool* ok, 
   const StaticSettings sag_settings = StaticSettingsFromCase(case_, CableModel::kCatenary);
 
   // Cable j's nodes in equilibrium with its ends fixed (velocities zero): banded system.
+  // First from this call's last solution for the cable, moved with its attachment (the outer
+  // Newton's iterates and difference quotients are close to each other: one or two inner
+  // iterations); else, or if that fails, from the elastic catenary through the current ends
+  // (always close to the discrete equilibrium and never slack; a warm start from other lengths
+  // can be, with a zero Jacobian); last, from the nodes of the given state.
+  std::vector<Eigen::VectorXd> last_x(cables_.size());
+  std::vector<Eigen::Vector3d> last_end(cables_.size());
   auto solve_cable = [&](int j, const Pose& pose) -> bool {
     const CableData& d = cables_[j];
     const int m = 3 * (d.n - 1);
-    // Start from the elastic catenary through the current ends: always close to the discrete
-    // equilibrium, and never slack (a warm start from other lengths can be, with a zero
-    // Jacobian); fall back to the previous nodes if the catenary has no solution.
-    Eigen::VectorXd x(m);
-    const CableSpan sp = MakeSpan(case_, sag_settings, pose, j, L(j));
-    const CableSolution sol = SolveCatenary(sp);
-    if (sol.status == CableStatus::kOk) {
-      const Eigen::Matrix3Xd pts = SampleCableShape(CableModel::kCatenary, sp, sol, d.n + 1);
-      for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) = pts.col(i);
-    } else {
-      for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) = y.segment<3>(d.offset + 6 * (i - 1));
-    }
+    const Eigen::Vector3d end = pose.p_W + pose.R_WB * d.attach_B;
     auto residual = [&](const Eigen::VectorXd& xi, Eigen::VectorXd& f) -> bool {
       for (int i = 1; i < d.n; ++i) {
         y.segment<3>(d.offset + 6 * (i - 1)) = xi.segment<3>(3 * (i - 1));
@@ -60,14 +56,38 @@ Eigen::VectorXd CableSystem::Equilibrate(double t, Eigen::VectorXd y, bool* ok, 
       for (int i = 1; i < d.n; ++i) f.segment<3>(3 * (i - 1)) = ydot.segment<3>(d.offset + 6 * (i - 1) + 3) * scale;
       return f.allFinite();
     };
-    const internal::KinsolOutcome out = inner[j]->Solve(x, residual, {}, 1e-14, 1e-16, 200);
     Eigen::VectorXd f(m);
-    const bool have = residual(x, f);
-    if (!have || !(out.converged || f.cwiseAbs().maxCoeff() < 1e-12)) {
-      failure = "cable " + case_.cables[j].name + " nodes: " + out.message;
-      return false;
+    // A warm start must converge outright: accepting it at the looser 1e-12 (a line-search stall
+    // at the noise floor) would give the outer Newton inner solutions of mixed accuracy, whose
+    // noise its difference quotients cannot converge through.
+    auto attempt = [&](Eigen::VectorXd x, bool warm) -> bool {
+      const internal::KinsolOutcome out = inner[j]->Solve(x, residual, {}, 1e-14, 1e-16, warm ? 10 : 200);
+      if (warm && !out.converged) return false;
+      const bool have = residual(x, f);
+      if (!have || !(out.converged || f.cwiseAbs().maxCoeff() < 1e-12)) {
+        failure = "cable " + case_.cables[j].name + " nodes: " + out.message;
+        return false;
+      }
+      last_x[j] = x;
+      last_end[j] = end;
+      return true;
+    };
+    if (last_x[j].size() == m) {
+      Eigen::VectorXd x = last_x[j];
+      const Eigen::Vector3d shift = end - last_end[j];
+      for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) += (static_cast<double>(i) / d.n) * shift;
+      if (attempt(x, true)) return true;
     }
-    return true;
+    Eigen::VectorXd x(m);
+    const CableSpan sp = MakeSpan(case_, sag_settings, pose, j, L(j));
+    const CableSolution sol = SolveCatenary(sp);
+    if (sol.status == CableStatus::kOk) {
+      const Eigen::Matrix3Xd pts = SampleCableShape(CableModel::kCatenary, sp, sol, d.n + 1);
+      for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) = pts.col(i);
+    } else {
+      for (int i = 1; i < d.n; ++i) x.segment<3>(3 * (i - 1)) = y.segment<3>(d.offset + 6 * (i - 1));
+    }
+    return attempt(x, false);
   };
   auto pose_of = [&](const Eigen::VectorXd& x) {
     Pose p = guess;
@@ -108,13 +128,14 @@ Eigen::VectorXd CableSystem::Equilibrate(double t, Eigen::VectorXd y, bool* ok, 
   };
   internal::KinsolSolver outer(nb);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(nb);
-  const internal::KinsolOutcome out = outer.Solve(x, wrench, {}, 1e-12, 1e-15, 100);
+  // The inner solves leave each node's force at ~1e-14 EA, and the end forces sum those along
+  // the chain: the wrench balance has a noise floor of ~1e-12 of the weight (a light cable
+  // under a light body, the aero_drag test) to 1e-10 (FAST 50 m with 81 nodes), where KINSOL's
+  // Newton grinds without converging. It stops at 1e-10 and accepts 1e-8: a pose error of
+  // ~1e-10 m on a FAST-like rig (1e-5 N against ~1e5 N/m).
+  const internal::KinsolOutcome out = outer.Solve(x, wrench, {}, 1e-10, 1e-14, 100);
   Eigen::VectorXd f(nb);
   const bool have = wrench(x, f);
-  // The inner solves leave each node's force at ~1e-14 EA, and the end forces sum those along
-  // the chain: with 81 nodes per cable the wrench balance cannot get below ~1e-10 of the weight
-  // (FAST 50 m: 1.1e-10), where KINSOL's line search stops. 1e-8 of the weight is a pose error
-  // of ~1e-10 m on a FAST-like rig (1e-5 N against ~1e5 N/m).
   constexpr double kWrenchTol = 1e-8;
   if (!have || !(out.converged || f.cwiseAbs().maxCoeff() < kWrenchTol)) {
     if (message) {

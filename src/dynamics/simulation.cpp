@@ -201,14 +201,19 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     const bool constant = sys.schedule().t_first() == sys.schedule().t_last() && c.drive.sine.empty();
     std::vector<double> ts;
     std::vector<Pose> ps;
-    Eigen::VectorXd near = y_static0;
+    Eigen::VectorXd near = y_static0, prev_ys;
+    bool have_prev = false;
     const double dt = constant ? t_last + 1.0 : s.static_reference_dt;
     for (double t = 0.0;; t += dt) {
       const double tt = std::min(t, t_last);
       bool sok = false;
       const Eigen::VectorXd ys = sys.Equilibrate(tt, near, &sok, &msg);
       if (sok) {
-        near = ys;
+        // Warm start of the next solve: linear extrapolation from the last two (the static
+        // pose moves smoothly with the lengths; the quaternion is renormalised by BodyPose).
+        near = have_prev ? Eigen::VectorXd(2.0 * ys - prev_ys) : ys;
+        prev_ys = ys;
+        have_prev = true;
         ts.push_back(tt);
         ps.push_back(sys.BodyPose(ys));
       } else {
