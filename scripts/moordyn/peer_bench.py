@@ -25,14 +25,22 @@ import crossval as cv  # noqa: E402
 import mdcommon as mc  # noqa: E402
 
 # (label, scheme, nodes, rk4 step or None for the case's integrator: auto = adaptive ERK, rtol 1e-6).
-# The rk4 steps are just inside cdpm's stability bound (2.5 / omega_max: 3.43e-4 s at 21 nodes, c5 being shortest at q2),
-# chosen so that cdpm_dyn's output interval (20 steps) divides the reference's 0.01 s.
+# The rk4 steps are inside cdpm's stability bound (2.5 / omega_max: 3.43e-4 s at 21 nodes, 1.71e-4 s at 41, c5 being
+# shortest at q2; cdpm_dyn refuses a larger one). cdpm_dyn writes every 20 steps; where that interval does not divide
+# the reference's 0.01 s (h = 1/3000 s: every 1/150 s) the output is interpolated linearly to the reference's times,
+# which costs < 0.2 % of the vibration amplitude.
 CDPM_RUNS = [("cdpm du2012 21 nodes, ERK", "du2012", 21, None), ("cdpm lumped 21 nodes, ERK", "lumped", 21, None),
              ("cdpm du2012 41 nodes, ERK", "du2012", 41, None), ("cdpm lumped 41 nodes, ERK", "lumped", 41, None),
              ("cdpm du2012 21 nodes, rk4 h = 1/4000 s", "du2012", 21, 1.0 / 4000),
              ("cdpm lumped 21 nodes, rk4 h = 1/4000 s", "lumped", 21, 1.0 / 4000),
-             ("cdpm lumped 41 nodes, rk4 h = 1/8000 s", "lumped", 41, 1.0 / 8000)]
-MD_RUNS = [("MoorDyn 20 segments, RK4, CFL 0.15", 20, 0.15), ("MoorDyn 40 segments, RK4, CFL 0.15", 40, 0.15)]
+             ("cdpm du2012 21 nodes, rk4 h = 1/3000 s", "du2012", 21, 1.0 / 3000),
+             ("cdpm lumped 21 nodes, rk4 h = 1/3000 s", "lumped", 21, 1.0 / 3000),
+             ("cdpm lumped 41 nodes, rk4 h = 1/8000 s", "lumped", 41, 1.0 / 8000),
+             ("cdpm lumped 41 nodes, rk4 h = 1/6000 s", "lumped", 41, 1.0 / 6000)]
+# MoorDyn at CFL 0.15 (the setting of the cross-validation) and at 0.2, the largest at which it is
+# right on FAST 50 m (robustness.csv: it stops with an error at 0.25-0.4).
+MD_RUNS = [("MoorDyn 20 segments, RK4, CFL 0.15", 20, 0.15), ("MoorDyn 20 segments, RK4, CFL 0.2", 20, 0.2),
+           ("MoorDyn 40 segments, RK4, CFL 0.15", 40, 0.15), ("MoorDyn 40 segments, RK4, CFL 0.2", 40, 0.2)]
 
 
 def main():

@@ -199,7 +199,7 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
 
   if (scheme_ == Scheme::kLumped) {
     for (int k = 2; k < n; ++k) element(k);
-    const double m = d.rho * l;
+    const double m = d.rho * l, inv_m = 1.0 / m;
     for (int i = 1; i < n; ++i) {
       Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g_;
       if (d.air > 0.0 && d.cd > 0.0) {
@@ -208,7 +208,7 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
       }
       const int k = d.offset + 6 * (i - 1);
       ydot.segment<3>(k) = V_.col(i);
-      ydot.segment<3>(k + 3) = F / m;
+      ydot.segment<3>(k + 3) = F * inv_m;
     }
   } else {
     // Du et al. Eq. 16: m_i a_i = f_i - (c v)_i - (k r)_i with the blocks of the kernel

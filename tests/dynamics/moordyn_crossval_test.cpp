@@ -6,8 +6,8 @@
 //
 // Tolerances from the discretisation error measured by scripts/moordyn/crossval.py against a
 // converged reference (data/reference/moordyn/summary.csv, case single): cdpm du2012 at 21
-// nodes is off by at most 3.1e-5 m (1.0 % of the 3.13 mm vibration amplitude) and 2.5 N
-// (1.1 % of the 229 N tension change); MoorDyn at 80 segments by 3.4e-6 m and 0.6 N. The
+// nodes is off by at most 3.0e-5 m (0.96 % of the 3.13 mm vibration amplitude) and 2.5 N
+// (1.1 % of the 229 N tension change); MoorDyn at 80 segments by 1.0e-6 m and 0.41 N. The
 // tolerances are 3x that: 1e-4 m and 8 N. MoorDyn's internal damping BA = 50 N s moves the
 // trajectory by 2.5e-4 m and 20 N, so a model that missed or mis-scaled the damping, the mass,
 // the cable's stiffness or its weight by a few per cent would fail.

@@ -258,10 +258,11 @@ struct TensionElement {
             S extra, double compression = 0.0) {
     using std::sqrt;
     len = sqrt(dr.squaredNorm());
-    u = dr / len;
+    u = dr * (S(1) / len);  // one division each for the chord and the strain (hot loop)
     dv = dvel;
-    eps = (len - l0) / (l0 + extra);
-    const S eps_dot = (u.dot(dvel) - ld0) / (l0 + extra);
+    const S inv_l = S(1) / (l0 + extra);
+    eps = (len - l0) * inv_l;
+    const S eps_dot = (u.dot(dvel) - ld0) * inv_l;
     const S t = p.EA * eps + p.c_kv * eps_dot;
     taut = t > S(0);
     T = taut ? t : (compression > 0.0 ? S(compression * p.EA) * eps : S(0));
