@@ -193,6 +193,8 @@ def cached_cdpm_guess(build, case, sysd, key, cache, out, args):
     from the case's guess, not at 21, 41, 91 or 161; at 81 nodes it succeeds from z - 20, - 10 and
     + 1 mm and fails from - 1 and + 10 mm), the same run from a start guess GUESS_DZ higher. The
     equilibrium it finds is the same (from z - 20, - 10 and + 1 mm: within 1e-11 m and 1e-11 rad).
+    Since commit b453322 (the wrench balance accepted at its noise floor) cdpm_dyn no longer fails
+    there (FAST 50 m, lumped, 81 and 161 nodes: tests/dynamics); this is kept for robustness only.
     Returns (status, trajectory, True if the shifted guess was used)."""
     flag = os.path.join(out, "guess_shifted.json")
     first = json.dumps([case, args, os.path.getmtime(case), os.path.getmtime(mc.cdpm_exe(build))])
