@@ -23,6 +23,7 @@
 #include <sstream>
 #include <string>
 
+#include "cdpm/io/cli.hpp"
 #include "cdpm/compare/dynamic_compare.hpp"
 #include "cdpm/compare/static_compare.hpp"
 #include "cdpm/core/error.hpp"
@@ -41,13 +42,7 @@ constexpr const char* kUsage =
     "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
-std::vector<std::string> Split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, sep)) out.push_back(item);
-  return out;
-}
+using cdpm::SplitList;
 
 std::string Label(const CandidateFit& f) { return f.parameter.empty() ? f.name : f.name + "." + f.parameter; }
 
@@ -328,39 +323,25 @@ int main(int argc, char** argv) {
       else if (a == "--no-modes") modes = false;
       else if (a == "--threads") {
         const std::string v = next();
-        size_t used = 0;
-        try {
-          threads = std::stoi(v, &used);
-        } catch (...) {
-          used = 0;
-        }
-        if (used != v.size() || threads < 0) throw Error("", 0, "--threads", "a thread count >= 0 (0: all cores)", "'" + v + "'");
+        const std::optional<long long> n = cdpm::ParseWholeInteger(v);
+        if (!n || *n < 0 || *n > 4096) throw Error("", 0, "--threads", "a thread count >= 0 (0: all cores)", "'" + v + "'");
+        threads = static_cast<int>(*n);
       }
       else if (a == "--t") {
         const std::string v = next();
-        size_t used = 0;
-        try {
-          modes_t = std::stod(v, &used);
-        } catch (...) {
-          used = 0;
-        }
-        if (used != v.size() || !(modes_t >= 0.0)) throw Error("", 0, "--t", "a time >= 0 (s)", "'" + v + "'");
+        const std::optional<double> tv = cdpm::ParseFiniteNumber(v);
+        if (!tv || !(*tv >= 0.0)) throw Error("", 0, "--t", "a time >= 0 (s)", "'" + v + "'");
+        modes_t = *tv;
       } else if (a == "--candidates") {
         const std::string v = next();
-        if (v != "all") candidates = Split(v, ',');
+        if (v != "all") candidates = SplitList(v, ',');
       } else if (a == "--noise") {
-        for (const std::string& item : Split(next(), ',')) {
+        for (const std::string& item : SplitList(next(), ',')) {
           const auto eq = item.find('=');
-          double sigma = 0.0;
-          size_t used = 0;
-          try {
-            sigma = std::stod(item.substr(eq + 1), &used);
-          } catch (...) {
-            used = 0;
-          }
-          if (eq == std::string::npos || used != item.size() - eq - 1 || !(sigma > 0.0))
-            throw Error("", 0, "--noise", "col=sigma with sigma > 0", "'" + item + "'");
-          noise[item.substr(0, eq)] = sigma;
+          const std::optional<double> sigma =
+              eq == std::string::npos ? std::nullopt : cdpm::ParseFiniteNumber(item.substr(eq + 1));
+          if (!sigma || !(*sigma > 0.0) || eq == 0) throw Error("", 0, "--noise", "col=sigma with sigma > 0", "'" + item + "'");
+          noise[item.substr(0, eq)] = *sigma;
         }
       } else if (a == "-h" || a == "--help") {
         std::cout << kUsage;

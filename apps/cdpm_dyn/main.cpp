@@ -16,6 +16,7 @@
 #include <iostream>
 #include <string>
 
+#include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/dynamics/simulation.hpp"
@@ -30,15 +31,9 @@ constexpr const char* kUsage =
     "                [--nodes N] [--scheme du2012|lumped] [--rtol R] [--profiles-every K]\n";
 
 double Number(const std::string& opt, const std::string& v) {
-  size_t used = 0;
-  double x = 0.0;
-  try {
-    x = std::stod(v, &used);
-  } catch (...) {
-    used = 0;
-  }
-  if (used != v.size() || !std::isfinite(x)) throw cdpm::Error("", 0, opt, "a number", "'" + v + "'");
-  return x;
+  const std::optional<double> x = cdpm::ParseFiniteNumber(v);
+  if (!x) throw cdpm::Error("", 0, opt, "a number", "'" + v + "'");
+  return *x;
 }
 
 void WriteAtomically(const std::filesystem::path& p, const std::string& text) {

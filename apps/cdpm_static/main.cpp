@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/json.hpp"
@@ -28,20 +29,10 @@ constexpr const char* kUsage =
 
 std::vector<double> ParseList(const std::string& option, const std::string& text) {
   std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    size_t used = 0;
-    double x = 0.0;
-    try {
-      x = std::stod(item, &used);
-    } catch (...) {
-      used = 0;
-    }
-    if (used != item.size() || item.empty() || !std::isfinite(x)) {
-      throw cdpm::Error("", 0, option, "a comma-separated list of numbers", "'" + text + "'");
-    }
-    v.push_back(x);
+  for (const std::string& item : cdpm::SplitList(text, ',')) {
+    const std::optional<double> x = cdpm::ParseFiniteNumber(item);
+    if (!x) throw cdpm::Error("", 0, option, "a comma-separated list of numbers", "'" + text + "'");
+    v.push_back(*x);
   }
   return v;
 }

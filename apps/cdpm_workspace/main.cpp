@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/workspace/report.hpp"
@@ -36,6 +37,8 @@
 
 namespace {
 
+using cdpm::SplitList;
+
 constexpr const char* kUsage =
     "usage: cdpm_workspace CASE.yaml [--samples N] [--seed S] [--sampling random|sobol|halton|grid]\n"
     "                      [--cable-model M[,M...]] [--sweep PARAM=V1,V2,...|PARAM=FROM:TO:STEPS]...\n"
@@ -43,39 +46,16 @@ constexpr const char* kUsage =
     "  M: straight (Yao Eq. 13: cable weight in the load), straight_payload, parabolic (Yao Eqs. 1-14),\n"
     "     catenary (sag-consistent elastic catenaries); PARAM: diameter, height, cable_diameter, mass\n";
 
-std::vector<std::string> Split(const std::string& s, char sep) {
-  std::vector<std::string> parts;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, sep)) parts.push_back(item);
-  if (!s.empty() && s.back() == sep) parts.emplace_back();
-  return parts;
-}
-
 double ParseNumber(const std::string& option, const std::string& text) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (...) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size() || !std::isfinite(v)) throw cdpm::Error("", 0, option, "a number", "'" + text + "'");
-  return v;
+  const std::optional<double> v = cdpm::ParseFiniteNumber(text);
+  if (!v) throw cdpm::Error("", 0, option, "a number", "'" + text + "'");
+  return *v;
 }
 
 long long ParseInteger(const std::string& option, const std::string& text, long long min) {
-  std::size_t used = 0;
-  long long v = 0;
-  try {
-    v = std::stoll(text, &used);
-  } catch (...) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size() || v < min) {
-    throw cdpm::Error("", 0, option, "an integer >= " + std::to_string(min), "'" + text + "'");
-  }
-  return v;
+  const std::optional<long long> v = cdpm::ParseWholeInteger(text);
+  if (!v || *v < min) throw cdpm::Error("", 0, option, "an integer >= " + std::to_string(min), "'" + text + "'");
+  return *v;
 }
 
 // PARAM=V1,V2,... or PARAM=FROM:TO:STEPS
@@ -86,7 +66,7 @@ cdpm::SweepAxis ParseSweep(const std::string& text) {
   cdpm::SweepAxis axis;
   axis.parameter = text.substr(0, eq);
   const std::string values = text.substr(eq + 1);
-  const std::vector<std::string> range = Split(values, ':');
+  const std::vector<std::string> range = SplitList(values, ':');
   if (range.size() == 3) {
     const double from = ParseNumber("--sweep", range[0]), to = ParseNumber("--sweep", range[1]);
     const long long steps = ParseInteger("--sweep", range[2], 2);
@@ -95,7 +75,7 @@ cdpm::SweepAxis ParseSweep(const std::string& text) {
       axis.values.push_back(k == steps - 1 ? to : from + (to - from) * static_cast<double>(k) / static_cast<double>(steps - 1));
     }
   } else if (range.size() == 1) {
-    for (const std::string& v : Split(values, ',')) axis.values.push_back(ParseNumber("--sweep", v));
+    for (const std::string& v : SplitList(values, ',')) axis.values.push_back(ParseNumber("--sweep", v));
   } else {
     throw cdpm::Error("", 0, "--sweep", kExpected, "'" + text + "'");
   }
@@ -167,7 +147,7 @@ int main(int argc, char** argv) {
         sampling = SamplingMethodFromString(m);
         if (!sampling) throw Error("", 0, a, "random, sobol, halton or grid", "'" + m + "'");
       } else if (a == "--cable-model") {
-        models = Split(next(), ',');
+        models = SplitList(next(), ',');
       } else if (a == "--sweep") {
         sweep.push_back(ParseSweep(next()));
       } else if (a == "--threads") {
