@@ -183,3 +183,31 @@ TEST_CASE("Du Eq. 16 blocks reproduce Eq. 15 and the tangent of a single cable",
     }
   }
 }
+
+TEST_CASE("analytic Jacobian equals the finite-difference one where the lumped end masses dominate the body", "[dynamics]") {
+  // FAST 50 m's geometry with cables 50x heavier and a body 100x lighter: the six half segments
+  // (~1 kg each at 9 nodes) outweigh the 1.2 kg body, and the body turns fast (|omega| ~ 4 rad/s),
+  // so the coupled 6x6 mass matrix and the centripetal terms m w x (w x d) are a large part of
+  // the body rows instead of 1e-5 of them. The state is the original case's equilibrium (any
+  // taut state will do for a derivative check).
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  Case heavy = c;
+  for (CableType& type : heavy.cable_types) type.rho *= 50.0;
+  heavy.end_effector.mass /= 100.0;
+  heavy.end_effector.inertia_B /= 100.0;
+  DynamicOptions o;
+  o.nodes = 9;
+  o.scheme = Scheme::kLumped;
+  const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+  const CableSystem sys_heavy(heavy, MakeLengthSchedule(heavy, InitialLengths(c, CableModel::kCatenary)), o);
+  bool ok = false;
+  std::string msg;
+  const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  Eigen::VectorXd y = Perturbed(sys, y0, 3u);
+  y.segment<3>(sys.body_offset() + 10) = Eigen::Vector3d(2.0, -1.0, 3.0);
+  const double err = WorstRowError(sys_heavy, 0.0, y);
+  INFO("worst row-relative difference " << err);
+  CHECK(err < 1e-5);
+}
