@@ -271,6 +271,42 @@ TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped 
   CHECK(worst < 1e-3 * (E0 - E_eq));  // stricter: 0.1 % of the vibration energy itself
 }
 
+TEST_CASE("energy is conserved with a turning rigid body whose lumped end masses outweigh it", "[dynamics]") {
+  // The lumped scheme's half segments ride on the end-effector through the coupled 6x6 mass
+  // matrix (with the centripetal terms): with FAST 50 m's geometry, cables 50x heavier and a body
+  // 100x lighter they outweigh the body, and a wrong coupling would show as energy drift.
+  Case c = LoadCase(Data("fast50m.yaml"));
+  c.drive = Drive{};
+  DynamicOptions o;
+  o.scheme = Scheme::kLumped;
+  o.nodes = 9;
+  const CableSystem light(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 = light.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  Case heavy = c;
+  for (CableType& type : heavy.cable_types) type.rho *= 50.0;
+  heavy.end_effector.mass /= 100.0;
+  heavy.end_effector.inertia_B /= 100.0;
+  const CableSystem sys(heavy, MakeLengthSchedule(heavy, InitialLengths(c, CableModel::kCatenary)), o);
+  // Spin the body (the nodes follow by i/n of the attachment velocity) and let it go.
+  Vector6d twist = Vector6d::Zero();
+  twist.tail<3>() = Eigen::Vector3d(0.3, -0.2, 0.5);
+  sys.ApplyInitialOffset(y0, Vector6d::Zero(), twist);
+  const double E0 = sys.Energy(0.0, y0);
+  const Eigen::Vector3d w = y0.segment<3>(sys.body_offset() + 10);
+  const double E_kin_body = 0.5 * w.dot(heavy.end_effector.inertia_B * w);
+  const Run r = Integrate(sys, y0, 1.0, 0.01, IntegratorKind::kArkodeErk, 1e-12, 1e-15);
+  INFO(r.outcome.message);
+  REQUIRE(r.outcome.ok());
+  double worst = 0.0;
+  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k]) - E0));
+  INFO("worst energy change " << worst << " J; the body's own rotational energy at t = 0 " << E_kin_body << " J");
+  CHECK(worst < 1e-7 * E_kin_body);  // integration error: 1.9e-9 J at rtol 1e-12, 3.7e-7 at 1e-10
+}
+
 TEST_CASE("external_wrench: the static offset matches the statics stiffness within 2 %", "[dynamics]") {
   Case c = LoadCase(Data("fast50m.yaml"));
   c.drive = Drive{};
