@@ -65,8 +65,12 @@ void CatenaryInverseStatics::Solve(const Pose& pose, CatenaryStaticsResult& out)
   }
 }
 
+// One solve at one pose, in named steps: the straight start (StraightStart, RefineStart,
+// InitialLengths), Newton on the catenaries (Newton: Step, LinearFinish, LineSearch) and, when
+// Newton fails, the continuation in the cables' weight (Continuation). Every member is
+// fixed-size storage (no heap); the object lives on the caller's stack for one pose.
 template <int N, int D>
-void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult& out) const {
+class CatenaryInverseStatics::Solver {
   using Ty = Types<N, D>;
   using Vec = typename Ty::Vec;
   using Mat = typename Ty::Mat;
@@ -74,350 +78,416 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
   using MatD = typename Ty::MatD;
   using VecD = typename Ty::VecD;
   using VecN = typename Ty::VecN;
-  const int n = n_;
+  using Solutions = std::array<CableSolution, kMaxWorkspaceCables>;
   // Fixed sizes know at compile time whether there are multipliers (no dead code to compile).
-  constexpr bool kMaybeRedundant = N == Eigen::Dynamic || N > D;
-  const bool redundant = kMaybeRedundant && n > D;
-  const int m = redundant ? n + D : n;
-  out.iterations = 0;
-  out.residual = std::numeric_limits<double>::infinity();
-  out.lengths.resize(n);
+  static constexpr bool kMaybeRedundant = N == Eigen::Dynamic || N > D;
 
-  // Geometry and the straight start (half of each cable's weight at its attachment).
-  std::array<Eigen::Vector3d, kMaxWorkspaceCables> B, r;
-  MatA A(D, n);
-  VecD F = -load_.template head<D>();
-  for (int j = 0; j < n; ++j) {
-    r[j] = point_mass_ ? Eigen::Vector3d::Zero() : Eigen::Vector3d(pose.R_WB * attachment_B_[j]);
-    B[j] = pose.p_W + r[j];
-    const Eigen::Vector3d v = anchor_W_[j] - B[j];
-    const double c = v.norm();
-    const Eigen::Vector3d u = v / c;
-    A.col(j).template head<3>() = u;
-    if constexpr (D == 6) A.col(j).template tail<3>() = r[j].cross(u);
-    const Eigen::Vector3d half_weight = 0.5 * w_[j] * c * up_;
-    F.template head<3>() += half_weight;
-    if constexpr (D == 6) F.template tail<3>() += r[j].cross(half_weight);
+ public:
+  Solver(const CatenaryInverseStatics& p, const Pose& pose, CatenaryStaticsResult& out)
+      : p_(p), out_(out), n_(p.n_), redundant_(kMaybeRedundant && p.n_ > D), m_(redundant_ ? n_ + D : n_),
+        A_(D, n_), F_(-p.load_.template head<D>()), tau_(VecN::Zero(n_)), x_(m_), f_(m_), x_trial_(m_),
+        f_trial_(m_), J_(m_, m_), cur_(&out.cables), trial_(&out.work),
+        scale_(std::max(p.load_.template head<D>().norm(), 1e-300)) {
+    out_.iterations = 0;
+    out_.residual = std::numeric_limits<double>::infinity();
+    out_.lengths.resize(n_);
+    for (int j = 0; j < n_; ++j) {
+      r_[j] = p_.point_mass_ ? Eigen::Vector3d::Zero() : Eigen::Vector3d(pose.R_WB * p_.attachment_B_[j]);
+      B_[j] = pose.p_W + r_[j];
+    }
   }
-  VecN tau = VecN::Zero(n);
-  VecD lambda = VecD::Zero();
-  std::array<CatenaryGuess, kMaxWorkspaceCables> guess{};
-  if (n >= D) {
-    if (!internal::SolveNormal<D>(A * A.transpose(), F, lambda)) {
-      out.status = StaticsStatus::kInfeasible;  // the cables cannot balance the load here
+
+  void Run() {
+    if (!StraightStart()) {
+      out_.status = StaticsStatus::kInfeasible;  // the cables cannot balance the load here
       return;
     }
-    tau = A.transpose() * lambda;
-  } else {
-    out.status = StaticsStatus::kInfeasible;
-    return;
+    RefineStart();
+    InitialLengths();
+    x_.head(n_) = out_.lengths;
+    if (!StartAt()) {
+      out_.status = StaticsStatus::kCableFailure;
+      return;
+    }
+    if (!Newton() && !Continuation()) {
+      Finish(StaticsStatus::kInfeasible);
+      return;
+    }
+    if (cur_ != &out_.cables) std::copy_n(cur_->begin(), n_, out_.cables.begin());
+    Finish(StaticsStatus::kOk);
   }
-  if (!((A * tau - F).norm() <= 1e-9 * std::max(F.norm(), 1.0)) || !tau.allFinite()) {
-    out.status = StaticsStatus::kInfeasible;  // the cables cannot balance the load here
-    out.start_tension_ratio = 0.0;
-    return;
+
+ private:
+  void Finish(StaticsStatus status) {
+    out_.iterations = it_;
+    out_.residual = fmax_;
+    out_.lengths = x_.head(n_);
+    out_.status = status;
   }
-  const double tmax = tau.maxCoeff(), tmin = tau.minCoeff();
-  out.start_tension_ratio = tmax > 0.0 ? tmin / tmax : -1.0;
-  if (!(tmax > 0.0) || tmin < -0.01 * tmax) {
-    out.status = StaticsStatus::kInfeasible;
-    return;
+
+  // The straight-cable least-norm distribution for the load plus half of each cable's weight
+  // at its attachment; false when it cannot balance the load or needs a slack cable.
+  bool StraightStart() {
+    for (int j = 0; j < n_; ++j) {
+      const Eigen::Vector3d v = p_.anchor_W_[j] - B_[j];
+      const double c = v.norm();
+      const Eigen::Vector3d u = v / c;
+      A_.col(j).template head<3>() = u;
+      if constexpr (D == 6) A_.col(j).template tail<3>() = r_[j].cross(u);
+      const Eigen::Vector3d half_weight = 0.5 * p_.w_[j] * c * p_.up_;
+      F_.template head<3>() += half_weight;
+      if constexpr (D == 6) F_.template tail<3>() += r_[j].cross(half_weight);
+    }
+    if (n_ < D) return false;
+    VecD lambda = VecD::Zero();
+    if (!internal::SolveNormal<D>(A_ * A_.transpose(), F_, lambda)) return false;
+    tau_ = A_.transpose() * lambda;
+    if (!((A_ * tau_ - F_).norm() <= 1e-9 * std::max(F_.norm(), 1.0)) || !tau_.allFinite()) {
+      out_.start_tension_ratio = 0.0;
+      return false;
+    }
+    const double tmax = tau_.maxCoeff(), tmin = tau_.minCoeff();
+    out_.start_tension_ratio = tmax > 0.0 ? tmin / tmax : -1.0;
+    if (!(tmax > 0.0) || tmin < -0.01 * tmax) return false;
+    tau_ = tau_.cwiseMax(0.01 * tmax);
+    return true;
   }
-  const double t_floor = 0.01 * tmax;
-  tau = tau.cwiseMax(t_floor);
-  // Refine the start with the end forces of shallow sagging cables, f_B = t u - (w c / 2) up
+
+  // Refines the start with the end forces of shallow sagging cables, f_B = t u - (w c / 2) up
   // (chord tension t less half the weight): the least-norm distribution for these forces' own
   // directions, iterated on t (the directions change little with t). This removes most of
   // the difference between the chord and the sagging directions (a few percent of the
   // tensions on the FAST prototype), so the catenary Newton starts within ~1e-4 of the load.
-  VecN t_step = VecN::Zero(n);
-  double t_step_prev = 0.0;
-  for (int pass = 0; pass < 10; ++pass) {
-    MatA AB(D, n);
-    for (int j = 0; j < n; ++j) {
-      const Eigen::Vector3d u = A.col(j).template head<3>();
-      const Eigen::Vector3d fB = tau(j) * u - 0.5 * w_[j] * (anchor_W_[j] - B[j]).norm() * up_;
-      const Eigen::Vector3d fhat = fB.normalized();
-      AB.col(j).template head<3>() = fhat;
-      if constexpr (D == 6) AB.col(j).template tail<3>() = r[j].cross(fhat);
+  void RefineStart() {
+    VecN t_step = VecN::Zero(n_);
+    double t_step_prev = 0.0;
+    for (int pass = 0; pass < 10; ++pass) {
+      MatA AB(D, n_);
+      for (int j = 0; j < n_; ++j) {
+        const Eigen::Vector3d u = A_.col(j).template head<3>();
+        const Eigen::Vector3d fB = tau_(j) * u - 0.5 * p_.w_[j] * (p_.anchor_W_[j] - B_[j]).norm() * p_.up_;
+        const Eigen::Vector3d fhat = fB.normalized();
+        AB.col(j).template head<3>() = fhat;
+        if constexpr (D == 6) AB.col(j).template tail<3>() = r_[j].cross(fhat);
+      }
+      VecD mu;
+      if (!internal::SolveNormal<D>(AB * AB.transpose(), VecD(-p_.load_.template head<D>()), mu)) break;
+      const VecN TB = AB.transpose() * mu;
+      bool positive = true;  // a loop: GCC 12 warns about TB.minCoeff() on the dynamic size
+      for (int j = 0; j < n_; ++j) positive = positive && TB(j) > 0.0;
+      if (!positive) break;
+      double change = 0.0;
+      for (int j = 0; j < n_; ++j) {
+        const double h = 0.5 * p_.w_[j] * (p_.anchor_W_[j] - B_[j]).norm();
+        const double uz = A_.col(j).template head<3>().dot(p_.up_);
+        const double t = h * uz + std::sqrt(std::max(0.0, TB(j) * TB(j) - h * h * (1.0 - uz * uz)));
+        t_step(j) = t - tau_(j);
+        change = std::max(change, std::abs(t_step(j)) / t);
+        tau_(j) = t;
+      }
+      if (change <= 1e-6) break;
+      // The iteration converges linearly (factor ~0.3-0.45 on the FAST prototype): extrapolate
+      // by the ratio of successive steps (Aitken), which leaves ~3 passes instead of ~10.
+      const double dnorm = t_step.norm();
+      if (pass > 0 && dnorm < 0.9 * t_step_prev) {
+        const double rho = dnorm / t_step_prev;
+        tau_ += (rho / (1.0 - rho)) * t_step;
+      }
+      t_step_prev = dnorm;
     }
-    VecD mu;
-    if (!internal::SolveNormal<D>(AB * AB.transpose(), VecD(-load_.template head<D>()), mu)) break;
-    const VecN TB = AB.transpose() * mu;
-    bool positive = true;  // a loop: GCC 12 warns about TB.minCoeff() on the dynamic size
-    for (int j = 0; j < n; ++j) positive = positive && TB(j) > 0.0;
-    if (!positive) break;
-    double change = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double h = 0.5 * w_[j] * (anchor_W_[j] - B[j]).norm(), uz = A.col(j).template head<3>().dot(up_);
-      const double t = h * uz + std::sqrt(std::max(0.0, TB(j) * TB(j) - h * h * (1.0 - uz * uz)));
-      t_step(j) = t - tau(j);
-      change = std::max(change, std::abs(t_step(j)) / t);
-      tau(j) = t;
-    }
-    if (change <= 1e-6) break;
-    // The iteration converges linearly (factor ~0.3-0.45 on the FAST prototype): extrapolate
-    // by the ratio of successive steps (Aitken), which leaves ~3 passes instead of ~10.
-    const double dnorm = t_step.norm();
-    if (pass > 0 && dnorm < 0.9 * t_step_prev) {
-      const double rho = dnorm / t_step_prev;
-      tau += (rho / (1.0 - rho)) * t_step;
-    }
-    t_step_prev = dnorm;
   }
-  for (int j = 0; j < n; ++j) {
-    const double t = tau(j);
-    const Eigen::Vector3d d = B[j] - anchor_W_[j];
-    const double c = d.norm();
-    const double Z = d.dot(up_);
-    const double X = std::sqrt(std::max(0.0, c * c - Z * Z));
-    // The arc (chord plus the small-sag excess of a parabola) unstretched by the tension,
-    // less the extra-length feed.
-    const double arc = c + w_[j] * w_[j] * X * X * c / (24.0 * t * t);
-    const double L = arc * EA_[j] / (EA_[j] + t) - extra_[j] * t / EA_[j];
-    out.lengths(j) = L;
-    // Catenary warm start: the chord tension t, less half the weight at each end.
-    guess[j] = {t * X / c, t * Z / c - 0.5 * w_[j] * L, X > 0.0};
-  }
-  std::array<CableSolution, kMaxWorkspaceCables>& sol = out.cables;
-  const double scale = std::max(load_.template head<D>().norm(), 1e-300);
-  Vec x(m), f(m), x_trial(m), f_trial(m);
-  x.head(n) = out.lengths;
-  double ws = 1.0;  // fraction of the cables' weight (below 1 only in the continuation)
 
-  // Residual at x with the cables solved into `cs`; false when a cable model fails.
-  auto evaluate = [&](const Vec& xv, std::array<CableSolution, kMaxWorkspaceCables>& cs, Vec& fv) {
-    VecD W = load_.template head<D>();
-    for (int j = 0; j < n; ++j) {
+  // The start's lengths and the catenaries' warm starts from the chord tensions tau.
+  void InitialLengths() {
+    for (int j = 0; j < n_; ++j) {
+      const double t = tau_(j);
+      const Eigen::Vector3d d = B_[j] - p_.anchor_W_[j];
+      const double c = d.norm();
+      const double Z = d.dot(p_.up_);
+      const double X = std::sqrt(std::max(0.0, c * c - Z * Z));
+      // The arc (chord plus the small-sag excess of a parabola) unstretched by the tension,
+      // less the extra-length feed.
+      const double arc = c + p_.w_[j] * p_.w_[j] * X * X * c / (24.0 * t * t);
+      const double L = arc * p_.EA_[j] / (p_.EA_[j] + t) - p_.extra_[j] * t / p_.EA_[j];
+      out_.lengths(j) = L;
+      // Catenary warm start: the chord tension t, less half the weight at each end.
+      guess_[j] = {t * X / c, t * Z / c - 0.5 * p_.w_[j] * L, X > 0.0};
+    }
+  }
+
+  // Residual at xv with the cables solved into `cs`; false when a cable model fails.
+  bool Evaluate(const Vec& xv, Solutions& cs, Vec& fv) {
+    VecD W = p_.load_.template head<D>();
+    for (int j = 0; j < n_; ++j) {
       if (!(xv(j) > 0.0)) return false;
       CableSpan sp;
-      sp.p_A = anchor_W_[j];
-      sp.p_B = B[j];
+      sp.p_A = p_.anchor_W_[j];
+      sp.p_B = B_[j];
       sp.L = xv(j);
-      sp.EA = EA_[j];
-      sp.w = ws * w_[j];
-      sp.up = up_;
-      sp.extra_length = extra_[j];
-      cs[j] = SolveCable(model_, sp, guess[j]);
+      sp.EA = p_.EA_[j];
+      sp.w = ws_ * p_.w_[j];
+      sp.up = p_.up_;
+      sp.extra_length = p_.extra_[j];
+      cs[j] = SolveCable(p_.model_, sp, guess_[j]);
       if (cs[j].status != CableStatus::kOk) return false;
       W.template head<3>() += cs[j].f_B;
-      if constexpr (D == 6) W.template tail<3>() += r[j].cross(cs[j].f_B);
+      if constexpr (D == 6) W.template tail<3>() += r_[j].cross(cs[j].f_B);
     }
-    fv.head(D) = W / scale;
-    if constexpr (kMaybeRedundant) if (redundant) {
-      for (int j = 0; j < n; ++j) {
-        const double T = cs[j].tension_B;
-        const Eigen::Vector3d fhat = cs[j].f_B / T;
-        double a_lambda = fhat.dot(xv.template segment<3>(n));
-        if constexpr (D == 6) a_lambda += r[j].cross(fhat).dot(xv.template segment<3>(n + 3));
-        fv(D + j) = (T - a_lambda) / scale;
+    fv.head(D) = W / scale_;
+    if constexpr (kMaybeRedundant) {
+      if (redundant_) {
+        for (int j = 0; j < n_; ++j) {
+          const double T = cs[j].tension_B;
+          const Eigen::Vector3d fhat = cs[j].f_B / T;
+          double a_lambda = fhat.dot(xv.template segment<3>(n_));
+          if constexpr (D == 6) a_lambda += r_[j].cross(fhat).dot(xv.template segment<3>(n_ + 3));
+          fv(D + j) = (T - a_lambda) / scale_;
+        }
       }
     }
     return true;
-  };
+  }
+
   // Warm starts for the cables at lengths L + dL from the solutions `cs` at L.
-  auto predict = [&](const std::array<CableSolution, kMaxWorkspaceCables>& cs, const VecN& dL) {
-    for (int j = 0; j < n; ++j) {
+  void Predict(const Solutions& cs, const VecN& dL) {
+    for (int j = 0; j < n_; ++j) {
       const double dH = -cs[j].df_B_dL.dot(cs[j].e_h) * dL(j);
-      const double dVB = -cs[j].df_B_dL.dot(up_) * dL(j);
+      const double dVB = -cs[j].df_B_dL.dot(p_.up_) * dL(j);
       double H = cs[j].H + dH;
       if (!(H > 0.0)) H = 0.5 * cs[j].H;
-      guess[j] = {H, cs[j].V_A + dVB - ws * w_[j] * dL(j), cs[j].H > 0.0};
+      guess_[j] = {H, cs[j].V_A + dVB - ws_ * p_.w_[j] * dL(j), cs[j].H > 0.0};
     }
-  };
-
-  Mat J(m, m);
-  std::array<CableSolution, kMaxWorkspaceCables>* cur = &sol;    // solutions at x
-  std::array<CableSolution, kMaxWorkspaceCables>* trial = &out.work;
-  int it = 0;
-  double fmax = 0.0, fnorm = 0.0;
-  // Solves the cables at the lengths x.head(n) into *cur and, with multipliers, fits them.
-  auto start_at = [&]() {
-    if constexpr (kMaybeRedundant) if (redundant) x.tail(D).setZero();
-    if (!evaluate(x, *cur, f)) return false;
-    if constexpr (kMaybeRedundant) if (redundant) {
-    // Multipliers that fit the closure tau_j = a_j . lambda best for the start's own sagging
-    // directions a_j (least squares), so the first Newton step only corrects the lengths' error.
-    MatA AB(D, n);
-    VecN T(n);
-    for (int j = 0; j < n; ++j) {
-      T(j) = (*cur)[j].tension_B;
-      const Eigen::Vector3d fhat = (*cur)[j].f_B / T(j);
-      AB.col(j).template head<3>() = fhat;
-      if constexpr (D == 6) AB.col(j).template tail<3>() = r[j].cross(fhat);
-    }
-    VecD mu;
-    if (internal::SolveNormal<D>(AB * AB.transpose(), VecD(AB * T), mu)) x.tail(D) = mu;
-    for (int j = 0; j < n; ++j) f(D + j) = (T(j) - AB.col(j).dot(x.tail(D))) / scale;
   }
+
+  // The unit wrench a_j of cable j's end force at the attachment (its own sagging direction).
+  VecD UnitWrench(int j) const {
+    const CableSolution& cs = (*cur_)[j];
+    const Eigen::Vector3d fhat = cs.f_B / cs.tension_B;
+    VecD a;
+    a.template head<3>() = fhat;
+    if constexpr (D == 6) a.template tail<3>() = r_[j].cross(fhat);
+    return a;
+  }
+
+  // Solves the cables at the lengths x.head(n) into *cur and, with multipliers, fits them.
+  bool StartAt() {
+    if constexpr (kMaybeRedundant) {
+      if (redundant_) x_.tail(D).setZero();
+    }
+    if (!Evaluate(x_, *cur_, f_)) return false;
+    if constexpr (kMaybeRedundant) {
+      if (redundant_) {
+        // Multipliers that fit the closure tau_j = a_j . lambda best for the start's own
+        // sagging directions a_j (least squares), so the first Newton step only corrects the
+        // lengths' error.
+        // Accumulated in the loops (no per-cable vectors: GCC 12 misreads those as partly
+        // uninitialised in this function, -Wmaybe-uninitialized).
+        MatD ABAB = MatD::Zero();
+        VecD ABT = VecD::Zero();
+        for (int j = 0; j < n_; ++j) {
+          const VecD a = UnitWrench(j);
+          ABAB += a * a.transpose();
+          ABT += a * (*cur_)[j].tension_B;
+        }
+        VecD mu;
+        if (internal::SolveNormal<D>(ABAB, ABT, mu)) x_.tail(D) = mu;
+        for (int j = 0; j < n_; ++j) {
+          f_(D + j) = ((*cur_)[j].tension_B - UnitWrench(j).dot(x_.tail(D))) / scale_;
+        }
+      }
+    }
     return true;
-  };
-  // Newton from x (cables solved into *cur, residual f); true when converged.
-  auto newton = [&]() {
-  fmax = f.cwiseAbs().maxCoeff();
-  fnorm = f.norm();
-  bool converged = fmax <= 1e-12;
-  for (int local = 0; local < kMaxIterations && !converged; ++local, ++it) {
-    // The Jacobian [[G, 0], [Delta, -A_B^T]]: G (D x n) the wrench columns dW/dL_j, Delta
-    // diagonal (dtau_j/dL_j - da_j/dL_j . lambda), A_B the unit wrenches a_j, all / scale.
-    // With multipliers the step comes from the D x D Schur complement
-    // S = sum_j g_j a_j^T / delta_j; without them it is the square solve G dL = -f.
+  }
+
+  // The Newton step dx at x: the Jacobian [[G, 0], [Delta, -A_B^T]]: G (D x n) the wrench
+  // columns dW/dL_j, Delta diagonal (dtau_j/dL_j - da_j/dL_j . lambda), A_B the unit wrenches
+  // a_j, all / scale. With multipliers the step comes from the D x D Schur complement
+  // S = sum_j g_j a_j^T / delta_j; without them it is the square solve G dL = -f.
+  Vec Step() {
     std::array<VecD, Ty::NMax> g, a;
     std::array<double, Ty::NMax> delta{};
-    for (int j = 0; j < n; ++j) {
-      const CableSolution& cs = (*cur)[j];
+    for (int j = 0; j < n_; ++j) {
+      const CableSolution& cs = (*cur_)[j];
       const Eigen::Vector3d& d = cs.df_B_dL;
-      g[j].template head<3>() = d / scale;
-      if constexpr (D == 6) g[j].template tail<3>() = r[j].cross(d) / scale;
-      if constexpr (kMaybeRedundant) if (redundant) {
-        const double T = cs.tension_B;
-        const Eigen::Vector3d fhat = cs.f_B / T;
-        const Eigen::Vector3d dfhat = (d - fhat * fhat.dot(d)) / T;
-        double da_lambda = dfhat.dot(x.template segment<3>(n));
-        if constexpr (D == 6) da_lambda += r[j].cross(dfhat).dot(x.template segment<3>(n + 3));
-        delta[j] = (fhat.dot(d) - da_lambda) / scale;
-        a[j].template head<3>() = fhat / scale;
-        if constexpr (D == 6) a[j].template tail<3>() = r[j].cross(fhat) / scale;
-      }
-    }
-    Vec dx = Vec::Zero(m);
-    bool schur = false;
-    if constexpr (kMaybeRedundant) if (redundant) {
-      double dmax = 0.0;
-      for (int j = 0; j < n; ++j) dmax = std::max(dmax, std::abs(delta[j]));
-      bool regular = dmax > 0.0;
-      for (int j = 0; j < n; ++j) regular = regular && std::abs(delta[j]) > 1e-12 * dmax;
-      if (regular) {
-        MatD S = MatD::Zero();
-        VecD rhs = -f.template head<D>();
-        for (int j = 0; j < n; ++j) {
-          S += g[j] * a[j].transpose() / delta[j];
-          rhs += g[j] * (f(D + j) / delta[j]);
-        }
-        const VecD dlambda = Eigen::PartialPivLU<MatD>(S).solve(rhs);
-        dx.tail(D) = dlambda;
-        for (int j = 0; j < n; ++j) dx(j) = (a[j].dot(dlambda) - f(D + j)) / delta[j];
-        schur = true;
-      }
-    }
-    if (!schur) {
-      J.setZero();
-      for (int j = 0; j < n; ++j) {
-        J.col(j).template head<D>() = g[j];
-        if constexpr (kMaybeRedundant) if (redundant) {
-          J(D + j, j) = delta[j];
-          J.block(D + j, n, 1, D) = -a[j].transpose();
+      g[j].template head<3>() = d / scale_;
+      if constexpr (D == 6) g[j].template tail<3>() = r_[j].cross(d) / scale_;
+      if constexpr (kMaybeRedundant) {
+        if (redundant_) {
+          const double T = cs.tension_B;
+          const Eigen::Vector3d fhat = cs.f_B / T;
+          const Eigen::Vector3d dfhat = (d - fhat * fhat.dot(d)) / T;
+          double da_lambda = dfhat.dot(x_.template segment<3>(n_));
+          if constexpr (D == 6) da_lambda += r_[j].cross(dfhat).dot(x_.template segment<3>(n_ + 3));
+          delta[j] = (fhat.dot(d) - da_lambda) / scale_;
+          a[j].template head<3>() = fhat / scale_;
+          if constexpr (D == 6) a[j].template tail<3>() = r_[j].cross(fhat) / scale_;
         }
       }
-      dx = -Eigen::PartialPivLU<Mat>(J).solve(f);
     }
-    if (!dx.allFinite()) break;
-    if (fmax <= kLinearFinish) {
-      // Quadratic convergence: from a residual this small the full Newton step leaves an
-      // error of order fmax^2 (~1e-12 of the load), so the step is taken without solving
-      // the cables again and their end forces are moved by their exact dF/dL.
-      x += dx;
-      for (int j = 0; j < n; ++j) {
-        CableSolution& cs = (*cur)[j];
-        const double dL = dx(j);
-        const double dH = -cs.df_B_dL.dot(cs.e_h) * dL, dVB = -cs.df_B_dL.dot(up_) * dL;
-        const double TB = cs.tension_B;
-        cs.f_B += cs.df_B_dL * dL;
-        cs.tension_B = cs.f_B.norm();
-        cs.tension_A += cs.tension_B - TB;  // d(T_A - T_B)/dL is of order w: negligible here
-        cs.H += dH;
-        cs.V_B += dVB;
-        cs.V_A += dVB - ws * w_[j] * dL;
-        cs.L_free += dL;
+    Vec dx = Vec::Zero(m_);
+    if constexpr (kMaybeRedundant) {
+      if (redundant_) {
+        double dmax = 0.0;
+        for (int j = 0; j < n_; ++j) dmax = std::max(dmax, std::abs(delta[j]));
+        bool regular = dmax > 0.0;
+        for (int j = 0; j < n_; ++j) regular = regular && std::abs(delta[j]) > 1e-12 * dmax;
+        if (regular) {
+          MatD S = MatD::Zero();
+          VecD rhs = -f_.template head<D>();
+          for (int j = 0; j < n_; ++j) {
+            S += g[j] * a[j].transpose() / delta[j];
+            rhs += g[j] * (f_(D + j) / delta[j]);
+          }
+          const VecD dlambda = Eigen::PartialPivLU<MatD>(S).solve(rhs);
+          dx.tail(D) = dlambda;
+          for (int j = 0; j < n_; ++j) dx(j) = (a[j].dot(dlambda) - f_(D + j)) / delta[j];
+          return dx;
+        }
       }
-      converged = true;
-      ++it;
-      break;
     }
+    J_.setZero();
+    for (int j = 0; j < n_; ++j) {
+      J_.col(j).template head<D>() = g[j];
+      if constexpr (kMaybeRedundant) {
+        if (redundant_) {
+          J_(D + j, j) = delta[j];
+          J_.block(D + j, n_, 1, D) = -a[j].transpose();
+        }
+      }
+    }
+    dx = -Eigen::PartialPivLU<Mat>(J_).solve(f_);
+    return dx;
+  }
+
+  // Quadratic convergence: from a residual this small the full Newton step leaves an error of
+  // order fmax^2 (~1e-12 of the load), so the step is taken without solving the cables again
+  // and their end forces are moved by their exact dF/dL.
+  void LinearFinish(const Vec& dx) {
+    x_ += dx;
+    for (int j = 0; j < n_; ++j) {
+      CableSolution& cs = (*cur_)[j];
+      const double dL = dx(j);
+      const double dH = -cs.df_B_dL.dot(cs.e_h) * dL, dVB = -cs.df_B_dL.dot(p_.up_) * dL;
+      const double TB = cs.tension_B;
+      cs.f_B += cs.df_B_dL * dL;
+      cs.tension_B = cs.f_B.norm();
+      cs.tension_A += cs.tension_B - TB;  // d(T_A - T_B)/dL is of order w: negligible here
+      cs.H += dH;
+      cs.V_B += dVB;
+      cs.V_A += dVB - ws_ * p_.w_[j] * dL;
+      cs.L_free += dL;
+    }
+  }
+
+  // Backtracking along dx until the residual norm decreases; the trial becomes the iterate.
+  // Returns the accepted fraction of the step, 0 when none decreased it.
+  double LineSearch(const Vec& dx) {
     double alpha = 1.0;
-    bool accepted = false;
     for (int bt = 0; bt < 12; ++bt, alpha *= 0.5) {
-      x_trial = x + alpha * dx;
-      predict(*cur, VecN(alpha * dx.head(n)));
-      if (evaluate(x_trial, *trial, f_trial) && f_trial.norm() <= (1.0 - 1e-4 * alpha) * fnorm) {
-        accepted = true;
+      x_trial_ = x_ + alpha * dx;
+      Predict(*cur_, VecN(alpha * dx.head(n_)));
+      if (Evaluate(x_trial_, *trial_, f_trial_) && f_trial_.norm() <= (1.0 - 1e-4 * alpha) * fnorm_) {
+        x_ = x_trial_;
+        f_ = f_trial_;
+        std::swap(cur_, trial_);
+        return alpha;
+      }
+    }
+    return 0.0;
+  }
+
+  // Newton from x (cables solved into *cur, residual f); true when converged.
+  bool Newton() {
+    fmax_ = f_.cwiseAbs().maxCoeff();
+    fnorm_ = f_.norm();
+    bool converged = fmax_ <= 1e-12;
+    for (int local = 0; local < kMaxIterations && !converged; ++local, ++it_) {
+      const Vec dx = Step();
+      if (!dx.allFinite()) break;
+      if (fmax_ <= kLinearFinish) {
+        LinearFinish(dx);
+        ++it_;
+        return true;
+      }
+      const double alpha = LineSearch(dx);
+      if (alpha == 0.0) return fmax_ <= 1e-9;  // no decrease: at the rounding floor if already tiny
+      double step = 0.0;  // a loop: GCC 12 misreads dx.head(n).cwiseAbs().maxCoeff() as out of bounds
+      for (int j = 0; j < n_; ++j) step = std::max(step, std::abs(alpha * dx(j)));
+      fmax_ = f_.cwiseAbs().maxCoeff();
+      fnorm_ = f_.norm();
+      converged = fmax_ <= 1e-12 || (step <= 1e-14 * x_.head(n_).cwiseAbs().maxCoeff() && fmax_ <= 1e-9);
+    }
+    return converged;
+  }
+
+  // Continuation in the cables' weight from straight cables (w = 0, where the start is exact up
+  // to the elastic stretch): each step starts from the last converged lengths, halving the step
+  // on failure. A fold on this path (the step shrinking below 1/256) means there is no
+  // sag-consistent least-norm distribution connected to the straight one: near slack, a sagging
+  // cable flattens, the least-norm distribution gives it less tension, it sags more.
+  bool Continuation() {
+    Vec x_done(m_);
+    ws_ = 0.0;
+    for (int j = 0; j < n_; ++j) {
+      x_(j) = (p_.anchor_W_[j] - B_[j]).norm() * p_.EA_[j] / (p_.EA_[j] + tau_(j)) -
+              p_.extra_[j] * tau_(j) / p_.EA_[j];
+    }
+    guess_.fill(CatenaryGuess{});
+    bool converged = StartAt() && Newton();
+    double done = 0.0, step = 0.25;
+    x_done = x_;
+    while (converged && done < 1.0) {
+      const double next = std::min(1.0, done + step);
+      ws_ = next;
+      for (int j = 0; j < n_; ++j) {
+        guess_[j] = {(*cur_)[j].H, (*cur_)[j].V_A - 0.5 * (next - done) * p_.w_[j] * x_(j), true};
+      }
+      if (StartAt() && Newton()) {
+        done = next;
+        x_done = x_;
+        step = std::min(0.5, 1.5 * step);
+        continue;
+      }
+      step *= 0.5;
+      if (step < 1.0 / 256.0) {
+        converged = false;
+        break;
+      }
+      ws_ = done;
+      x_ = x_done;
+      guess_.fill(CatenaryGuess{});
+      if (!StartAt()) {
+        converged = false;
         break;
       }
     }
-    if (!accepted) {
-      // No decrease: at the rounding floor if already tiny, otherwise a failure.
-      converged = fmax <= 1e-9;
-      break;
-    }
-    double step = 0.0;  // a loop: GCC 12 misreads dx.head(n).cwiseAbs().maxCoeff() as out of bounds
-    for (int j = 0; j < n; ++j) step = std::max(step, std::abs(alpha * dx(j)));
-    x = x_trial;
-    f = f_trial;
-    std::swap(cur, trial);
-    fmax = f.cwiseAbs().maxCoeff();
-    fnorm = f.norm();
-    converged = fmax <= 1e-12 || (step <= 1e-14 * x.head(n).cwiseAbs().maxCoeff() && fmax <= 1e-9);
+    ws_ = 1.0;
+    return converged;
   }
-  return converged;
-  };
 
-  if (!start_at()) {
-    out.status = StaticsStatus::kCableFailure;
-    return;
-  }
-  bool converged = newton();
-  if (!converged) {
-    // Continuation in the cables' weight from straight cables (w = 0, where the start is exact
-    // up to the elastic stretch): each step starts from the last converged lengths, halving
-    // the step on failure. A fold on this path (the step shrinking below 1/256) means there is
-    // no sag-consistent least-norm distribution connected to the straight one: near slack, a
-    // sagging cable flattens, the least-norm distribution gives it less tension, it sags more.
-    Vec x_done(m);
-    ws = 0.0;
-    for (int j = 0; j < n; ++j) {
-      x(j) = (anchor_W_[j] - B[j]).norm() * EA_[j] / (EA_[j] + tau(j)) - extra_[j] * tau(j) / EA_[j];
-    }
-    guess.fill(CatenaryGuess{});
-    converged = start_at() && newton();
-    double done = 0.0, step = 0.25;
-    x_done = x;
-    while (converged && done < 1.0) {
-      const double next = std::min(1.0, done + step);
-      ws = next;
-      for (int j = 0; j < n; ++j) guess[j] = {(*cur)[j].H, (*cur)[j].V_A - 0.5 * (next - done) * w_[j] * x(j), true};
-      if (start_at() && newton()) {
-        done = next;
-        x_done = x;
-        step = std::min(0.5, 1.5 * step);
-      } else {
-        step *= 0.5;
-        if (step < 1.0 / 256.0) {
-          converged = false;
-          break;
-        }
-        ws = done;
-        x = x_done;
-        guess.fill(CatenaryGuess{});
-        if (!start_at()) {
-          converged = false;
-          break;
-        }
-      }
-    }
-    ws = 1.0;
-    if (!converged) {
-      out.status = StaticsStatus::kInfeasible;
-      out.iterations = it;
-      out.residual = fmax;
-      out.lengths = x.head(n);
-      return;
-    }
-  }
-  if (cur != &sol) std::copy_n(cur->begin(), n, sol.begin());
-  out.iterations = it;
-  out.residual = fmax;
-  out.lengths = x.head(n);
-  out.status = StaticsStatus::kOk;
+  const CatenaryInverseStatics& p_;
+  CatenaryStaticsResult& out_;
+  const int n_;
+  const bool redundant_;
+  const int m_;
+  std::array<Eigen::Vector3d, kMaxWorkspaceCables> B_, r_;  // attachments (world), their lever arms
+  MatA A_;                                                   // unit chord wrenches
+  VecD F_;                                                   // the straight start's load
+  VecN tau_;                                                 // chord tensions of the start
+  std::array<CatenaryGuess, kMaxWorkspaceCables> guess_{};
+  Vec x_, f_, x_trial_, f_trial_;
+  Mat J_;
+  Solutions* cur_;    // solutions at x
+  Solutions* trial_;  // the line search's
+  const double scale_;
+  double ws_ = 1.0;  // fraction of the cables' weight (below 1 only in the continuation)
+  int it_ = 0;
+  double fmax_ = 0.0, fnorm_ = 0.0;
+};
+
+template <int N, int D>
+void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult& out) const {
+  Solver<N, D>(*this, pose, out).Run();
 }
 
 }  // namespace cdpm

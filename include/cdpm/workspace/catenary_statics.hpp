@@ -64,6 +64,8 @@ class CatenaryInverseStatics {
  private:
   template <int N, int D>
   void SolveFixed(const Pose& pose, CatenaryStaticsResult& out) const;  // N cables, D dof
+  template <int N, int D>
+  class Solver;  // one solve in named steps (catenary_statics.cpp)
 
   int n_ = 0, dof_ = 3;
   CableModel model_ = CableModel::kCatenary;
