@@ -21,11 +21,37 @@ std::string Compose(const std::string& file, int line, const std::string& key,
 }
 }  // namespace
 
-Error::Error(std::string file, int line, std::string key, std::string expected, std::string found)
+Error::Error(std::string file, int line, std::string key, std::string expected, std::string found,
+             ErrorCategory category)
     : std::runtime_error(Compose(file, line, key, expected, found)),
       file_(std::move(file)),
       line_(line),
-      key_(std::move(key)) {}
+      key_(std::move(key)),
+      category_(category) {}
+
+int ExitCode(ErrorCategory category) {
+  switch (category) {
+    case ErrorCategory::kBadInput:
+      return 2;
+    case ErrorCategory::kSolverFailure:
+      return 1;
+    case ErrorCategory::kIo:
+      return 3;
+  }
+  return 2;
+}
+
+const char* ToString(ErrorCategory category) {
+  switch (category) {
+    case ErrorCategory::kBadInput:
+      return "bad_input";
+    case ErrorCategory::kSolverFailure:
+      return "solver_failure";
+    case ErrorCategory::kIo:
+      return "io";
+  }
+  return "bad_input";
+}
 
 namespace internal {
 void DemandFailed(const char* condition, const char* file, int line, const std::string& message) {

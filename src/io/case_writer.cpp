@@ -2,11 +2,11 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
 #include <yaml-cpp/yaml.h>
 
 #include "cdpm/core/error.hpp"
+#include "cdpm/io/atomic_file.hpp"
 
 namespace cdpm {
 
@@ -82,13 +82,7 @@ void WriteCaseWithChanges(const std::string& original_path, const std::vector<Ca
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << root;
-  const std::string tmp = out_path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << header << out.c_str() << "\n";
-    if (!f) throw Error(out_path, 0, "", "a writable file", "a write error");
-  }
-  std::filesystem::rename(tmp, out_path);
+  WriteFileAtomically(out_path, header + out.c_str() + "\n");
 }
 
 }  // namespace cdpm

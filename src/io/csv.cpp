@@ -1,5 +1,7 @@
 #include "cdpm/io/csv.hpp"
 
+#include "cdpm/io/atomic_file.hpp"
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -205,13 +207,11 @@ void WriteCsvAtomically(const std::string& path, const std::vector<std::string>&
                 "a CSV column name must be non-empty, without commas or line breaks");
   }
 
-  const std::string tmp = path + ".tmp";
-  std::FILE* file = std::fopen(tmp.c_str(), "wb");
-  if (file == nullptr) throw Error(tmp, 0, "", "a writable file", std::strerror(errno));
+  AtomicFileWriter file(path);
   std::string line = JoinColumns(columns) + "\n";
-  bool ok = std::fputs(line.c_str(), file) >= 0;
+  file.Write(line);
   char cell[40];
-  for (Eigen::Index r = 0; ok && r < values.rows(); ++r) {
+  for (Eigen::Index r = 0; r < values.rows(); ++r) {
     line.clear();
     for (Eigen::Index col = 0; col < values.cols(); ++col) {
       if (col > 0) line += ',';
@@ -222,21 +222,9 @@ void WriteCsvAtomically(const std::string& path, const std::vector<std::string>&
       }
     }
     line += '\n';
-    ok = std::fputs(line.c_str(), file) >= 0;
+    file.Write(line);
   }
-  const int write_errno = errno;
-  ok = (std::fclose(file) == 0) && ok;
-  if (!ok) {
-    std::remove(tmp.c_str());
-    throw Error(tmp, 0, "", "a writable file", std::strerror(write_errno));
-  }
-
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw Error(path, 0, "", "a file that can replace " + tmp, ec.message());
-  }
+  file.Commit();
 }
 
 }  // namespace cdpm

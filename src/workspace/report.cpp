@@ -32,10 +32,6 @@ void AppendInt(std::string& s, long long v) {
   s.append(buf, res.ptr);
 }
 
-[[noreturn]] void WriteFailed(const std::string& path) {
-  throw Error(path, 0, "", "a writable output file", std::strerror(errno));
-}
-
 const char* const kCriterionNames[4] = {"min_tension", "tension_ratio", "max_tension", "stiffness"};
 
 double Fraction(std::int64_t k, std::int64_t n) { return n ? static_cast<double>(k) / static_cast<double>(n) : 0.0; }
@@ -47,39 +43,17 @@ double CriteriaRadius(const Case& c, const DesignStats& s) {
 
 }  // namespace
 
-void WriteFileAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) WriteFailed(tmp);
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    WriteFailed(tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    WriteFailed(path);
-  }
-}
-
 // ---------------------------------------------------------------- per-pose CSV
 
 std::string PoseCsvWriter::PathFor(const std::string& dir, WorkspaceModel m) {
   return (std::filesystem::path(dir) / (std::string("poses_") + ToString(m) + ".csv")).string();
 }
 
-PoseCsvWriter::~PoseCsvWriter() {
-  if (file_) {
-    std::fclose(file_);
-    std::remove(tmp_.c_str());
-  }
-}
+PoseCsvWriter::~PoseCsvWriter() = default;  // an unfinished file's .tmp is removed
 
 void PoseCsvWriter::BeginDesign(const Case& c, const Design& d, int /*design_index*/) {
   path_ = PathFor(dir_, d.model);
-  tmp_ = path_ + ".tmp";
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (!file_) WriteFailed(tmp_);
+  file_ = std::make_unique<AtomicFileWriter>(path_);
   n_ = c.num_cables();
   rigid_ = c.dof() == 6;
   std::string h = rigid_ ? "index,x,y,z,alpha,beta,gamma,radius,status,feasible" : "index,x,y,z,radius,status,feasible";
@@ -87,7 +61,7 @@ void PoseCsvWriter::BeginDesign(const Case& c, const Design& d, int /*design_ind
   h += ",tension_min,tension_max,tension_peak,eta,stiffness,iterations";
   for (const char* name : kCriterionNames) h += std::string(",pass_") + name;
   h += ",pass\n";
-  if (std::fputs(h.c_str(), file_) < 0) WriteFailed(tmp_);
+  file_->Write(h);
 }
 
 void PoseCsvWriter::Write(const PoseResult* results, long count) {
@@ -124,20 +98,12 @@ void PoseCsvWriter::Write(const PoseResult* results, long count) {
     AppendInt(s, r.pass);
     s += '\n';
   }
-  if (std::fwrite(s.data(), 1, s.size(), file_) != s.size()) WriteFailed(tmp_);
+  file_->Write(s);
 }
 
 void PoseCsvWriter::EndDesign() {
-  std::FILE* f = file_;
-  file_ = nullptr;
-  if (std::fclose(f) != 0) {
-    std::remove(tmp_.c_str());
-    WriteFailed(tmp_);
-  }
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    std::remove(tmp_.c_str());
-    WriteFailed(path_);
-  }
+  const std::unique_ptr<AtomicFileWriter> f = std::move(file_);
+  f->Commit();
 }
 
 // ---------------------------------------------------------------- per-design CSV

@@ -2,11 +2,13 @@
 /// @file
 /// cdpm_workspace's outputs (README "cdpm_workspace"): the per-pose CSV of every nominal
 /// design (poses_<model>.csv), the per-design CSV (designs.csv), summary.json and the plain
-/// summary on stdout. Every file appears complete or not at all (temporary name, rename).
+/// summary on stdout. Every file appears complete or not at all (cdpm/io/atomic_file.hpp);
+/// write errors throw cdpm::Error with category kIo.
 
-#include <cstdio>
+#include <memory>
 #include <string>
 
+#include "cdpm/io/atomic_file.hpp"
 #include "cdpm/model/case.hpp"
 #include "cdpm/workspace/study.hpp"
 
@@ -33,8 +35,8 @@ class PoseCsvWriter : public PoseSink {
   static std::string PathFor(const std::string& dir, WorkspaceModel m);
 
  private:
-  std::string dir_, path_, tmp_;
-  std::FILE* file_ = nullptr;
+  std::string dir_, path_;
+  std::unique_ptr<AtomicFileWriter> file_;  // DIR/poses_<model>.csv.tmp until EndDesign
   int n_ = 0;
   bool rigid_ = false;
 };
@@ -52,7 +54,6 @@ void WriteSummaryJson(const std::string& path, const Case& c, const StudyResult&
 /// The plain summary printed on stdout.
 std::string FormatSummary(const Case& c, const StudyResult& r, const StudyOptions& opt);
 
-/// Writes text to path through path + ".tmp" and a rename. @throws cdpm::Error on failure.
-void WriteFileAtomically(const std::string& path, const std::string& text);
+// WriteFileAtomically (the writer of every file above) is in cdpm/io/atomic_file.hpp.
 
 }  // namespace cdpm
