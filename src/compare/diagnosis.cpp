@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <atomic>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -107,6 +108,27 @@ Eigen::VectorXd Signature(const Evaluator& ev, const Candidate& cd, double x, co
 }
 
 }  // namespace
+
+void CheckFiniteResiduals(const Eigen::VectorXd& r) {
+  Eigen::Index worst = -1;
+  for (Eigen::Index q = 0; q < r.size(); ++q) {
+    if (!std::isfinite(r(q))) {
+      worst = q;
+      break;
+    }
+  }
+  // Finite cells whose squares overflow (a column on a scale 1e-300 of the model's, a noise
+  // level below the number range) give chi^2 = inf: an error of inf is no comparison either.
+  if (worst < 0 && std::isfinite(r.squaredNorm())) return;
+  if (worst < 0) r.cwiseAbs().maxCoeff(&worst);
+  char found[160];
+  std::snprintf(found, sizeof found, "whitened residual %g at cell %ld of %ld (chi^2 %g)", r(worst),
+                static_cast<long>(worst) + 1, static_cast<long>(r.size()), r.squaredNorm());
+  throw Error("", 0, "",
+              "measured values and noise levels whose whitened residuals (measured - model) / sigma have a "
+              "finite sum of squares",
+              found, ErrorCategory::kBadInput);
+}
 
 namespace {
 
@@ -223,7 +245,7 @@ std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const
       for (const Candidate& cd : all) {
         if (list.find(cd.name) == std::string::npos) list += (list.empty() ? "" : ", ") + cd.name;
       }
-      throw Error("", 0, "--candidates", "one of " + list, "'" + name + "'");
+      throw Error("", 0, "candidates", "one of " + list, "'" + name + "'");
     }
   }
   return out;
@@ -239,6 +261,312 @@ double SignificanceThreshold(int candidates) {
   return 0.5 * (lo + hi);
 }
 
+namespace {
+
+// One ranking of `pool` on the model `current` (residuals r0), the state its steps share.
+struct Ranking {
+  const std::vector<Candidate>& pool;
+  const Eigen::VectorXd& r0;
+  const DiagnosisOptions& opt;
+  double chi2_0 = 0.0, ln_n = 0.0;
+  double significance_threshold = 0.0;  // the first ranking's (leaders are chosen against it)
+  int n = 0, step = 1;
+  Eigen::MatrixXd Qb;  // orthonormal basis of the signatures fitted already (projected out)
+  std::vector<CandidateFit> fits;
+  std::vector<double> chi2_probe;
+  std::mutex progress_mutex;
+
+  Ranking(const std::vector<Candidate>& pool_, const Eigen::VectorXd& r0_, const DiagnosisOptions& opt_)
+      : pool(pool_), r0(r0_), opt(opt_), fits(pool_.size()), chi2_probe(pool_.size(), kInf) {}
+
+  void Progress(const std::string& msg) {
+    if (!opt.progress) return;
+    const std::lock_guard<std::mutex> lock(progress_mutex);
+    opt.progress(msg);
+  }
+  Eigen::VectorXd Project(const Eigen::VectorXd& s) const { return s - Qb * (Qb.transpose() * s); }
+  double ErrorOf(double chi2) const { return std::sqrt(chi2 / std::max(1, n)); }
+};
+
+Eigen::MatrixXd OrthonormalBasis(const std::vector<Eigen::VectorXd>& sigs, Eigen::Index rows) {
+  Eigen::MatrixXd B(rows, static_cast<Eigen::Index>(sigs.size()));
+  for (size_t k = 0; k < sigs.size(); ++k) B.col(static_cast<Eigen::Index>(k)) = sigs[k];
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(B);
+  return B.cols() ? Eigen::MatrixXd(qr_b.householderQ() * Eigen::MatrixXd::Identity(B.rows(), B.cols()))
+                  : Eigen::MatrixXd(rows, 0);
+}
+
+// Screening of candidate i: its signature (derivative or probe) and score.
+void Screen(Ranking& rk, size_t i, const Evaluator& ev) {
+  const Candidate& cd = rk.pool[i];
+  CandidateFit& f = rk.fits[i];
+  const Eigen::VectorXd& r0 = rk.r0;
+  rk.Progress("step " + std::to_string(rk.step) + ": screening " + std::to_string(i + 1) + "/" +
+              std::to_string(rk.pool.size()) + " " + cd.name + "." + cd.parameter);
+  f.name = cd.name;
+  f.parameter = cd.parameter;
+  f.is_parameter = cd.is_parameter;
+  f.value = cd.base;
+  f.stderr_ = NAN;
+  f.delta_chi2 = 0.0;
+  f.error_after = rk.ErrorOf(rk.chi2_0);
+  f.bic = rk.chi2_0 + rk.ln_n;
+  Eigen::VectorXd s;
+  if (cd.discrete) {
+    const ResidualSet r1 = ev.At(cd, cd.hi);
+    f.probe = true;
+    if (r1.ok) {
+      s = -(r1.r - r0) / (cd.hi - cd.base);
+      rk.chi2_probe[i] = r1.r.squaredNorm();
+      f.residual_after = r1.r;
+    }
+  } else {
+    const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+    s = Signature(ev, cd, cd.base, r0, h);
+    // Zero slope at the base value (quadratic effect): a probe at 10 % of the range.
+    if (s.size() == 0 || !(s.norm() > 1e-9)) {
+      const double hp = 0.1 * (cd.hi - cd.lo);
+      s = Signature(ev, cd, cd.base, r0, hp);
+      f.probe = true;
+    }
+  }
+  if (s.size() == 0) s = Eigen::VectorXd::Zero(r0.size());
+  f.signature = s;
+  const Eigen::VectorXd sp = rk.Project(s);
+  const double jj = sp.squaredNorm();
+  f.score = jj > 0.0 ? std::pow(sp.dot(r0), 2) / jj : 0.0;
+  if (cd.discrete) f.score = std::max(0.0, rk.chi2_0 - rk.chi2_probe[i]);
+}
+
+// A candidate that is not a leader keeps the linear estimate of its screening.
+void KeepLinearEstimate(Ranking& rk, const Candidate& cd, CandidateFit& f) {
+  const double jj = f.signature.squaredNorm();
+  if (jj > 0.0 && !cd.discrete) f.value = std::clamp(cd.base + f.signature.dot(rk.r0) / jj, cd.lo, cd.hi);
+  f.delta_chi2 = f.score;
+  f.error_after = rk.ErrorOf(std::max(0.0, rk.chi2_0 - f.score));
+  f.bic = rk.chi2_0 - f.score + rk.ln_n;
+  if (jj > 0.0 && !cd.discrete) f.stderr_ = 1.0 / std::sqrt(jj);
+}
+
+// Bounded Gauss-Newton from the base value, with backtracking; sets f.stderr_ when the last
+// Jacobian was taken at the final value.
+void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev, double* x, double* chi2_x,
+                      Eigen::VectorXd* r_x) {
+  const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+  Eigen::VectorXd J = f.signature;
+  double J_at = *x;
+  for (int it = 0; it < 10; ++it) {
+    const double jjx = J.squaredNorm();
+    if (!(jjx > 0.0)) break;
+    double dx = J.dot(*r_x) / jjx;
+    bool improved = false;
+    for (int bt = 0; bt < 8; ++bt, dx *= 0.5) {
+      const double xn = std::clamp(*x + dx, cd.lo, cd.hi);
+      if (xn == *x) break;
+      const ResidualSet rn = ev.At(cd, xn);
+      if (rn.ok && rn.r.squaredNorm() < *chi2_x) {
+        const double step_taken = xn - *x;
+        *x = xn;
+        *r_x = rn.r;
+        *chi2_x = rn.r.squaredNorm();
+        improved = true;
+        dx = step_taken;
+        break;
+      }
+    }
+    if (!improved) break;
+    Eigen::VectorXd Jn = Signature(ev, cd, *x, *r_x, h);
+    if (Jn.size() == 0 || !(Jn.norm() > 0.0)) break;
+    J = Jn;
+    J_at = *x;
+    // Converged when the step was a small fraction of a standard error (chi^2 is then
+    // within ~(0.05)^2 of its minimum).
+    if (std::abs(dx) * std::sqrt(jjx) < 0.05) break;
+  }
+  if (J_at == *x) f.stderr_ = 1.0 / J.norm();
+}
+
+// Refit of the k-th candidate by score (a leader), or its linear estimate (not a leader).
+void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, const Evaluator& ev) {
+  const size_t i = order[k];
+  const Candidate& cd = rk.pool[i];
+  CandidateFit& f = rk.fits[i];
+  const DiagnosisOptions& opt = rk.opt;
+  const bool leader = k < cap && (k < static_cast<size_t>(opt.min_refits) ||
+                                  f.score >= opt.leader_fraction * rk.significance_threshold);
+  if (!leader) {
+    KeepLinearEstimate(rk, cd, f);
+    return;
+  }
+  rk.Progress("step " + std::to_string(rk.step) + ": refitting " + cd.name + "." + cd.parameter);
+  f.refitted = true;
+  double x = cd.base, chi2_x = rk.chi2_0;
+  Eigen::VectorXd r_x = rk.r0;
+  if (cd.discrete) {
+    if (rk.chi2_probe[i] < rk.chi2_0) {
+      x = cd.hi;
+      chi2_x = rk.chi2_probe[i];
+      r_x = f.residual_after;
+    }
+  } else if (opt.grid > 0) {
+    x = MinimiseOnGrid([&](double v) { return ev.Chi2(cd, v); }, cd.lo, cd.hi, opt.grid, &chi2_x);
+    const ResidualSet rs = ev.At(cd, x);
+    if (rs.ok) r_x = rs.r;
+  } else {
+    GaussNewtonRefit(cd, f, ev, &x, &chi2_x, &r_x);
+  }
+  f.value = x;
+  f.delta_chi2 = rk.chi2_0 - chi2_x;
+  f.error_after = rk.ErrorOf(chi2_x);
+  f.bic = chi2_x + rk.ln_n;
+  f.residual_after = r_x;
+  if (!cd.discrete && !(f.stderr_ > 0.0)) {
+    const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+    const Eigen::VectorXd Jf = Signature(ev, cd, x, r_x, h);
+    const double nj = Jf.size() ? Jf.norm() : 0.0;
+    f.stderr_ = nj > 0.0 ? 1.0 / nj : NAN;
+  }
+}
+
+// Confounding: pairwise cos^2 and R^2 on all the others.
+void MarkConfounding(std::vector<CandidateFit>& fits, Eigen::Index rows) {
+  for (size_t i = 0; i < fits.size(); ++i) {
+    const double ni = fits[i].signature.norm();
+    if (!(ni > 0.0)) continue;
+    Eigen::MatrixXd others(rows, 0);
+    std::vector<Eigen::VectorXd> cols;
+    for (size_t j = 0; j < fits.size(); ++j) {
+      if (i == j) continue;
+      const double nj = fits[j].signature.norm();
+      if (!(nj > 0.0)) continue;
+      const double c2 = std::pow(fits[i].signature.dot(fits[j].signature) / (ni * nj), 2);
+      if (fits[j].name != fits[i].name && c2 > fits[i].confounding) {
+        fits[i].confounding = c2;
+        fits[i].confounded_with = fits[j].name + (fits[j].is_parameter || fits[j].parameter.empty() ? "" : "." + fits[j].parameter);
+      }
+      cols.push_back(fits[j].signature / nj);
+    }
+    if (!cols.empty()) {
+      others.resize(rows, static_cast<Eigen::Index>(cols.size()));
+      for (size_t k = 0; k < cols.size(); ++k) others.col(static_cast<Eigen::Index>(k)) = cols[k];
+      const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(others);
+      const Eigen::VectorXd u = fits[i].signature / ni;
+      const Eigen::VectorXd coef = qr.solve(u);
+      fits[i].absorbed = std::clamp(1.0 - (u - others * coef).squaredNorm(), 0.0, 1.0);
+    }
+  }
+}
+
+// One ranking: screen every candidate, refit the leaders, mark significance and confounding,
+// sort by delta chi^2. `fitted_sigs` are the signatures of what has been fitted already.
+std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>& pool, const Eigen::VectorXd& r0,
+                               const std::vector<Eigen::VectorXd>& fitted_sigs, int step, size_t n_candidates,
+                               const ResidualFunction& residuals, const DiagnosisOptions& opt, Diagnosis& d) {
+  Ranking rk(pool, r0, opt);
+  rk.chi2_0 = r0.squaredNorm();
+  rk.n = d.n;
+  rk.ln_n = std::log(std::max(1, d.n));
+  rk.significance_threshold = d.significance_threshold;
+  rk.step = step;
+  if (opt.set_physics) opt.set_physics(current);
+  const Evaluator ev_main{&current, &residuals, &opt.output_residuals, &d.model_evaluations};
+  rk.Qb = OrthonormalBasis(fitted_sigs, r0.size());
+
+  ParallelFor(pool.size(), opt.threads, ev_main, [&](size_t i, const Evaluator& ev) { Screen(rk, i, ev); });
+
+  // Leaders by score.
+  std::vector<size_t> order(pool.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return rk.fits[a].score > rk.fits[b].score; });
+  const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
+  ParallelFor(order.size(), opt.threads, ev_main, [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k, ev); });
+  // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
+  // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
+  const double threshold = SignificanceThreshold(static_cast<int>(n_candidates) * step);
+  for (CandidateFit& f : rk.fits) f.significant = f.refitted && f.delta_chi2 > threshold;
+
+  MarkConfounding(rk.fits, r0.size());
+  std::stable_sort(rk.fits.begin(), rk.fits.end(), [](const CandidateFit& x, const CandidateFit& y) {
+    return x.delta_chi2 > y.delta_chi2;
+  });
+  return std::move(rk.fits);
+}
+
+// The verdict of a ranking: the leader, "none" or "ambiguous" (with the alternatives).
+void Decide(const std::vector<CandidateFit>& fits, double significance_threshold, std::string* v,
+            std::vector<std::string>* alts) {
+  alts->clear();
+  if (fits.empty() || !fits[0].significant) {
+    *v = "none";
+    return;
+  }
+  *v = fits[0].name;
+  const double n0 = fits[0].signature.norm();
+  for (size_t k = 1; k < fits.size(); ++k) {
+    if (fits[k].name == fits[0].name || !fits[k].significant) continue;
+    // The leader must beat a rival for the same signature by as much as an effect must beat
+    // the noise to count: otherwise the data cannot tell the two apart.
+    if (fits[0].delta_chi2 - fits[k].delta_chi2 >= significance_threshold) break;
+    const double nk = fits[k].signature.norm();
+    const double c2 = n0 > 0.0 && nk > 0.0 ? std::pow(fits[0].signature.dot(fits[k].signature) / (n0 * nk), 2) : 0.0;
+    if (c2 > 0.5) {
+      if (alts->empty()) alts->push_back(fits[0].name);
+      if (std::find(alts->begin(), alts->end(), fits[k].name) == alts->end()) alts->push_back(fits[k].name);
+    }
+  }
+  if (!alts->empty()) *v = "ambiguous";
+}
+
+// Adds the significant leader (stepwise: and the next ones, re-ranked after each addition,
+// everything added refitted jointly) to d.fitted, d.steps and d.residual_after.
+void AddSteps(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
+              const DiagnosisOptions& opt, Diagnosis& d) {
+  Case current = c;
+  std::vector<CandidateFit> fits = d.ranking;
+  std::vector<Candidate> pool = cands;
+  std::vector<Eigen::VectorXd> fitted_sigs;
+  std::vector<Candidate> added;
+  std::vector<double> values;
+  while (!fits.empty() && fits[0].significant) {
+    const CandidateFit best = fits[0];
+    const auto it = std::find_if(pool.begin(), pool.end(), [&](const Candidate& s) {
+      return s.name == best.name && s.parameter == best.parameter;
+    });
+    CDPM_DEMAND(it != pool.end(), "ranked candidate not in the pool");
+    it->apply(current, best.value);
+    d.residual_after = best.residual_after;
+    d.steps.push_back({best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after});
+    fitted_sigs.push_back(best.signature);
+    added.push_back(*it);
+    values.push_back(best.value);
+    pool.erase(it);
+    if (added.size() >= 2) {
+      // Refit everything added so far together: each was fitted with the later ones absent,
+      // and what it absorbed of their signatures would otherwise be left to other candidates.
+      if (opt.progress) opt.progress("step " + std::to_string(d.steps.size()) + ": joint refit of " + std::to_string(added.size()));
+      std::vector<double> se;
+      Eigen::VectorXd r;
+      if (JointRefit(c, added, residuals, &values, &se, &r, &d.model_evaluations)) {
+        current = c;
+        for (size_t i = 0; i < added.size(); ++i) added[i].apply(current, values[i]);
+        d.residual_after = r;
+        for (size_t i = 0; i < added.size(); ++i) {
+          d.steps[i].value = values[i];
+          d.steps[i].stderr_ = se[i];
+        }
+        d.steps.back().error = std::sqrt(r.squaredNorm() / std::max(1, d.n));
+      }
+    }
+    if (!opt.stepwise || pool.empty() || static_cast<int>(d.steps.size()) >= opt.max_steps) break;
+    // The other candidates' bases stay where they were (nothing else was changed).
+    fits = Rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1, cands.size(),
+                residuals, opt, d);
+  }
+  d.fitted = current;
+}
+
+}  // namespace
+
 Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, const ResidualFunction& residuals,
                    const DiagnosisOptions& opt) {
   Diagnosis d;
@@ -246,268 +574,18 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   d.significance_threshold = SignificanceThreshold(static_cast<int>(cands.size()));
   ++d.model_evaluations;
   const ResidualSet base = residuals(c);
-  if (!base.ok || !base.r.allFinite())
-    throw Error(c.path, 0, "", "a model run of the case as given", base.ok ? "non-finite values" : base.message);
+  if (!base.ok) throw Error(c.path, 0, "", "a model run of the case as given", base.message, ErrorCategory::kSolverFailure);
+  CheckFiniteResiduals(base.r);
   d.residual = base.r;
   d.chi2 = base.r.squaredNorm();
   d.n = static_cast<int>(base.r.size());
   d.error = std::sqrt(d.chi2 / std::max(1, d.n));
-  const double ln_n = std::log(std::max(1, d.n));
 
-  // One ranking of `pool` on the model `current` (residuals r0), with the signatures of what
-  // has been fitted already in `fitted_sigs` (projected out of the scores).
-  auto rank = [&](const Case& current, const std::vector<Candidate>& pool, const Eigen::VectorXd& r0,
-                  const std::vector<Eigen::VectorXd>& fitted_sigs, int step) {
-    const double chi2_0 = r0.squaredNorm();
-    if (opt.set_physics) opt.set_physics(current);
-    const Evaluator ev_main{&current, &residuals, &opt.output_residuals, &d.model_evaluations};
-    std::mutex progress_mutex;
-    auto progress = [&](const std::string& msg) {
-      if (!opt.progress) return;
-      const std::lock_guard<std::mutex> lock(progress_mutex);
-      opt.progress(msg);
-    };
-    Eigen::MatrixXd B(r0.size(), static_cast<Eigen::Index>(fitted_sigs.size()));
-    for (size_t k = 0; k < fitted_sigs.size(); ++k) B.col(static_cast<Eigen::Index>(k)) = fitted_sigs[k];
-    const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(B);
-    const Eigen::MatrixXd Qb = B.cols() ? Eigen::MatrixXd(qr_b.householderQ() * Eigen::MatrixXd::Identity(B.rows(), B.cols()))
-                                        : Eigen::MatrixXd(r0.size(), 0);
-    auto project = [&](const Eigen::VectorXd& s) -> Eigen::VectorXd { return s - Qb * (Qb.transpose() * s); };
-
-    std::vector<CandidateFit> fits(pool.size());
-    std::vector<double> chi2_probe(pool.size(), kInf);
-    auto screen = [&](size_t i, const Evaluator& ev) {
-      const Candidate& cd = pool[i];
-      CandidateFit& f = fits[i];
-      progress("step " + std::to_string(step) + ": screening " + std::to_string(i + 1) + "/" +
-                     std::to_string(pool.size()) + " " + cd.name + "." + cd.parameter);
-      f.name = cd.name;
-      f.parameter = cd.parameter;
-      f.is_parameter = cd.is_parameter;
-      f.value = cd.base;
-      f.stderr_ = NAN;
-      f.delta_chi2 = 0.0;
-      f.error_after = std::sqrt(chi2_0 / std::max(1, d.n));
-      f.bic = chi2_0 + ln_n;
-      Eigen::VectorXd s;
-      if (cd.discrete) {
-        const ResidualSet r1 = ev.At(cd, cd.hi);
-        f.probe = true;
-        if (r1.ok) {
-          s = -(r1.r - r0) / (cd.hi - cd.base);
-          chi2_probe[i] = r1.r.squaredNorm();
-          f.residual_after = r1.r;
-        }
-      } else {
-        const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
-        s = Signature(ev, cd, cd.base, r0, h);
-        // Zero slope at the base value (quadratic effect): a probe at 10 % of the range.
-        if (s.size() == 0 || !(s.norm() > 1e-9)) {
-          const double hp = 0.1 * (cd.hi - cd.lo);
-          s = Signature(ev, cd, cd.base, r0, hp);
-          f.probe = true;
-        }
-      }
-      if (s.size() == 0) s = Eigen::VectorXd::Zero(r0.size());
-      f.signature = s;
-      const Eigen::VectorXd sp = project(s);
-      const double jj = sp.squaredNorm();
-      f.score = jj > 0.0 ? std::pow(sp.dot(r0), 2) / jj : 0.0;
-      if (cd.discrete) f.score = std::max(0.0, chi2_0 - chi2_probe[i]);
-    };
-    ParallelFor(pool.size(), opt.threads, ev_main, screen);
-
-    // Leaders by score.
-    std::vector<size_t> order(pool.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return fits[a].score > fits[b].score; });
-    const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
-    auto refit = [&](size_t k, const Evaluator& ev) {
-      const size_t i = order[k];
-      const Candidate& cd = pool[i];
-      CandidateFit& f = fits[i];
-      const bool leader = k < cap && (k < static_cast<size_t>(opt.min_refits) ||
-                                      f.score >= opt.leader_fraction * d.significance_threshold);
-      const double jj = f.signature.squaredNorm();
-      if (!leader) {
-        // Screened only: the linear estimate.
-        if (jj > 0.0 && !cd.discrete) f.value = std::clamp(cd.base + f.signature.dot(r0) / jj, cd.lo, cd.hi);
-        f.delta_chi2 = f.score;
-        f.error_after = std::sqrt(std::max(0.0, chi2_0 - f.score) / std::max(1, d.n));
-        f.bic = chi2_0 - f.score + ln_n;
-        if (jj > 0.0 && !cd.discrete) f.stderr_ = 1.0 / std::sqrt(jj);
-        return;
-      }
-      progress("step " + std::to_string(step) + ": refitting " + cd.name + "." + cd.parameter);
-      f.refitted = true;
-      double x = cd.base, chi2_x = chi2_0;
-      Eigen::VectorXd r_x = r0;
-      if (cd.discrete) {
-        if (chi2_probe[i] < chi2_0) {
-          x = cd.hi;
-          chi2_x = chi2_probe[i];
-          r_x = f.residual_after;
-        }
-      } else if (opt.grid > 0) {
-        x = MinimiseOnGrid([&](double v) { return ev.Chi2(cd, v); }, cd.lo, cd.hi, opt.grid, &chi2_x);
-        const ResidualSet rs = ev.At(cd, x);
-        if (rs.ok) r_x = rs.r;
-      } else {
-        // Bounded Gauss-Newton from the base value, with backtracking.
-        const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
-        Eigen::VectorXd J = f.signature;
-        double J_at = x;
-        for (int it = 0; it < 10; ++it) {
-          const double jjx = J.squaredNorm();
-          if (!(jjx > 0.0)) break;
-          double dx = J.dot(r_x) / jjx;
-          bool improved = false;
-          for (int bt = 0; bt < 8; ++bt, dx *= 0.5) {
-            const double xn = std::clamp(x + dx, cd.lo, cd.hi);
-            if (xn == x) break;
-            const ResidualSet rn = ev.At(cd, xn);
-            if (rn.ok && rn.r.squaredNorm() < chi2_x) {
-              const double step_taken = xn - x;
-              x = xn;
-              r_x = rn.r;
-              chi2_x = rn.r.squaredNorm();
-              improved = true;
-              dx = step_taken;
-              break;
-            }
-          }
-          if (!improved) break;
-          Eigen::VectorXd Jn = Signature(ev, cd, x, r_x, h);
-          if (Jn.size() == 0 || !(Jn.norm() > 0.0)) break;
-          J = Jn;
-          J_at = x;
-          // Converged when the step was a small fraction of a standard error (chi^2 is then
-          // within ~(0.05)^2 of its minimum).
-          if (std::abs(dx) * std::sqrt(jjx) < 0.05) break;
-        }
-        if (J_at == x) f.stderr_ = 1.0 / J.norm();
-      }
-      f.value = x;
-      f.delta_chi2 = chi2_0 - chi2_x;
-      f.error_after = std::sqrt(chi2_x / std::max(1, d.n));
-      f.bic = chi2_x + ln_n;
-      f.residual_after = r_x;
-      if (!cd.discrete && !(f.stderr_ > 0.0)) {
-        const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
-        const Eigen::VectorXd Jf = Signature(ev, cd, x, r_x, h);
-        const double nj = Jf.size() ? Jf.norm() : 0.0;
-        f.stderr_ = nj > 0.0 ? 1.0 / nj : NAN;
-      }
-    };
-    ParallelFor(order.size(), opt.threads, ev_main, refit);
-    // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
-    // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
-    const double threshold = SignificanceThreshold(static_cast<int>(cands.size()) * step);
-    for (CandidateFit& f : fits) f.significant = f.refitted && f.delta_chi2 > threshold;
-
-    // Confounding: pairwise cos^2 and R^2 on all the others.
-    for (size_t i = 0; i < fits.size(); ++i) {
-      const double ni = fits[i].signature.norm();
-      if (!(ni > 0.0)) continue;
-      Eigen::MatrixXd others(r0.size(), 0);
-      std::vector<Eigen::VectorXd> cols;
-      for (size_t j = 0; j < fits.size(); ++j) {
-        if (i == j) continue;
-        const double nj = fits[j].signature.norm();
-        if (!(nj > 0.0)) continue;
-        const double c2 = std::pow(fits[i].signature.dot(fits[j].signature) / (ni * nj), 2);
-        if (fits[j].name != fits[i].name && c2 > fits[i].confounding) {
-          fits[i].confounding = c2;
-          fits[i].confounded_with = fits[j].name + (fits[j].is_parameter || fits[j].parameter.empty() ? "" : "." + fits[j].parameter);
-        }
-        cols.push_back(fits[j].signature / nj);
-      }
-      if (!cols.empty()) {
-        others.resize(r0.size(), static_cast<Eigen::Index>(cols.size()));
-        for (size_t k = 0; k < cols.size(); ++k) others.col(static_cast<Eigen::Index>(k)) = cols[k];
-        const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(others);
-        const Eigen::VectorXd u = fits[i].signature / ni;
-        const Eigen::VectorXd coef = qr.solve(u);
-        fits[i].absorbed = std::clamp(1.0 - (u - others * coef).squaredNorm(), 0.0, 1.0);
-      }
-    }
-    std::stable_sort(fits.begin(), fits.end(), [](const CandidateFit& x, const CandidateFit& y) {
-      return x.delta_chi2 > y.delta_chi2;
-    });
-    return fits;
-  };
-
-  auto verdict = [&](const std::vector<CandidateFit>& fits, std::string* v, std::vector<std::string>* alts) {
-    alts->clear();
-    if (fits.empty() || !fits[0].significant) {
-      *v = "none";
-      return;
-    }
-    *v = fits[0].name;
-    const double n0 = fits[0].signature.norm();
-    for (size_t k = 1; k < fits.size(); ++k) {
-      if (fits[k].name == fits[0].name || !fits[k].significant) continue;
-      // The leader must beat a rival for the same signature by as much as an effect must beat
-      // the noise to count: otherwise the data cannot tell the two apart.
-      if (fits[0].delta_chi2 - fits[k].delta_chi2 >= d.significance_threshold) break;
-      const double nk = fits[k].signature.norm();
-      const double c2 = n0 > 0.0 && nk > 0.0 ? std::pow(fits[0].signature.dot(fits[k].signature) / (n0 * nk), 2) : 0.0;
-      if (c2 > 0.5) {
-        if (alts->empty()) alts->push_back(fits[0].name);
-        if (std::find(alts->begin(), alts->end(), fits[k].name) == alts->end()) alts->push_back(fits[k].name);
-      }
-    }
-    if (!alts->empty()) *v = "ambiguous";
-  };
-
-  d.ranking = rank(c, cands, base.r, {}, 1);
-  verdict(d.ranking, &d.verdict, &d.alternatives);
-
-  Case current = c;
+  d.ranking = Rank(c, cands, base.r, {}, 1, cands.size(), residuals, opt, d);
+  Decide(d.ranking, d.significance_threshold, &d.verdict, &d.alternatives);
   d.fitted = c;
   d.residual_after = base.r;
-  if (d.verdict != "none" && d.verdict != "ambiguous") {
-    std::vector<CandidateFit> fits = d.ranking;
-    std::vector<Candidate> pool = cands;
-    std::vector<Eigen::VectorXd> fitted_sigs;
-    std::vector<Candidate> added;
-    std::vector<double> values;
-    while (!fits.empty() && fits[0].significant) {
-      const CandidateFit best = fits[0];
-      const auto it = std::find_if(pool.begin(), pool.end(), [&](const Candidate& s) {
-        return s.name == best.name && s.parameter == best.parameter;
-      });
-      CDPM_DEMAND(it != pool.end(), "ranked candidate not in the pool");
-      it->apply(current, best.value);
-      d.residual_after = best.residual_after;
-      d.steps.push_back({best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after});
-      fitted_sigs.push_back(best.signature);
-      added.push_back(*it);
-      values.push_back(best.value);
-      pool.erase(it);
-      if (added.size() >= 2) {
-        // Refit everything added so far together: each was fitted with the later ones absent,
-        // and what it absorbed of their signatures would otherwise be left to other candidates.
-        if (opt.progress) opt.progress("step " + std::to_string(d.steps.size()) + ": joint refit of " + std::to_string(added.size()));
-        std::vector<double> se;
-        Eigen::VectorXd r;
-        if (JointRefit(c, added, residuals, &values, &se, &r, &d.model_evaluations)) {
-          current = c;
-          for (size_t i = 0; i < added.size(); ++i) added[i].apply(current, values[i]);
-          d.residual_after = r;
-          for (size_t i = 0; i < added.size(); ++i) {
-            d.steps[i].value = values[i];
-            d.steps[i].stderr_ = se[i];
-          }
-          d.steps.back().error = std::sqrt(r.squaredNorm() / std::max(1, d.n));
-        }
-      }
-      if (!opt.stepwise || pool.empty() || static_cast<int>(d.steps.size()) >= opt.max_steps) break;
-      // The other candidates' bases stay where they were (nothing else was changed).
-      fits = rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1);
-    }
-    d.fitted = current;
-  }
+  if (d.verdict != "none" && d.verdict != "ambiguous") AddSteps(c, cands, residuals, opt, d);
   return d;
 }
 

@@ -176,10 +176,10 @@ Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, 
       if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d)) d3.push_back(std::abs(a - 3 * b + 3 * c - d));
     }
     if (d3.size() < 4)
-      throw Error(t.path, 0, t.channels[k], "four consecutive samples or more to estimate its noise (or --noise)", std::to_string(d3.size()) + " runs");
+      throw Error(t.path, 0, t.channels[k], "four consecutive samples or more to estimate its noise (or a given noise level)", std::to_string(d3.size()) + " runs");
     sigma(e) = 1.4826 * Median(d3) / std::sqrt(20.0);
     if (!(sigma(e) > 0.0))
-      throw Error(t.path, 0, t.channels[k], "a noisy channel (or --noise col=sigma)", "third differences of zero: noise-free data");
+      throw Error(t.path, 0, t.channels[k], "a noisy channel (or a given noise level)", "third differences of zero: noise-free data");
   }
   return sigma;
 }
@@ -318,6 +318,208 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
   return v;
 }
 
+namespace {
+
+// The whitened residual matrix (NaN = missing).
+Eigen::MatrixXd WhitenedResiduals(const DynamicTable& t, const Eigen::MatrixXd& model, const Eigen::VectorXd& sigma) {
+  const Eigen::Index K = t.values.rows(), C = t.values.cols();
+  Eigen::MatrixXd R = Eigen::MatrixXd::Constant(K, C, NAN);
+  for (Eigen::Index i = 0; i < K; ++i)
+    for (Eigen::Index k = 0; k < C; ++k)
+      if (std::isfinite(t.values(i, k))) R(i, k) = (t.values(i, k) - model(i, k)) / sigma(k);
+  return R;
+}
+
+// Inputs: the drive's length rates and the model's body velocity, at the measurement times.
+struct ModelInputs {
+  std::vector<std::string> names;
+  std::vector<Eigen::VectorXd> series;
+  double peak_rate = 0.0;     // largest |dL/dt| of any cable
+  Eigen::VectorXd rate_at;    // per sample, the largest |dL/dt| over the cables
+};
+ModelInputs InputsAtSamples(const Case& c, const Trajectory& tr, const DynamicTable& t) {
+  const Eigen::Index K = t.values.rows();
+  ModelInputs in;
+  in.rate_at = Eigen::VectorXd::Zero(K);
+  for (int j = 0; j < c.num_cables(); ++j) {
+    const Eigen::VectorXd rate = Rate(tr.t, tr.lengths.col(j));
+    Eigen::VectorXd at(K);
+    for (Eigen::Index i = 0; i < K; ++i) at(i) = InterpolateHermite(tr.t, rate, t.t(i));
+    in.peak_rate = std::max(in.peak_rate, at.cwiseAbs().maxCoeff());
+    in.rate_at = in.rate_at.cwiseMax(at.cwiseAbs());
+    in.names.push_back("dL" + std::to_string(j + 1) + "/dt");
+    in.series.push_back(at);
+  }
+  for (int a = 0; a < 3; ++a) {
+    const Eigen::VectorXd vel = Rate(tr.t, tr.pose.col(a));
+    Eigen::VectorXd at(K);
+    for (Eigen::Index i = 0; i < K; ++i) at(i) = InterpolateHermite(tr.t, vel, t.t(i));
+    in.names.push_back(std::string("v") + kPoseCols[a]);
+    in.series.push_back(at);
+  }
+  return in;
+}
+
+// Per sample: 1 in a forced window (some length rate above 1 % of its peak), 0 in a free one.
+std::vector<int> ForcedSamples(const DynamicTable& t, const ModelInputs& in) {
+  const Eigen::Index K = t.values.rows();
+  std::vector<int> forced(static_cast<size_t>(K), 0);
+  for (Eigen::Index i = 0; i < K; ++i) forced[static_cast<size_t>(i)] = in.peak_rate > 0.0 && in.rate_at(i) > 0.01 * in.peak_rate;
+  // A rate hovering at the threshold (the end of a ramp) would cut slivers of a few samples:
+  // runs shorter than 0.1 s join the window before them.
+  for (size_t i0 = 0, i = 1; i <= forced.size(); ++i) {
+    if (i < forced.size() && forced[i] == forced[i0]) continue;
+    if (i0 > 0 && t.t(static_cast<Eigen::Index>(i - 1)) - t.t(static_cast<Eigen::Index>(i0)) < 0.1)
+      for (size_t q = i0; q < i; ++q) forced[q] = forced[i0 - 1];
+    i0 = i;
+  }
+  return forced;
+}
+
+// Forced and free windows as contiguous spans, with their error.
+std::vector<WindowError> Windows(const DynamicTable& t, const Eigen::MatrixXd& R, const std::vector<int>& forced) {
+  const Eigen::Index K = R.rows(), C = R.cols();
+  std::vector<WindowError> out;
+  Eigen::Index i0 = 0;
+  for (Eigen::Index i = 1; i <= K; ++i) {
+    if (i < K && forced[static_cast<size_t>(i)] == forced[static_cast<size_t>(i0)]) continue;
+    WindowError w;
+    w.name = forced[static_cast<size_t>(i0)] ? "forced" : "free";
+    w.t0 = t.t(i0);
+    w.t1 = t.t(i - 1);
+    w.seconds = (i < K ? t.t(i) : t.t(K - 1)) - t.t(i0);
+    double s2 = 0.0;
+    for (Eigen::Index r = i0; r < i; ++r)
+      for (Eigen::Index k = 0; k < C; ++k)
+        if (std::isfinite(R(r, k))) {
+          s2 += R(r, k) * R(r, k);
+          ++w.cells;
+        }
+    w.error = w.cells ? std::sqrt(s2 / w.cells) : NAN;
+    out.push_back(w);
+    i0 = i;
+  }
+  return out;
+}
+
+// Per channel: rms, forced / free, whiteness, cross-correlation with the inputs.
+std::vector<ChannelDiagnostics> PerChannel(const DynamicTable& t, const Eigen::MatrixXd& R, const Eigen::VectorXd& sigma,
+                                           const std::vector<int>& forced, const ModelInputs& inputs, double dt) {
+  const Eigen::Index K = R.rows(), C = R.cols();
+  const int max_lag = std::max(1, static_cast<int>(std::round(0.5 / dt)));
+  std::vector<ChannelDiagnostics> out;
+  for (Eigen::Index k = 0; k < C; ++k) {
+    ChannelDiagnostics ch;
+    ch.channel = t.channels[static_cast<size_t>(k)];
+    ch.sigma = sigma(k);
+    double s2 = 0, sf = 0, sr = 0;
+    int n = 0, nf = 0, nr = 0;
+    for (Eigen::Index i = 0; i < K; ++i) {
+      if (!std::isfinite(R(i, k))) continue;
+      s2 += R(i, k) * R(i, k);
+      ++n;
+      if (forced[static_cast<size_t>(i)]) { sf += R(i, k) * R(i, k); ++nf; }
+      else { sr += R(i, k) * R(i, k); ++nr; }
+    }
+    ch.nrms = n ? std::sqrt(s2 / n) : NAN;
+    ch.rms = ch.nrms * sigma(k);
+    ch.forced_nrms = nf ? std::sqrt(sf / nf) : NAN;
+    ch.free_nrms = nr ? std::sqrt(sr / nr) : NAN;
+    const Eigen::VectorXd r = R.col(k);
+    ch.lag1 = LaggedCorrelation(r, r, 1);
+    for (int lag = 1; lag <= 10; ++lag) {
+      const double rho = LaggedCorrelation(r, r, lag);
+      ch.ljung_box += n * (n + 2.0) * rho * rho / std::max(1, n - lag);
+    }
+    ch.white = ch.ljung_box < 18.31;  // chi^2(10), 95 %
+    for (size_t q = 0; q < inputs.series.size(); ++q) {
+      if (!(inputs.series[q].cwiseAbs().maxCoeff() > 0.0)) continue;
+      for (int lag = -max_lag; lag <= max_lag; ++lag) {
+        const double rho = LaggedCorrelation(r, inputs.series[q], lag);
+        if (std::abs(rho) > std::abs(ch.xcorr)) {
+          ch.xcorr = rho;
+          ch.xcorr_input = inputs.names[q];
+          ch.xcorr_lag = lag * dt;
+        }
+      }
+    }
+    out.push_back(ch);
+  }
+  return out;
+}
+
+// Spectrum of the residuals (missing cells as zeros; the grid is taken as uniform at the
+// median step): bands of octaves and the strongest peaks against the model's body modes.
+void ResidualSpectrum(const Eigen::MatrixXd& R, double dt, int cells, const std::vector<Mode>& body,
+                      std::vector<BandError>* bands, std::vector<SpectralPeak>* peaks_out) {
+  const Eigen::Index K = R.rows(), C = R.cols();
+  const Eigen::Index nf = K / 2;
+  Eigen::VectorXd power = Eigen::VectorXd::Zero(nf + 1);
+  std::vector<std::complex<double>> twiddle(static_cast<size_t>(K));  // exp(-2 pi i m / K)
+  for (Eigen::Index m = 0; m < K; ++m)
+    twiddle[static_cast<size_t>(m)] = std::polar(1.0, -2.0 * M_PI * static_cast<double>(m) / static_cast<double>(K));
+  for (Eigen::Index k = 0; k < C; ++k) {
+    for (Eigen::Index f = 0; f <= nf; ++f) {
+      std::complex<double> acc = 0.0;
+      for (Eigen::Index i = 0; i < K; ++i) {
+        if (std::isfinite(R(i, k))) acc += R(i, k) * twiddle[static_cast<size_t>((f * i) % K)];
+      }
+      // One-sided power, normalised so that the sum over f equals sum_i r_i^2.
+      const double scale = (f == 0 || (K % 2 == 0 && f == nf)) ? 1.0 : 2.0;
+      power(f) += scale * std::norm(acc) / static_cast<double>(K);
+    }
+  }
+  const double total = power.sum();
+  const double df = 1.0 / (static_cast<double>(K) * dt), fnyq = 0.5 / dt;
+  for (double lo = 0.0, hi = std::max(2.0 * df, 0.125); lo < fnyq; lo = hi, hi *= 2.0) {
+    BandError b;
+    b.f_lo = lo;
+    b.f_hi = std::min(hi, fnyq);
+    double p = 0.0;
+    for (Eigen::Index f = 0; f <= nf; ++f) {
+      const double fr = static_cast<double>(f) * df;
+      if (fr >= lo && (fr < hi || (hi >= fnyq && fr <= fnyq + 1e-12))) p += power(f);
+    }
+    b.fraction = total > 0.0 ? p / total : 0.0;
+    b.error = std::sqrt(p / std::max(1, cells));
+    bands->push_back(b);
+  }
+  std::vector<Eigen::Index> peaks;
+  for (Eigen::Index f = 1; f < nf; ++f) {
+    if (power(f) >= power(f - 1) && power(f) >= power(f + 1)) peaks.push_back(f);
+  }
+  std::sort(peaks.begin(), peaks.end(), [&](Eigen::Index a, Eigen::Index b) { return power(a) > power(b); });
+  for (size_t q = 0; q < std::min<size_t>(3, peaks.size()); ++q) {
+    SpectralPeak pk;
+    const Eigen::Index f = peaks[q];
+    pk.frequency = static_cast<double>(f) * df;
+    pk.fraction = total > 0.0 ? (power(f - 1) + power(f) + power(f + 1)) / total : 0.0;
+    for (const Mode& m : body) {
+      if (std::isnan(pk.nearest_mode) || std::abs(m.frequency - pk.frequency) < std::abs(pk.nearest_mode - pk.frequency))
+        pk.nearest_mode = m.frequency;
+    }
+    if (std::isfinite(pk.nearest_mode)) pk.ratio = pk.frequency / pk.nearest_mode;
+    peaks_out->push_back(pk);
+  }
+}
+
+// Evidence timeline of the leader: cumulative chi^2 drop over the samples.
+void EvidenceTimeline(const std::vector<std::pair<Eigen::Index, Eigen::Index>>& cells, Eigen::Index K, DynamicDiagnosis& d) {
+  d.evidence = Eigen::VectorXd::Zero(K);
+  if (d.ranking.empty() || d.ranking[0].residual_after.size() != static_cast<Eigen::Index>(cells.size())) return;
+  const CandidateFit& lead = d.ranking[0];
+  d.evidence_of = lead.name + "." + lead.parameter;
+  Eigen::VectorXd per_row = Eigen::VectorXd::Zero(K);
+  for (size_t q = 0; q < cells.size(); ++q) {
+    const auto e = static_cast<Eigen::Index>(q);
+    per_row(cells[q].first) += d.residual(e) * d.residual(e) - lead.residual_after(e) * lead.residual_after(e);
+  }
+  double acc = 0.0;
+  for (Eigen::Index i = 0; i < K; ++i) d.evidence(i) = (acc += per_row(i));
+}
+
+}  // namespace
+
 DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const Eigen::VectorXd& sigma,
                                  const DynamicDiagnosisOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -383,113 +585,15 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   const DynamicPrediction after = PredictDynamic(d.fitted, t, s);
   d.model_after = after.ok ? after.values : Eigen::MatrixXd::Constant(K, C, NAN);
 
-  // ---- where it fails: whitened residual matrix (NaN = missing).
-  Eigen::MatrixXd R = Eigen::MatrixXd::Constant(K, C, NAN);
-  for (Eigen::Index i = 0; i < K; ++i)
-    for (Eigen::Index k = 0; k < C; ++k)
-      if (std::isfinite(t.values(i, k))) R(i, k) = (t.values(i, k) - d.model(i, k)) / sigma(k);
-
-  // Inputs: the drive's length rates and the model's body velocity, at the measurement times.
-  const Trajectory& tr = before.trajectory;
-  std::vector<std::string> input_names;
-  std::vector<Eigen::VectorXd> inputs;
-  double peak_rate = 0.0;
-  Eigen::VectorXd rate_at = Eigen::VectorXd::Zero(K);
-  for (int j = 0; j < c.num_cables(); ++j) {
-    const Eigen::VectorXd rate = Rate(tr.t, tr.lengths.col(j));
-    Eigen::VectorXd at(K);
-    for (Eigen::Index i = 0; i < K; ++i) at(i) = InterpolateHermite(tr.t, rate, t.t(i));
-    peak_rate = std::max(peak_rate, at.cwiseAbs().maxCoeff());
-    rate_at = rate_at.cwiseMax(at.cwiseAbs());
-    input_names.push_back("dL" + std::to_string(j + 1) + "/dt");
-    inputs.push_back(at);
-  }
-  for (int a = 0; a < 3; ++a) {
-    const Eigen::VectorXd vel = Rate(tr.t, tr.pose.col(a));
-    Eigen::VectorXd at(K);
-    for (Eigen::Index i = 0; i < K; ++i) at(i) = InterpolateHermite(tr.t, vel, t.t(i));
-    input_names.push_back(std::string("v") + kPoseCols[a]);
-    inputs.push_back(at);
-  }
-
-  // Windows: forced (some length rate above 1 % of its peak) and free, as contiguous spans.
-  std::vector<int> forced(static_cast<size_t>(K), 0);
-  for (Eigen::Index i = 0; i < K; ++i) forced[static_cast<size_t>(i)] = peak_rate > 0.0 && rate_at(i) > 0.01 * peak_rate;
-  // A rate hovering at the threshold (the end of a ramp) would cut slivers of a few samples:
-  // runs shorter than 0.1 s join the window before them.
-  for (size_t i0 = 0, i = 1; i <= forced.size(); ++i) {
-    if (i < forced.size() && forced[i] == forced[i0]) continue;
-    if (i0 > 0 && t.t(static_cast<Eigen::Index>(i - 1)) - t.t(static_cast<Eigen::Index>(i0)) < 0.1)
-      for (size_t q = i0; q < i; ++q) forced[q] = forced[i0 - 1];
-    i0 = i;
-  }
-  {
-    Eigen::Index i0 = 0;
-    for (Eigen::Index i = 1; i <= K; ++i) {
-      if (i < K && forced[static_cast<size_t>(i)] == forced[static_cast<size_t>(i0)]) continue;
-      WindowError w;
-      w.name = forced[static_cast<size_t>(i0)] ? "forced" : "free";
-      w.t0 = t.t(i0);
-      w.t1 = t.t(i - 1);
-      w.seconds = (i < K ? t.t(i) : t.t(K - 1)) - t.t(i0);
-      double s2 = 0.0;
-      for (Eigen::Index r = i0; r < i; ++r)
-        for (Eigen::Index k = 0; k < C; ++k)
-          if (std::isfinite(R(r, k))) {
-            s2 += R(r, k) * R(r, k);
-            ++w.cells;
-          }
-      w.error = w.cells ? std::sqrt(s2 / w.cells) : NAN;
-      d.windows.push_back(w);
-      i0 = i;
-    }
-  }
-
-  // Per channel: rms, windows, whiteness, cross-correlation with the inputs.
+  // ---- where it fails.
+  const Eigen::MatrixXd R = WhitenedResiduals(t, d.model, sigma);
+  const ModelInputs inputs = InputsAtSamples(c, before.trajectory, t);
+  const std::vector<int> forced = ForcedSamples(t, inputs);
+  d.windows = Windows(t, R, forced);
   std::vector<double> dts;
   for (Eigen::Index i = 1; i < K; ++i) dts.push_back(t.t(i) - t.t(i - 1));
   const double dt = Median(dts);
-  const int max_lag = std::max(1, static_cast<int>(std::round(0.5 / dt)));
-  for (Eigen::Index k = 0; k < C; ++k) {
-    ChannelDiagnostics ch;
-    ch.channel = t.channels[static_cast<size_t>(k)];
-    ch.sigma = sigma(k);
-    double s2 = 0, sf = 0, sr = 0;
-    int n = 0, nf = 0, nr = 0;
-    for (Eigen::Index i = 0; i < K; ++i) {
-      if (!std::isfinite(R(i, k))) continue;
-      s2 += R(i, k) * R(i, k);
-      ++n;
-      if (forced[static_cast<size_t>(i)]) { sf += R(i, k) * R(i, k); ++nf; }
-      else { sr += R(i, k) * R(i, k); ++nr; }
-    }
-    ch.nrms = n ? std::sqrt(s2 / n) : NAN;
-    ch.rms = ch.nrms * sigma(k);
-    ch.forced_nrms = nf ? std::sqrt(sf / nf) : NAN;
-    ch.free_nrms = nr ? std::sqrt(sr / nr) : NAN;
-    const Eigen::VectorXd r = R.col(k);
-    ch.lag1 = LaggedCorrelation(r, r, 1);
-    for (int lag = 1; lag <= 10; ++lag) {
-      const double rho = LaggedCorrelation(r, r, lag);
-      ch.ljung_box += n * (n + 2.0) * rho * rho / std::max(1, n - lag);
-    }
-    ch.white = ch.ljung_box < 18.31;  // chi^2(10), 95 %
-    for (size_t q = 0; q < inputs.size(); ++q) {
-      if (!(inputs[q].cwiseAbs().maxCoeff() > 0.0)) continue;
-      for (int lag = -max_lag; lag <= max_lag; ++lag) {
-        const double rho = LaggedCorrelation(r, inputs[q], lag);
-        if (std::abs(rho) > std::abs(ch.xcorr)) {
-          ch.xcorr = rho;
-          ch.xcorr_input = input_names[q];
-          ch.xcorr_lag = lag * dt;
-        }
-      }
-    }
-    d.channel.push_back(ch);
-  }
-
-  // Spectrum of the residuals (missing cells as zeros; the grid is taken as uniform at the
-  // median step): bands of octaves and the strongest peaks against the model's body modes.
+  d.channel = PerChannel(t, R, sigma, forced, inputs, dt);
   if (opt.modes) {
     try {
       d.modes = CalcModes(c, 0.0, s.model, 60);
@@ -498,71 +602,8 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
       d.modes.message = e.what();
     }
   }
-  const std::vector<Mode> body = d.modes.ok ? BodyModes(d.modes) : std::vector<Mode>{};
-  {
-    const Eigen::Index nf = K / 2;
-    Eigen::VectorXd power = Eigen::VectorXd::Zero(nf + 1);
-    std::vector<std::complex<double>> twiddle(static_cast<size_t>(K));  // exp(-2 pi i m / K)
-    for (Eigen::Index m = 0; m < K; ++m)
-      twiddle[static_cast<size_t>(m)] = std::polar(1.0, -2.0 * M_PI * static_cast<double>(m) / static_cast<double>(K));
-    for (Eigen::Index k = 0; k < C; ++k) {
-      for (Eigen::Index f = 0; f <= nf; ++f) {
-        std::complex<double> acc = 0.0;
-        for (Eigen::Index i = 0; i < K; ++i) {
-          if (std::isfinite(R(i, k))) acc += R(i, k) * twiddle[static_cast<size_t>((f * i) % K)];
-        }
-        // One-sided power, normalised so that the sum over f equals sum_i r_i^2.
-        const double scale = (f == 0 || (K % 2 == 0 && f == nf)) ? 1.0 : 2.0;
-        power(f) += scale * std::norm(acc) / static_cast<double>(K);
-      }
-    }
-    const double total = power.sum();
-    const double df = 1.0 / (static_cast<double>(K) * dt), fnyq = 0.5 / dt;
-    for (double lo = 0.0, hi = std::max(2.0 * df, 0.125); lo < fnyq; lo = hi, hi *= 2.0) {
-      BandError b;
-      b.f_lo = lo;
-      b.f_hi = std::min(hi, fnyq);
-      double p = 0.0;
-      for (Eigen::Index f = 0; f <= nf; ++f) {
-        const double fr = static_cast<double>(f) * df;
-        if (fr >= lo && (fr < hi || (hi >= fnyq && fr <= fnyq + 1e-12))) p += power(f);
-      }
-      b.fraction = total > 0.0 ? p / total : 0.0;
-      b.error = std::sqrt(p / std::max(1, d.n));
-      d.bands.push_back(b);
-    }
-    std::vector<Eigen::Index> peaks;
-    for (Eigen::Index f = 1; f < nf; ++f) {
-      if (power(f) >= power(f - 1) && power(f) >= power(f + 1)) peaks.push_back(f);
-    }
-    std::sort(peaks.begin(), peaks.end(), [&](Eigen::Index a, Eigen::Index b) { return power(a) > power(b); });
-    for (size_t q = 0; q < std::min<size_t>(3, peaks.size()); ++q) {
-      SpectralPeak pk;
-      const Eigen::Index f = peaks[q];
-      pk.frequency = static_cast<double>(f) * df;
-      pk.fraction = total > 0.0 ? (power(f - 1) + power(f) + power(f + 1)) / total : 0.0;
-      for (const Mode& m : body) {
-        if (std::isnan(pk.nearest_mode) || std::abs(m.frequency - pk.frequency) < std::abs(pk.nearest_mode - pk.frequency))
-          pk.nearest_mode = m.frequency;
-      }
-      if (std::isfinite(pk.nearest_mode)) pk.ratio = pk.frequency / pk.nearest_mode;
-      d.peaks.push_back(pk);
-    }
-  }
-
-  // Evidence timeline of the leader: cumulative chi^2 drop over the samples.
-  d.evidence = Eigen::VectorXd::Zero(K);
-  if (!d.ranking.empty() && d.ranking[0].residual_after.size() == static_cast<Eigen::Index>(cells.size())) {
-    const CandidateFit& lead = d.ranking[0];
-    d.evidence_of = lead.name + "." + lead.parameter;
-    Eigen::VectorXd per_row = Eigen::VectorXd::Zero(K);
-    for (size_t q = 0; q < cells.size(); ++q) {
-      const auto e = static_cast<Eigen::Index>(q);
-      per_row(cells[q].first) += d.residual(e) * d.residual(e) - lead.residual_after(e) * lead.residual_after(e);
-    }
-    double acc = 0.0;
-    for (Eigen::Index i = 0; i < K; ++i) d.evidence(i) = (acc += per_row(i));
-  }
+  ResidualSpectrum(R, dt, d.n, d.modes.ok ? BodyModes(d.modes) : std::vector<Mode>{}, &d.bands, &d.peaks);
+  EvidenceTimeline(cells, K, d);
   d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return d;
 }

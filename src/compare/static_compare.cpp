@@ -70,14 +70,22 @@ StaticTable ReadStaticTable(const std::string& path, const Case& c) {
   return t;
 }
 
-Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t) {
+Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t) { return PredictStaticRows(c, t).values; }
+
+StaticPrediction PredictStaticRows(const Case& c, const StaticTable& t) {
   const StaticSettings s = StaticSettingsFromCase(c);
-  Eigen::MatrixXd out = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(t.poses.size()),
-                                                  static_cast<Eigen::Index>(t.channels.size()), NAN);
+  StaticPrediction p;
+  p.failure.assign(t.poses.size(), std::string());
+  p.values = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(t.poses.size()),
+                                       static_cast<Eigen::Index>(t.channels.size()), NAN);
+  Eigen::MatrixXd& out = p.values;
   for (size_t i = 0; i < t.poses.size(); ++i) {
     const Pose pose = c.dof() == 6 ? Pose::FromVector(t.poses[i]) : Pose::FromPosition(t.poses[i].head<3>());
     const StaticsResult r = SolveInverseStatics(c, s, pose);
-    if (!r.ok()) continue;
+    if (!r.ok()) {
+      p.failure[i] = std::string(ToString(r.status)) + (r.message.empty() ? "" : ": " + r.message);
+      continue;
+    }
     const Stiffness K = CalcStiffness(c, pose, r.cables, {true, s.geometric_factor});
     for (size_t k = 0; k < t.channels.size(); ++k) {
       const std::string& ch = t.channels[k];
@@ -92,7 +100,7 @@ Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t) {
       out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = v;
     }
   }
-  return out;
+  return p;
 }
 
 StaticWhere WhereStaticFails(const Case& c, const StaticTable& t, const Eigen::MatrixXd& model,
@@ -176,8 +184,11 @@ Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, d
     double s2 = 0.0;
     int n = 0;
     for (size_t i = 2; i < v.size(); ++i, ++n) s2 += std::pow(v[i] - 2.0 * v[i - 1] + v[i - 2], 2);
-    if (n == 0) throw Error(t.path, 0, t.channels[k], "three or more values to estimate its noise (or --noise)", std::to_string(v.size()));
+    if (n == 0) throw Error(t.path, 0, t.channels[k], "three or more values to estimate its noise (or a given noise level)", std::to_string(v.size()));
     sigma(static_cast<Eigen::Index>(k)) = std::sqrt(s2 / n / 6.0);
+    if (!(sigma(static_cast<Eigen::Index>(k)) > 0.0) || !std::isfinite(sigma(static_cast<Eigen::Index>(k))))
+      throw Error(t.path, 0, t.channels[k], "a noisy channel to estimate its noise (or a given noise level)",
+                  "second differences of zero: noise-free data or values below the number range");
   }
   return sigma;
 }
@@ -208,21 +219,78 @@ std::vector<Candidate> StaticCandidates(const Case& c) {
   return v;
 }
 
-StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t, const Eigen::VectorXd& sigma,
+namespace {
+
+// The rows where the case as given has no static solution, by number and reason.
+// @throws cdpm::Error (kSolverFailure) when they are more than kMaxExcludedRowFraction.
+std::vector<ExcludedRow> FailedRows(const Case& c, const StaticTable& t, const StaticPrediction& base) {
+  std::vector<ExcludedRow> rows;
+  for (size_t i = 0; i < base.failure.size(); ++i) {
+    if (!base.failure[i].empty()) rows.push_back({static_cast<int>(i) + 1, static_cast<int>(i) + 2, base.failure[i]});
+  }
+  const size_t n = t.poses.size();
+  if (!rows.empty() && static_cast<double>(rows.size()) > kMaxExcludedRowFraction * static_cast<double>(n)) {
+    std::string first;
+    for (size_t k = 0; k < std::min<size_t>(3, rows.size()); ++k) {
+      first += (k ? "; " : "") + std::string("row ") + std::to_string(rows[k].row) + " (line " +
+               std::to_string(rows[k].line) + "): " + rows[k].reason;
+    }
+    throw Error(t.path, 0, "", "static solutions of the case at most " +
+                    std::to_string(static_cast<int>(100 * kMaxExcludedRowFraction)) + " % of the rows failing",
+                "failures at " + std::to_string(rows.size()) + " of " + std::to_string(n) + " rows, " + first +
+                    (rows.size() > 3 ? "; ..." : "") + " (case " + c.path + ")",
+                ErrorCategory::kSolverFailure);
+  }
+  return rows;
+}
+
+// The table without the excluded rows.
+StaticTable KeptRows(const StaticTable& t, const std::vector<ExcludedRow>& excluded) {
+  if (excluded.empty()) return t;
+  StaticTable k;
+  k.path = t.path;
+  k.channels = t.channels;
+  std::vector<bool> drop(t.poses.size(), false);
+  for (const ExcludedRow& e : excluded) drop[static_cast<size_t>(e.row - 1)] = true;
+  std::vector<Eigen::Index> keep;
+  for (size_t i = 0; i < t.poses.size(); ++i) {
+    if (drop[i]) continue;
+    keep.push_back(static_cast<Eigen::Index>(i));
+    k.poses.push_back(t.poses[i]);
+  }
+  k.values.resize(static_cast<Eigen::Index>(keep.size()), t.values.cols());
+  for (size_t q = 0; q < keep.size(); ++q) k.values.row(static_cast<Eigen::Index>(q)) = t.values.row(keep[q]);
+  return k;
+}
+
+}  // namespace
+
+StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t_all, const Eigen::VectorXd& sigma,
                                const StaticDiagnosisOptions& opt) {
-  auto whiten = [&](const Eigen::MatrixXd& model) {
+  const StaticPrediction base = PredictStaticRows(c, t_all);
+  const std::vector<ExcludedRow> excluded = FailedRows(c, t_all, base);
+  const StaticTable t = KeptRows(t_all, excluded);
+  // A kept row that fails under a candidate's value makes that model run a failure (it was
+  // a residual of 1e6 per cell: one such row then outweighed the whole table).
+  const ResidualFunction residuals = [&](const Case& k) {
+    const StaticPrediction p = PredictStaticRows(k, t);
+    ResidualSet rs;
     Eigen::VectorXd r(t.values.size());
     Eigen::Index q = 0;
     for (Eigen::Index i = 0; i < t.values.rows(); ++i) {
-      for (Eigen::Index k = 0; k < t.values.cols(); ++k) {
-        if (std::isnan(t.values(i, k))) continue;
-        // A pose without equilibrium counts as a huge miss (finite, so the ranking still works).
-        r(q++) = std::isnan(model(i, k)) ? 1e6 : (t.values(i, k) - model(i, k)) / sigma(k);
+      if (!p.failure[static_cast<size_t>(i)].empty()) {
+        rs.ok = false;
+        rs.message = "row " + std::to_string(i + 1) + ": " + p.failure[static_cast<size_t>(i)];
+        return rs;
+      }
+      for (Eigen::Index k2 = 0; k2 < t.values.cols(); ++k2) {
+        if (std::isnan(t.values(i, k2))) continue;
+        r(q++) = (t.values(i, k2) - p.values(i, k2)) / sigma(k2);
       }
     }
-    return Eigen::VectorXd(r.head(q));
+    rs.r = r.head(q);
+    return rs;
   };
-  const ResidualFunction residuals = [&](const Case& k) { return ResidualSet{whiten(PredictStatic(k, t)), true, ""}; };
   DiagnosisOptions o;
   o.candidates = opt.candidates;
   o.stepwise = opt.stepwise;
@@ -232,17 +300,18 @@ StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t, const Eigen:
   o.max_steps = 100;
   StaticDiagnosis d;
   static_cast<Diagnosis&>(d) = Diagnose(c, StaticCandidates(c), residuals, o);
-  d.channels = t.channels;
+  d.channels = t_all.channels;
   d.sigma = sigma;
-  d.model = PredictStatic(c, t);
+  d.model = base.values;
+  d.excluded = excluded;
   d.channel_rms.resize(sigma.size());
   d.channel_nrms.resize(sigma.size());
   for (Eigen::Index k = 0; k < sigma.size(); ++k) {
     double s = 0.0;
     int n = 0;
-    for (Eigen::Index i = 0; i < t.values.rows(); ++i) {
-      if (std::isnan(t.values(i, k)) || std::isnan(d.model(i, k))) continue;
-      s += std::pow(t.values(i, k) - d.model(i, k), 2);
+    for (Eigen::Index i = 0; i < t_all.values.rows(); ++i) {
+      if (std::isnan(t_all.values(i, k)) || std::isnan(d.model(i, k))) continue;
+      s += std::pow(t_all.values(i, k) - d.model(i, k), 2);
       ++n;
     }
     d.channel_rms(k) = n ? std::sqrt(s / n) : NAN;

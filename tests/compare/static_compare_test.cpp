@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 
 #include "cdpm/compare/static_compare.hpp"
+#include "cdpm/core/error.hpp"
 #include "cdpm/io/case_reader.hpp"
 
 using namespace cdpm;
@@ -121,5 +122,79 @@ TEST_CASE("where a static model fails: the residual's correlation with pose, ten
     INFO("r(z) " << w.correlation(2) << " strongest " << w.strongest);
     CHECK(w.correlation(2) > 0.8);          // measured / model runs from 0.82 (z = 0.35 m) to 1.18 (0.55 m)
     CHECK(std::isnan(w.correlation(0)));    // x does not vary along the table
+  }
+}
+
+TEST_CASE("static diagnosis: rows whose statics fail are left out by number, never scored", "[compare]") {
+  const Case base = LoadCase(Data("fast4_model.yaml"));
+  const Eigen::Vector3d sigma(2.0, 2.0, 0.002);
+  Case truth = base;
+  truth.effects.geometric_stiffness = {true, 0.8};
+  const StaticTable good = Noisy(Survey(truth), sigma, 2);
+  // The same table with a pose far outside the frame appended (no equilibrium there); its
+  // measured values are a copy of row 1's. It was a residual of 1e6 per cell: error 2.9e5.
+  StaticTable bad = good;
+  Vector6d far = Vector6d::Zero();
+  far << 50.0, 0.0, -40.0, 0, 0, 0;
+  bad.poses.push_back(far);
+  bad.values.conservativeResize(bad.values.rows() + 1, Eigen::NoChange);
+  bad.values.row(bad.values.rows() - 1) = good.values.row(0);
+  const StaticPrediction p = PredictStaticRows(base, bad);
+  REQUIRE_FALSE(p.failure.back().empty());
+  for (size_t i = 0; i + 1 < p.failure.size(); ++i) REQUIRE(p.failure[i].empty());
+
+  const StaticDiagnosis dg = DiagnoseStatic(base, good, sigma);
+  const StaticDiagnosis db = DiagnoseStatic(base, bad, sigma);
+  REQUIRE(db.excluded.size() == 1);
+  CHECK(db.excluded[0].row == 16);
+  CHECK(db.excluded[0].line == 17);
+  CHECK_FALSE(db.excluded[0].reason.empty());
+  INFO("error without the bad row " << dg.error << ", with it " << db.error);
+  CHECK(db.error == Approx(dg.error).epsilon(1e-12));
+  CHECK(db.n == dg.n);
+  CHECK(db.verdict == dg.verdict);
+  REQUIRE_FALSE(db.ranking.empty());
+  CHECK(db.ranking[0].value == Approx(dg.ranking[0].value).epsilon(1e-12));
+  CHECK(std::isnan(db.model(15, 0)));
+
+  // More than half of the rows failing (here all, then 9 of 16): the run stops, no verdict.
+  StaticTable all_bad = bad;
+  for (Vector6d& q : all_bad.poses) q = far;
+  StaticTable most_bad = bad;
+  for (size_t i = 0; i < 8; ++i) most_bad.poses[i] = far;
+  for (const StaticTable* t : {&all_bad, &most_bad}) {
+    try {
+      DiagnoseStatic(base, *t, sigma);
+      FAIL("no error for a table whose statics mostly fail");
+    } catch (const Error& e) {
+      CHECK(e.category() == ErrorCategory::kSolverFailure);
+      CHECK_THAT(e.what(), Catch::Matchers::Contains("of 16 rows") && Catch::Matchers::Contains("row 1 (line 2)"));
+    }
+  }
+}
+
+TEST_CASE("static diagnosis: residuals that overflow or a zero noise estimate are bad input, not an error of inf", "[compare]") {
+  const Case base = LoadCase(Data("fast4_model.yaml"));
+  const Eigen::Vector3d sigma(2.0, 2.0, 0.002);
+  StaticTable t = Noisy(Survey(base), sigma, 3);
+  // A column on a scale 1e-300 of the model's, with a tiny noise level: every whitened residual
+  // is finite, their squares are not.
+  StaticTable scaled = t;
+  scaled.values.col(0) *= 1e-300;
+  const Eigen::Vector3d tiny(1e-300, 2.0, 0.002);
+  try {
+    DiagnoseStatic(base, scaled, tiny);
+    FAIL("no error for residuals whose sum of squares overflows");
+  } catch (const Error& e) {
+    CHECK(e.category() == ErrorCategory::kBadInput);
+    CHECK_THAT(e.what(), Catch::Matchers::Contains("finite sum of squares"));
+  }
+  // The noise estimate of that column: second differences underflow to zero.
+  try {
+    ChannelNoise(scaled, {});
+    FAIL("no error for a noise estimate of zero");
+  } catch (const Error& e) {
+    CHECK(e.category() == ErrorCategory::kBadInput);
+    CHECK(e.key() == "Kxx");
   }
 }

@@ -144,7 +144,14 @@ std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const
 /// The 1 - alpha point of chi^2(1) with alpha = 0.05 / candidates (Bonferroni).
 double SignificanceThreshold(int candidates);
 
-/// Screens, refits, ranks, decides. @throws cdpm::Error if the case itself cannot be evaluated.
+/// @throws cdpm::Error (kBadInput) when a whitened residual is not finite or their sum of
+/// squares overflows (measured values far off the model's scale, a noise level near zero):
+/// such a comparison has no error and no verdict.
+void CheckFiniteResiduals(const Eigen::VectorXd& r);
+
+/// Screens, refits, ranks, decides.
+/// @throws cdpm::Error (kSolverFailure) if the case itself cannot be evaluated, (kBadInput) if
+///   its residuals are not finite (CheckFiniteResiduals) or a name in opt.candidates is unknown.
 Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, const ResidualFunction& residuals,
                    const DiagnosisOptions& opt);
 

@@ -34,6 +34,13 @@ StaticTable ReadStaticTable(const std::string& path, const Case& c);
 /// The model's value of every channel at every row; NaN where the pose has no equilibrium.
 Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t);
 
+/// PredictStatic with the reason of every row that has no solution.
+struct StaticPrediction {
+  Eigen::MatrixXd values;            ///< rows x channels, NaN on failed rows
+  std::vector<std::string> failure;  ///< per row: empty when solved, else the statics' status and message
+};
+StaticPrediction PredictStaticRows(const Case& c, const StaticTable& t);
+
 /// sigma per channel: given ones, else the second-difference estimate.
 Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, double>& given);
 
@@ -42,10 +49,22 @@ Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, d
 /// (parameters: the rig's true positions sit this far above the modelled ones).
 std::vector<Candidate> StaticCandidates(const Case& c);
 
+/// A table row left out of a static diagnosis: the statics of the case as given fail there.
+struct ExcludedRow {
+  int row = 0;         ///< 1-based row of the table
+  int line = 0;        ///< line of the file (row + 1: line 1 is the header)
+  std::string reason;  ///< the statics' status and message
+};
+
+/// Rows may fail for the case as given (no equilibrium, infeasible): they are left out and
+/// listed; when more than this fraction of the rows fails, the diagnosis stops instead.
+constexpr double kMaxExcludedRowFraction = 0.5;
+
 struct StaticDiagnosis : Diagnosis {
   std::vector<std::string> channels;
   Eigen::VectorXd channel_rms, channel_nrms, sigma;
-  Eigen::MatrixXd model;                    ///< baseline prediction
+  Eigen::MatrixXd model;                    ///< baseline prediction (NaN on excluded rows)
+  std::vector<ExcludedRow> excluded;        ///< rows left out (the case's statics fail there)
 };
 
 struct StaticDiagnosisOptions {
@@ -70,6 +89,12 @@ struct StaticWhere {
 StaticWhere WhereStaticFails(const Case& c, const StaticTable& t, const Eigen::MatrixXd& model,
                              const Eigen::VectorXd& sigma);
 
+/// The whole static diagnosis over the rows where the case's statics solve (`excluded` lists
+/// the others). A candidate value under which a kept row fails is a failed model run for that
+/// value (never a number standing in for the missing prediction).
+/// @throws cdpm::Error (kSolverFailure) when the statics fail on more than
+///   kMaxExcludedRowFraction of the rows, naming the first ones and why; (kBadInput) when the
+///   whitened residuals are not finite (compare/diagnosis.hpp).
 StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t, const Eigen::VectorXd& sigma,
                                const StaticDiagnosisOptions& opt = {});
 
