@@ -20,7 +20,7 @@ foreach(module core geometry model cables statics workspace dynamics compare io 
 endforeach()
 
 if(TARGET test_apps)
-  add_dependencies(test_apps cdpm_static cdpm_dyn)
+  add_dependencies(test_apps cdpm_static cdpm_dyn cdpm_compare cdpm_workspace)
   target_compile_definitions(test_apps PRIVATE CDPM_STATIC_EXE="$<TARGET_FILE:cdpm_static>"
                              CDPM_DYN_EXE="$<TARGET_FILE:cdpm_dyn>")
 endif()

@@ -6,20 +6,25 @@
 // Writes DIR/trajectory.csv (formats.md column names, then the static pose along the path and
 // the vibration about it), DIR/summary.json, optionally DIR/profiles.csv, and prints a summary.
 // A failed run writes DIR/failed.json with the time and cause instead of any result file and
-// exits 1. Bad input exits 2.
+// exits 1. Bad input (an unwritable --out included, checked before the run) exits 2; an output
+// that cannot be written (a full disk) exits 3 and leaves no result file. Earlier outputs in DIR
+// are removed at the start; summary.json is written last, so its presence means the run
+// completed. A SIGINT/SIGTERM removes the temporary files and this run's outputs
+// (docs/guarantees.md).
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/dynamics/simulation.hpp"
+#include "cdpm/io/atomic_file.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/csv.hpp"
 #include "cdpm/io/json.hpp"
@@ -36,15 +41,10 @@ double Number(const std::string& opt, const std::string& v) {
   return *x;
 }
 
-void WriteAtomically(const std::filesystem::path& p, const std::string& text) {
-  const std::filesystem::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << text;
-    if (!f) throw cdpm::Error(p.string(), 0, "", "a writable file", "a write error");
-  }
-  std::filesystem::rename(tmp, p);
-}
+// The files cdpm_dyn writes into its output directory (and removes at the start of a run).
+const std::vector<std::string> kOutputs = {"trajectory.csv", "summary.json", "profiles.csv", "failed.json"};
+
+void WriteAtomically(const std::filesystem::path& p, const std::string& text) { cdpm::WriteFileAtomically(p.string(), text); }
 
 }  // namespace
 
@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
   std::optional<std::string> integrator;
   int nodes = 0, profiles_every = 0;
   std::optional<Scheme> scheme;
+  InstallSignalCleanup();
+  std::vector<RemoveOnSignal> unfinished;  // this run's outputs until summary.json is written
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -93,6 +95,10 @@ int main(int argc, char** argv) {
       std::cerr << kUsage;
       return 2;
     }
+    // Before any work: the output directory must take files (a file of that name, a read-only
+    // directory are bad input), and no earlier result may stay next to this run's.
+    PrepareOutputDirectory(out_dir, "a writable output directory (--out)");
+    RemoveStaleOutputs(out_dir, kOutputs);
     const Case c = LoadCase(case_path);
     SimulationSettings s = SimulationSettingsFromCase(c);
     if (t_end) s.t_end = *t_end;
@@ -110,11 +116,8 @@ int main(int argc, char** argv) {
                      std::string(w - done, ' ').c_str(), t, s.t_end);
       };
     }
-    std::filesystem::create_directories(out_dir);
     const std::filesystem::path dir(out_dir);
-    for (const char* f : {"trajectory.csv", "summary.json", "profiles.csv", "failed.json"}) {
-      std::filesystem::remove(dir / f);  // never leave an old result next to a new run
-    }
+    for (const char* f : {"trajectory.csv", "profiles.csv", "summary.json"}) unfinished.emplace_back((dir / f).string());
     const Trajectory tr = Simulate(c, s);
     if (tty) std::fprintf(stderr, "\n");
 
@@ -178,7 +181,8 @@ int main(int argc, char** argv) {
     w.Key("newton_iters").Value(static_cast<double>(st.newton_iters));
     w.Key("cpu_seconds").Value(tr.cpu_seconds);
     w.EndObject();
-    WriteAtomically(dir / "summary.json", w.str() + "\n");
+    WriteAtomically(dir / "summary.json", w.str() + "\n");  // last: the run is complete
+    unfinished.clear();
 
     std::printf("case: %s (%s, %d nodes/cable, %s)\n", case_path.c_str(), c.name.c_str(), tr.nodes, tr.integrator.c_str());
     std::printf("t = 0 .. %.3f s, %zu samples -> %s\n", tr.t.back(), tr.t.size(), (dir / "trajectory.csv").string().c_str());
@@ -198,9 +202,16 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const Error& e) {
     std::fprintf(stderr, "\ncdpm_dyn: %s\n", e.what());
-    return 2;
+    if (e.category() == ErrorCategory::kIo) {
+      // A result that could not be written completely: none of this run's results stays.
+      std::error_code ec;
+      for (const char* f : {"trajectory.csv", "profiles.csv", "summary.json"})
+        std::filesystem::remove(std::filesystem::path(out_dir) / f, ec);
+      std::fprintf(stderr, "cdpm_dyn: no result written\n");
+    }
+    return e.exit_code();
   } catch (const std::filesystem::filesystem_error& e) {
     std::fprintf(stderr, "\ncdpm_dyn: %s\n", e.what());
-    return 2;
+    return ExitCode(ErrorCategory::kIo);
   }
 }

@@ -176,6 +176,6 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const Error& e) {
     std::fprintf(stderr, "cdpm_static: %s\n", e.what());
-    return 2;
+    return e.exit_code();  // by category (docs/guarantees.md): bad input 2
   }
 }

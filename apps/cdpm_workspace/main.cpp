@@ -8,7 +8,10 @@
 //   cdpm_workspace --build-info
 //
 // Exit status: 0 done; 1 done but some pose's solver failed (the result is not valid; the
-// outputs are written, summary.json counts the failures); 2 bad input. Under mpirun every rank
+// outputs are written, summary.json counts the failures); 2 bad input (an unwritable --out
+// included, checked before the run); 3 an output could not be written (a full disk: none of
+// this run's outputs is left). Earlier outputs in DIR (poses_*.csv, designs.csv, summary.json)
+// are removed at the start; summary.json is written last (docs/guarantees.md). Under mpirun every rank
 // evaluates its share and rank 0 writes (MPI is initialised only under a launcher).
 #include <unistd.h>
 
@@ -27,6 +30,7 @@
 
 #include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/io/atomic_file.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/workspace/report.hpp"
 #include "cdpm/workspace/study.hpp"
@@ -131,6 +135,7 @@ int main(int argc, char** argv) {
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   bool stiffness = true, poses = true, quiet = false;
   Case c;
+  InstallSignalCleanup();
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -180,6 +185,8 @@ int main(int argc, char** argv) {
     }
     if (case_path.empty()) throw Error("", 0, "CASE.yaml", "a case file", "none");
     if (out_dir.empty()) throw Error("", 0, "--out", "an output directory", "none");
+    // Before any work (on every rank: all of them then agree on failure).
+    PrepareOutputDirectory(out_dir, "a writable output directory (--out)");
     c = LoadCase(case_path);
     if (!c.workspace.listed) throw Error(case_path, 0, "workspace", "a workspace section (formats.md)", "none");
     if (models) {
@@ -194,7 +201,6 @@ int main(int argc, char** argv) {
     if (seed) c.workspace.seed = static_cast<unsigned long>(*seed);
     if (sampling) c.workspace.sampling = ToString(*sampling);
     Validate(c);  // the command-line overrides, checked as the reader checks the file
-    std::filesystem::create_directories(out_dir);  // on every rank: all of them then agree on failure
   } catch (const std::exception& e) {
     if (root) std::cerr << "cdpm_workspace: " << e.what() << "\n" << kUsage;
     return 2;
@@ -208,8 +214,15 @@ int main(int argc, char** argv) {
   opt.stiffness = stiffness;
   opt.poses = poses;
   StudyResult result;
+  const std::filesystem::path dir(out_dir);
+  std::vector<RemoveOnSignal> unfinished;  // this run's outputs until summary.json is written
   try {
     const StudyPlan plan = MakeStudyPlan(c);
+    if (root) {
+      RemoveStaleOutputs(out_dir, {"designs.csv", "summary.json"}, {"poses_"}, ".csv");
+      for (const WorkspaceModel m : plan.models) unfinished.emplace_back(PoseCsvWriter::PathFor(out_dir, m));
+      for (const char* f : {"designs.csv", "summary.json"}) unfinished.emplace_back((dir / f).string());
+    }
     std::unique_ptr<PoseCsvWriter> writer;
     if (poses && root) writer = std::make_unique<PoseCsvWriter>(out_dir);
     Progress progress(root && !quiet && isatty(fileno(stderr)));
@@ -218,7 +231,8 @@ int main(int argc, char** argv) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (root) {
       WriteDesignsCsv((std::filesystem::path(out_dir) / "designs.csv").string(), result);
-      WriteSummaryJson((std::filesystem::path(out_dir) / "summary.json").string(), c, result, opt);
+      WriteSummaryJson((std::filesystem::path(out_dir) / "summary.json").string(), c, result, opt);  // last
+      unfinished.clear();
       if (!quiet) {
         std::cout << FormatSummary(c, result, opt);
         std::printf("  %.3g poses in %.3g s on %d rank(s) x %d thread(s); outputs in %s\n",
@@ -227,12 +241,20 @@ int main(int argc, char** argv) {
       }
     }
   } catch (const Error& e) {
-    // A design that makes an invalid case is bad input; so is an output that cannot be written.
+    // A design that makes an invalid case is bad input (2); an output that cannot be written
+    // is an I/O failure (3), and then none of this run's outputs stays.
     if (root) std::cerr << "cdpm_workspace: " << e.what() << "\n";
+    if (root && e.category() == ErrorCategory::kIo) {
+      try {
+        RemoveStaleOutputs(out_dir, {"designs.csv", "summary.json"}, {"poses_"}, ".csv");
+      } catch (const Error&) {
+      }
+      std::cerr << "cdpm_workspace: no result written\n";
+    }
 #ifdef CDPM_WORKSPACE_MPI
-    if (comm.size() > 1) cdpm_workspace::MpiSession::Abort(2);
+    if (comm.size() > 1) cdpm_workspace::MpiSession::Abort(e.exit_code());
 #endif
-    return 2;
+    return e.exit_code();
   }
   if (root && result.solver_failures() > 0) {
     for (const DesignOutcome& d : result.designs) {

@@ -110,7 +110,7 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
   bool ok = false;
   std::string msg;
   Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, guess, &ok, &msg);
-  if (!ok) throw Error(c.path, 0, "initial_state", "a static equilibrium at t = 0", msg);
+  if (!ok) throw Error(c.path, 0, "initial_state", "a static equilibrium at t = 0", msg, ErrorCategory::kSolverFailure);
   const Eigen::VectorXd y_static0 = y0;
   if (c.initial_state.pose_offset.squaredNorm() > 0.0 || c.initial_state.velocity.squaredNorm() > 0.0) {
     Vector6d off = c.initial_state.pose_offset, vel = c.initial_state.velocity;
