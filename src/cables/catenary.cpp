@@ -46,8 +46,8 @@ struct Eval {
 namespace internal {
 
 // Tensions as sqrt of the sum of squares rather than std::hypot: H and V stay far inside
-// (1e-150, 1e150) for any cable, where the two agree to an ulp, and glibc's hypot cost a
-// quarter of a workspace pose (measured with perf on bench_workspace).
+// (1e-150, 1e150) for any cable, where the two agree to an ulp, and glibc's hypot is slow
+// (measured: docs/benchmarks.md, "Code history").
 inline double Norm2(double a, double b) { return std::sqrt(a * a + b * b); }
 
 CatenaryPoint CatenaryPointAt(double H, double V_A, double w, double EA, double s) {

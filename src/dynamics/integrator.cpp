@@ -268,9 +268,9 @@ bool IsRhsFlag(int flag) {
 // Integrate() call, and drives it in one-step mode: each call takes one internal step, outputs
 // are interpolated with the solver's dense output, and the last good time and state stay known
 // for the failure report (and for ERKStep's retries, below).
-// Vector kernels for the serial N_Vector: the distribution's SUNDIALS build spends ~19
-// instructions per element in N_VLinearSum (measured with callgrind: a third of an ERK run),
-// so the hot operations are replaced by Eigen's vectorised loops. Every vector the solvers
+// Vector kernels for the serial N_Vector: the distribution's SUNDIALS build's N_VLinearSum is
+// slow (measured: docs/benchmarks.md, "Code history"), so the hot operations are replaced by
+// Eigen's vectorised loops. Every vector the solvers
 // use is a clone of y_ and inherits these ops; all are contiguous serial arrays.
 using VecMap = Eigen::Map<Eigen::VectorXd>;
 VecMap Vec(N_Vector v) { return VecMap(N_VGetArrayPointer(v), static_cast<Eigen::Index>(N_VGetLength_Serial(v))); }

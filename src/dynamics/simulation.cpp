@@ -23,11 +23,10 @@ SimulationSettings SimulationSettingsFromCase(const Case& c) {
 
 namespace {
 
-// The integrator for "auto": ERK, the fastest with error control on both seed cases (FAST 50 m
-// line motion 1.5 s CPU against 3.7 s for BDF with the analytic Jacobian and 17 s for DIRK; the
-// planar example 1.6 s against 8.7 s for BDF, process CPU). The undamped axial cable modes are excited above the
+// The integrator for "auto": ERK, the fastest with error control on both seed cases (timings:
+// docs/benchmarks.md, "Code history"). The undamped axial cable modes are excited above the
 // tolerance, so the implicit methods must resolve them as well and take no longer steps than
-// ERK's stability limit; see README (cdpm_dyn, integrators; Benchmarks).
+// ERK's stability limit; see docs/models.md (Integrators) and docs/benchmarks.md (Dynamics).
 IntegratorKind AutoIntegrator() { return IntegratorKind::kArkodeErk; }
 
 Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous) {

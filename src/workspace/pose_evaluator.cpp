@@ -142,8 +142,8 @@ namespace {
 
 using Data = PoseEvaluator::Data;
 
-// Stiffness value of a D x D stiffness matrix (README: smallest eigenvalue of the translational
-// part, or 1 / (d^T C d) along the chosen direction).
+// Stiffness value of a D x D stiffness matrix (docs/tools.md, Criteria: smallest eigenvalue of
+// the translational part, or 1 / (d^T C d) along the chosen direction).
 template <int D>
 double StiffnessValue(const Data& d, const Eigen::Matrix<double, D, D>& K) {
   const Eigen::Matrix<double, D, D> S = 0.5 * (K + K.transpose());
@@ -328,7 +328,7 @@ struct Kernel {
       if constexpr (D == 3) {
         // Point mass: K = sum (k_axial - g t/c) u u^T + (g t/c) I, accumulated as the six
         // distinct scalars (the Matrix3d temporaries of the general path stalled on
-        // store-to-load forwarding: 14 % of the pose in perf).
+        // store-to-load forwarding; measured: docs/benchmarks.md, "Code history").
         double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0, iso = 0;
         for (int j = 0; j < n; ++j) {
           const double c = g.chord(j), t = tau(j), EA = d.EA[j];
@@ -397,7 +397,7 @@ struct Kernel {
         const double H = (qh * Z[j] + std::sqrt(disc)) / (2.0 * c2x2);
         if (!(H > 0.0)) return Unsolved(d, PoseStatus::kOutOfRange, out);
         const double f = qh * x * x / (8.0 * H);                    // Eq. 4
-        const double l_new = c + 8.0 * f * f * x * x / (3.0 * c * c * c);  // Eq. 6 (README)
+        const double l_new = c + 8.0 * f * f * x * x / (3.0 * c * c * c);  // Eq. 6 (docs/models.md)
         peak(j) = std::max(sigma, std::hypot(H, 0.5 * qh * x + H * Z[j] / x));  // tower end
         change = std::max(change, std::abs(l_new - l(j)) / c);
         l(j) = l_new;

@@ -63,8 +63,8 @@ inline double SmallestEigenvalueSym3(const Eigen::Matrix3d& A) {
     const double p = ((-x + c2) * x - c1) * x + c0;  // det(A - x I)
     const double dp = (-3.0 * x + 2.0 * c2) * x - c1;
     if (!(dp < 0.0) || !(p > 0.0)) break;  // at the root to rounding
-    // Newton's step: ~4 iterations on the FAST prototype's stiffness, 27 ns; Halley's takes 3
-    // but its longer dependent chain makes it twice as slow.
+    // Newton's step: Halley's takes fewer iterations but its longer dependent chain makes it
+    // slower (measured: docs/benchmarks.md, "Code history").
     const double step = -p / dp;
     x += step;
     if (step <= 1e-15 * scale) break;

@@ -11,8 +11,7 @@ namespace cdpm {
 
 /// Same answer as Eigen's allFinite(), as one vectorised reduction: x * 0 is 0 for a finite x
 /// and NaN for an infinite or NaN one, and a sum of zeros cannot overflow. (Eigen's allFinite
-/// compares coefficient by coefficient; on the FAST 50 m state, 697 entries checked four times
-/// per right-hand side, replacing it took the 21-node du2012 evaluation from 2.61 to 2.2 us.)
+/// compares coefficient by coefficient; measured gain: docs/benchmarks.md, "Code history".)
 template <class Derived>
 bool AllFinite(const Eigen::DenseBase<Derived>& v) {
   return std::isfinite((v.derived().array() * 0.0).sum());
