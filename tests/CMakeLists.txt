@@ -35,3 +35,25 @@ add_test(NAME "package: install and consume"
     -DDATA_DIR=${PROJECT_SOURCE_DIR}/data
     -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)
 set_tests_properties("package: install and consume" PROPERTIES LABELS "package")
+
+# docs/formats.md keeps every key and column of the public format contract. The contract is
+# checked from a snapshot in the repository (tests/docs/formats_spec.md), so the test runs the same
+# in any checkout and a change of the contract is a reviewed commit; when the shared spec is beside
+# the checkout (../shared/spec/formats.md, as in CI), a second test says whether the snapshot is
+# still a verbatim copy of it. CDPM_FORMATS_SPEC points the check at another copy of the contract.
+set(CDPM_FORMATS_SPEC "${CMAKE_CURRENT_SOURCE_DIR}/docs/formats_spec.md" CACHE FILEPATH
+    "The format contract that docs/formats.md must keep (a snapshot of ../shared/spec/formats.md)")
+add_executable(test_docs docs/formats_test.cpp)
+target_link_libraries(test_docs PRIVATE cdpm_catch_main cdpm_warnings)
+target_compile_features(test_docs PRIVATE cxx_std_20)
+target_compile_definitions(test_docs PRIVATE CDPM_FORMATS_SPEC="${CDPM_FORMATS_SPEC}"
+                           CDPM_FORMATS_DOC="${PROJECT_SOURCE_DIR}/docs/formats.md")
+catch_discover_tests(test_docs TEST_PREFIX "docs: " PROPERTIES LABELS "docs")
+get_filename_component(cdpm_shared_spec "${PROJECT_SOURCE_DIR}/../shared/spec/formats.md" ABSOLUTE)
+if(EXISTS "${cdpm_shared_spec}")
+  add_test(NAME "docs: the contract snapshot is the shared spec verbatim"
+           COMMAND ${CMAKE_COMMAND} -E compare_files "${cdpm_shared_spec}" "${CDPM_FORMATS_SPEC}")
+  set_tests_properties("docs: the contract snapshot is the shared spec verbatim" PROPERTIES LABELS "docs")
+else()
+  message(STATUS "${cdpm_shared_spec} not found: the formats.md check uses the snapshot alone")
+endif()
