@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
 """Plots of a cdpm_dyn run: pose and vibration against time, cable tensions, cable profiles.
 
-    /usr/bin/python3 scripts/plot_dyn.py OUT_DIR [--title TEXT]
+    /usr/bin/python3 scripts/plot_dyn.py OUT_DIR [--title TEXT] [--instants K]
 
-Reads OUT_DIR/trajectory.csv (and OUT_DIR/profiles.csv when present) and writes
-OUT_DIR/pose.png, OUT_DIR/tensions.png and OUT_DIR/profiles.png. Needs matplotlib (Debian:
-python3-matplotlib, which scripts/install_deps.sh installs); on a machine whose `python3` on PATH
-is another interpreter, run it with /usr/bin/python3.
+Reads OUT_DIR/trajectory.csv (and OUT_DIR/profiles.csv when present, cdpm_dyn --profiles-every)
+and writes OUT_DIR/pose.png, OUT_DIR/tensions.png and OUT_DIR/profiles.png: one panel per cable,
+its deviation from the chord in mm at K instants (at true scale a sagging cable looks straight).
+Needs matplotlib (Debian: python3-matplotlib, which scripts/install_deps.sh installs); on a
+machine whose `python3` on PATH is another interpreter, run it with /usr/bin/python3.
 """
 import argparse
 import csv
@@ -33,10 +34,91 @@ def read_csv(path):
     return header, cols
 
 
+def chord_deviation(pts, up):
+    """Deviation of a cable's nodes from its chord (node 0 to the last node).
+
+    Returns (s, d, w): s the position along the chord from node 0 [m], d the deviation
+    perpendicular to the chord in the chord's vertical plane (positive up, so sag is negative)
+    and w the out-of-plane deviation [m]. `up` is the world's vertical (opposite to gravity).
+    """
+    a, b = pts[0], pts[-1]
+    c = [bi - ai for ai, bi in zip(a, b)]
+    cl = math.sqrt(sum(v * v for v in c))
+    u = [v / cl for v in c]
+    # the chord's vertical plane: the up direction without its component along the chord
+    dot = sum(ui * vi for ui, vi in zip(u, up))
+    n = [vi - dot * ui for ui, vi in zip(u, up)]
+    nl = math.sqrt(sum(v * v for v in n))
+    if nl < 1e-9:  # a vertical chord: no vertical plane, use any perpendicular
+        n = [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0]
+        dot = sum(ui * vi for ui, vi in zip(u, n))
+        n = [vi - dot * ui for ui, vi in zip(u, n)]
+        nl = math.sqrt(sum(v * v for v in n))
+    n = [v / nl for v in n]
+    m = [u[1] * n[2] - u[2] * n[1], u[2] * n[0] - u[0] * n[2], u[0] * n[1] - u[1] * n[0]]
+    s, d, w = [], [], []
+    for q in pts:
+        r = [qi - ai for ai, qi in zip(a, q)]
+        s.append(sum(ri * ui for ri, ui in zip(r, u)))
+        d.append(sum(ri * ni for ri, ni in zip(r, n)))
+        w.append(sum(ri * mi for ri, mi in zip(r, m)))
+    return s, d, w
+
+
+def plot_profiles(p, title, path, instants):
+    """One panel per cable: the deviation from the chord, in mm, at a few instants.
+
+    At true scale a 0.1 m sag on a 25 m cable is a straight line; what matters (cf. Du et al.
+    Fig. 8) is the shape relative to the chord and how it changes during the motion.
+    """
+    times = sorted(set(p["t"]))
+    if len(times) > instants:
+        times = [times[round(k * (len(times) - 1) / (instants - 1))] for k in range(instants)]
+    cables = sorted(set(int(j) for j in p["cable"]))
+    planar = max(p["z"]) - min(p["z"]) < 1e-9
+    up = [0.0, 1.0, 0.0] if planar else [0.0, 0.0, 1.0]  # the planar cases hang along -y
+    rows_of = {}
+    for k, (ti, cj) in enumerate(zip(p["t"], p["cable"])):
+        rows_of.setdefault((ti, int(cj)), []).append(k)
+    ncol = min(3, len(cables))
+    nrow = (len(cables) + ncol - 1) // ncol
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow + 0.6), squeeze=False)
+    cmap = plt.get_cmap("viridis")
+    for idx, j in enumerate(cables):
+        ax = axes[idx // ncol][idx % ncol]
+        worst_w = 0.0
+        for n, tt in enumerate(times):
+            sel = sorted(rows_of.get((tt, j), []), key=lambda k: p["node"][k])
+            if len(sel) < 2:
+                continue
+            pts = [(p["x"][k], p["y"][k], p["z"][k]) for k in sel]
+            s, d, w = chord_deviation(pts, up)
+            worst_w = max(worst_w, max(abs(v) for v in w))
+            ax.plot(s, [1e3 * v for v in d], "-", color=cmap(n / max(1, len(times) - 1)), lw=1.0,
+                    marker=".", ms=2.5, label="t = %.2f s" % tt)
+        ax.axhline(0.0, color="gray", lw=0.6)
+        ax.set_title("cable %d (out of plane: max %.2g mm)" % (j, 1e3 * worst_w), fontsize=9)
+        ax.tick_params(labelsize=8)
+        if idx % ncol == 0:
+            ax.set_ylabel("deviation from chord [mm]", fontsize=8)
+        if idx // ncol == nrow - 1 or idx + ncol >= len(cables):
+            ax.set_xlabel("along the chord from the anchor (node 0) [m]", fontsize=8)
+    for idx in range(len(cables), nrow * ncol):
+        axes[idx // ncol][idx % ncol].axis("off")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 6), fontsize=8)
+    fig.suptitle((title + ": " if title else "") + "cable profiles as deviation from the chord, in the chord's "
+                 "vertical plane (+ up; cf. Du et al. Fig. 8)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    fig.savefig(path, dpi=110)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out_dir")
     ap.add_argument("--title", default="")
+    ap.add_argument("--instants", type=int, default=6,
+                    help="how many of the profile samples to draw (evenly spread; default 6)")
     a = ap.parse_args()
     header, c = read_csv(os.path.join(a.out_dir, "trajectory.csv"))
     t = c["t"]
@@ -82,31 +164,7 @@ def main():
     prof = os.path.join(a.out_dir, "profiles.csv")
     if os.path.exists(prof):
         _, p = read_csv(prof)
-        times = sorted(set(p["t"]))
-        fig, ax = plt.subplots(figsize=(9, 5))
-        cmap = plt.get_cmap("viridis")
-        planar = max(p["z"]) - min(p["z"]) < 1e-9
-        for n, tt in enumerate(times):
-            for j in sorted(set(p["cable"])):
-                sel = [k for k, (ti, cj) in enumerate(zip(p["t"], p["cable"])) if ti == tt and cj == j]
-                if planar:
-                    xs = [p["x"][k] for k in sel]
-                    ys = [p["y"][k] for k in sel]
-                else:  # side view of each cable: horizontal distance from its anchor against height
-                    k0 = sel[0]
-                    xs = [math.hypot(p["x"][k] - p["x"][k0], p["y"][k] - p["y"][k0]) for k in sel]
-                    ys = [p["z"][k] for k in sel]
-                ax.plot(xs, ys, "-", color=cmap(n / max(1, len(times) - 1)), lw=0.8,
-                        label="t = %.2f s" % tt if j == 1 else None)
-        ax.set_xlabel("x [m]" if planar else "horizontal distance from the anchor [m]")
-        ax.set_ylabel("y [m]" if planar else "z [m]")
-        if planar:
-            ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title("cable profiles (cf. Du et al. Fig. 8)")
-        if len(times) <= 12:
-            ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(os.path.join(a.out_dir, "profiles.png"), dpi=110)
+        plot_profiles(p, a.title, os.path.join(a.out_dir, "profiles.png"), a.instants)
     print("plot_dyn.py: wrote pose.png, tensions.png%s in %s" % (", profiles.png" if os.path.exists(prof) else "", a.out_dir))
 
 
