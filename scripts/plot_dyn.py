@@ -97,7 +97,7 @@ def plot_profiles(p, title, path, instants):
             ax.plot(s, [1e3 * v for v in d], "-", color=cmap(n / max(1, len(times) - 1)), lw=1.0,
                     marker=".", ms=2.5, label="t = %.2f s" % tt)
         ax.axhline(0.0, color="gray", lw=0.6)
-        ax.set_title("cable %d (out of plane: max %.2g mm)" % (j, 1e3 * worst_w), fontsize=9)
+        ax.set_title("cable %d (out of plane: max %.1f mm)" % (j, 1e3 * worst_w), fontsize=9)
         ax.tick_params(labelsize=8)
         if idx % ncol == 0:
             ax.set_ylabel("deviation from chord [mm]", fontsize=8)
