@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Dynamic studies behind the README's numbers (runs build/apps/cdpm_dyn; stdlib only).
+"""Dynamic studies behind docs/papers.md and docs/testing.md (runs build/apps/cdpm_dyn; stdlib only).
 
     python3 scripts/dyn_studies.py [--build build] [--out out/studies] [--quick]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes data/compare/point4_measured.csv, the README's dynamic cdpm_compare case study.
+"""Writes data/compare/point4_measured.csv, the cdpm_compare case study of the README and docs/tools.md.
 
     python3 scripts/make_compare_example.py BUILD_DIR
 

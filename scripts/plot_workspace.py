@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plots of a cdpm_workspace output directory (README "cdpm_workspace").
+"""Plots of a cdpm_workspace output directory (docs/tools.md, cdpm_workspace).
 
   /usr/bin/python3 scripts/plot_workspace.py OUT_DIR [--eta0 3.0] [--format png]
 
