@@ -21,6 +21,23 @@ find_package(yaml-cpp REQUIRED)
 add_library(cdpm_warnings INTERFACE)
 target_compile_options(cdpm_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                        -Wno-sign-conversion)
+# GCC 12 only: two middle-end warnings that fire inside the standard library and Eigen after
+# inlining, on correct code; -isystem does not hide them (Eigen is already included that way: the
+# warning is located in a system header but triggered by our code). A fresh Release build printed
+# 14 of them (11 + 3; with their "inlined from ..." notes, 199 lines of output) and one real
+# -Wconversion, which is fixed:
+#  -Wrestrict     `"literal" + std::string&&` -> basic_string::_M_replace -> memcpy "may overlap
+#                 up to 9223372036854775813 bytes" (GCC bug 105329; std::string only).
+#  -Warray-bounds Eigen's SSE2 packet loads in a reduction over a dynamic-size Block of a
+#                 fixed-size Vector6d (`load.head(3).norm()`): "array subscript 3 is outside array
+#                 bounds of Vector6d[1]" on a path the runtime size never takes (GCC bug 106247,
+#                 Eigen issue 2506).
+# Other compilers and other GCC versions keep both; every other warning stays on everywhere, and
+# the sanitizer build (CDPM_SANITIZE) still catches real out-of-bounds accesses.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12
+   AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(cdpm_warnings INTERFACE -Wno-restrict -Wno-array-bounds)
+endif()
 if(CDPM_SANITIZE)
   target_compile_options(cdpm_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)

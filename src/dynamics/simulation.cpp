@@ -131,7 +131,7 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
 
   std::vector<double> times;
   const long K = static_cast<long>(std::floor(s.t_end / s.output_dt + 1e-9));
-  for (long k = 0; k <= K; ++k) times.push_back(std::min(k * s.output_dt, s.t_end));
+  for (long k = 0; k <= K; ++k) times.push_back(std::min(static_cast<double>(k) * s.output_dt, s.t_end));
   if (times.back() < s.t_end - 1e-12) times.push_back(s.t_end);
 
   Trajectory tr;
