@@ -4,6 +4,7 @@
 #include "cdpm/core/error.hpp"
 #include "cdpm/geometry/pose.hpp"
 #include "cdpm/model/case.hpp"
+#include "cdpm/model/effect_registry.hpp"
 #include "cdpm/cables/cable_span.hpp"
 #include "cdpm/cables/discretised_cable.hpp"
 #include "cdpm/statics/static_model.hpp"

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string_view>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -21,6 +22,7 @@
 #include "../model/case_validation.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/io/csv.hpp"
+#include "cdpm/model/effect_registry.hpp"
 
 namespace cdpm {
 namespace {
@@ -79,14 +81,13 @@ int LineOfNode(const YAML::Node& node, int fallback) {
   return line >= 0 ? line + 1 : fallback;
 }
 
-const Keys kCableEffectNames = {"cable_damping", "aero_drag", "pulley", "extra_length",
-                                "cable_sag"};
-
-bool IsCableEffect(std::string_view name) {
-  for (const std::string_view e : kCableEffectNames) {
-    if (e == name) return true;
+/// Keys of the effects that may be given at a place: case-wide (every effect) or per cable type.
+Keys EffectKeys(bool per_type) {
+  Keys keys;
+  for (const EffectSpec& spec : EffectRegistry()) {
+    if (!per_type || spec.scope == EffectScope::kCaseOrCableType) keys.push_back(spec.key);
   }
-  return false;
+  return keys;
 }
 
 const char* ToString(WorkspaceRegion::Type t) {
@@ -377,12 +378,7 @@ class Parser {
       t.rho = ReadNumber(Require(m, "rho", "a number (kg/m)"));
       if (const Field* d = m.Find("diameter")) t.diameter = ReadNumber(*d);
       if (const Field* b = m.Find("breaking_load")) t.breaking_load = ReadNumber(*b);
-      if (const Field* e = m.Find("effects")) {
-        const Entries effects = ReadMap(*e, kCableEffectNames);
-        for (const auto& [effect, value] : effects.items) {
-          ReadCableEffect(effect, value, t.effects, /*per_type=*/true);
-        }
-      }
+      if (const Field* e = m.Find("effects")) ReadCableTypeEffects(*e, t.effects);
       c.cable_types.push_back(std::move(t));
     }
   }
@@ -418,77 +414,66 @@ class Parser {
     }
   }
 
-  /// One of the effects that can be given per cable type; `per_type` drops body_cda.
-  void ReadCableEffect(std::string_view name, const Field& f, CableEffects& e, bool per_type) {
-    if (name == "cable_damping") {
-      const Entries m = ReadMap(f, {"coefficient"});
-      e.cable_damping.listed = true;
-      e.cable_damping.coefficient = ReadNumber(Require(m, "coefficient", "a number (N s)"));
-    } else if (name == "aero_drag") {
-      const Entries m = per_type ? ReadMap(f, {"air_density", "wind", "cable_cd"})
-                                 : ReadMap(f, {"air_density", "wind", "cable_cd", "body_cda"});
-      AeroDragEffect& d = e.aero_drag;
-      d.listed = true;
-      d.air_density = ReadNumber(Require(m, "air_density", "a number (kg/m^3)"));
-      if (const Field* w = m.Find("wind")) d.wind = ReadVector3(*w, "[vx, vy, vz] (m/s)");
-      if (const Field* cd = m.Find("cable_cd")) d.cable_cd = ReadNumber(*cd);
-      if (const Field* a = m.Find("body_cda")) d.body_cda = ReadVector3(*a, "[x, y, z] (m^2)");
-    } else if (name == "pulley") {
-      const Entries m = ReadMap(f, {"radius", "axis"});
-      e.pulley.listed = true;
-      e.pulley.radius = ReadNumber(Require(m, "radius", "a number (m)"));
-      if (const Field* axis = m.Find("axis")) e.pulley.axis = ReadDirection(*axis);
-    } else if (name == "extra_length") {
-      const Entries m = ReadMap(f, {"length"});
-      e.extra_length.listed = true;
-      e.extra_length.length = ReadNumber(Require(m, "length", "a number (m)"));
-    } else if (name == "cable_sag") {
-      const Entries m = ReadMap(f, {"weight_factor"});
-      e.cable_sag.listed = true;
-      e.cable_sag.weight_factor = ReadNumber(Require(m, "weight_factor", "a number in [0, 1]"));
-    } else {
-      CDPM_DEMAND(false, "not a cable effect: " + std::string(name));
+  /// cable_types.NAME.effects: the cable effects of the registry, each replacing the case-wide one.
+  void ReadCableTypeEffects(const Field& f, CableEffects& e) {
+    const Keys allowed = EffectKeys(/*per_type=*/true);
+    for (const auto& [name, value] : ReadMap(f, {}, /*any_key=*/true).items) {
+      const EffectSpec* spec = FindEffect(name);
+      if (spec == nullptr || spec->scope != EffectScope::kCaseOrCableType) {
+        Fail(value, "one of " + Join(allowed),
+             spec ? "'" + name + "', which is not a cable property (give it under effects)"
+                  : "the unknown key '" + name + "'");
+      }
+      ReadEffect(*spec, value, FieldsOf(*spec, e), /*per_type=*/true);
     }
   }
 
   void ReadEffects(const Field& f, Effects& e) {
-    Keys names = kCableEffectNames;
-    names.insert(names.end(), {"external_wrench", "transport_terms", "geometric_stiffness",
-                               "length_offset", "sensor_bias", "sensor_latency"});
-    const Entries effects = ReadMap(f, names);
-    for (const auto& [name, value] : effects.items) {
-      if (IsCableEffect(name)) {
-        ReadCableEffect(name, value, e.cable, /*per_type=*/false);
-      } else if (name == "external_wrench") {
-        const Entries m = ReadMap(value, {"force", "torque"});
-        e.external_wrench.listed = true;
-        if (const Field* force = m.Find("force")) {
-          e.external_wrench.force = ReadVector3(*force, "[Fx, Fy, Fz] (N)");
+    for (const auto& [name, value] : ReadMap(f, EffectKeys(/*per_type=*/false)).items) {
+      const EffectSpec& spec = *FindEffect(name);
+      ReadEffect(spec, value, FieldsOf(spec, e), /*per_type=*/false);
+    }
+  }
+
+  /// One effect's map into its fields (the registry's entry says which keys, kinds and units).
+  void ReadEffect(const EffectSpec& spec, const Field& f, const EffectFields& fields, bool per_type) {
+    const EffectParam& first = spec.params.front();
+    if (first.kind == ParamKind::kCableMap || first.kind == ParamKind::kColumnMap) {
+      // The body is a map of cables (L1..Ln) or measured columns to numbers; Validate checks the
+      // names, which needs the number of cables.
+      for (const auto& [key, value] : ReadMap(f, {}, /*any_key=*/true).items) {
+        if (auto* m = std::get_if<std::vector<std::pair<int, double>>*>(&fields.params.front())) {
+          (*m)->emplace_back(CableIndexOfColumn(key, value), ReadNumber(value));
+        } else {
+          std::get<std::vector<std::pair<std::string, double>>*>(fields.params.front())->emplace_back(key, ReadNumber(value));
         }
-        if (const Field* torque = m.Find("torque")) {
-          e.external_wrench.torque = ReadVector3(*torque, "[Mx, My, Mz] (N m)");
-        }
-      } else if (name == "transport_terms") {
-        const Entries m = ReadMap(value, {"enabled"});
-        e.transport_terms.listed = true;
-        e.transport_terms.enabled = ReadBool(Require(m, "enabled", "true or false"));
-      } else if (name == "geometric_stiffness") {
-        const Entries m = ReadMap(value, {"factor"});
-        e.geometric_stiffness.listed = true;
-        e.geometric_stiffness.factor = ReadNumber(Require(m, "factor", "a number in [0, 1]"));
-      } else if (name == "sensor_latency") {
-        const Entries m = ReadMap(value, {"seconds"});
-        e.sensor_latency.listed = true;
-        e.sensor_latency.seconds = ReadNumber(Require(m, "seconds", "a number (s)"));
-      } else if (name == "length_offset") {
-        for (const auto& [key, offset] : ReadMap(value, {}, /*any_key=*/true).items) {
-          e.length_offset.emplace_back(CableIndexOfColumn(key, offset), ReadNumber(offset));
-        }
-      } else if (name == "sensor_bias") {
-        // The column names are checked by Validate, which knows the number of cables.
-        for (const auto& [key, offset] : ReadMap(value, {}, /*any_key=*/true).items) {
-          e.sensor_bias.emplace_back(key, ReadNumber(offset));
-        }
+      }
+      return;
+    }
+    Keys keys;
+    for (const EffectParam& p : spec.params) {
+      if (!per_type || p.per_type) keys.push_back(p.key);
+    }
+    const Entries m = ReadMap(f, keys);
+    if (fields.listed) *fields.listed = true;
+    for (std::size_t i = 0; i < spec.params.size(); ++i) {
+      const EffectParam& p = spec.params[i];
+      if (per_type && !p.per_type) continue;
+      const std::string expected = p.kind == ParamKind::kBool ? std::string("true or false")
+                                   : p.range == ParamRange::kFraction ? std::string("a number in [0, 1]")
+                                                                      : "a number (" + p.unit + ")";
+      const Field* value = p.required ? &Require(m, p.key, expected) : m.Find(p.key);
+      if (value == nullptr) continue;
+      const EffectField& field = fields.params[i];
+      switch (p.kind) {
+        case ParamKind::kNumber: *std::get<double*>(field) = ReadNumber(*value); break;
+        case ParamKind::kBool: *std::get<bool*>(field) = ReadBool(*value); break;
+        case ParamKind::kVector3:
+          *std::get<Eigen::Vector3d*>(field) = ReadVector3(*value, p.components + " (" + p.unit + ")");
+          break;
+        case ParamKind::kDirection: *std::get<std::optional<Eigen::Vector3d>*>(field) = ReadDirection(*value); break;
+        case ParamKind::kCableMap:
+        case ParamKind::kColumnMap: CDPM_DEMAND(false, "a map parameter besides others: " + spec.key); break;
       }
     }
   }

@@ -10,6 +10,7 @@
 
 #include "case_validation.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/model/effect_registry.hpp"
 
 namespace cdpm {
 
@@ -77,20 +78,7 @@ int Case::FindCable(const std::string& cable_name) const {
   return -1;
 }
 
-CableEffects ResolveCableEffects(const Case& c, int j) {
-  CDPM_DEMAND(j >= 0 && j < c.num_cables(), "cable index out of range");
-  const CableEffects& all = c.effects.cable;
-  const CableEffects& own = c.type_of(j).effects;
-  CableEffects e;
-  e.cable_damping = own.cable_damping.listed ? own.cable_damping : all.cable_damping;
-  e.aero_drag = own.aero_drag.listed ? own.aero_drag : all.aero_drag;
-  // body_cda belongs to the end-effector: a per-type aero_drag never overrides it.
-  e.aero_drag.body_cda = all.aero_drag.body_cda;
-  e.pulley = own.pulley.listed ? own.pulley : all.pulley;
-  e.extra_length = own.extra_length.listed ? own.extra_length : all.extra_length;
-  e.cable_sag = own.cable_sag.listed ? own.cable_sag : all.cable_sag;
-  return e;
-}
+// ResolveCableEffects walks the effect registry: src/model/effect_registry.cpp.
 
 Eigen::Vector3d TowerAnchor(const TowerLayout& layout, int j, double D, double h) {
   constexpr double kTwoPi = 6.283185307179586476925286766559;
@@ -231,7 +219,7 @@ class Checker {
       NonNegative(key + ".rho", t.rho, "kg/m");
       if (t.diameter) Positive(key + ".diameter", *t.diameter, "m");
       if (t.breaking_load) Positive(key + ".breaking_load", *t.breaking_load, "N");
-      CheckCableEffects(key + ".effects", t.effects, /*per_type=*/true);
+      CheckEffectParams(key + ".effects", t.effects, /*per_type=*/true);
     }
   }
 
@@ -277,70 +265,89 @@ class Checker {
     }
   }
 
-  void CheckCableEffects(const std::string& key, const CableEffects& e, bool per_type) const {
-    NonNegative(key + ".cable_damping.coefficient", e.cable_damping.coefficient, "N s");
-    NonNegative(key + ".aero_drag.air_density", e.aero_drag.air_density, "kg/m^3");
-    Finite(key + ".aero_drag.wind", e.aero_drag.wind);
-    NonNegative(key + ".aero_drag.cable_cd", e.aero_drag.cable_cd, "-");
-    if (!per_type) {
-      Finite(key + ".aero_drag.body_cda", e.aero_drag.body_cda);
-      if (e.aero_drag.body_cda.minCoeff() < 0.0) {
-        Fail(key + ".aero_drag.body_cda", "areas >= 0 (m^2)", FormatNumbers(e.aero_drag.body_cda));
+  /// The parameters of every effect at one place of the case file: `prefix` is "effects" or
+  /// "cable_types.NAME.effects" (per_type: parameters of the end-effector are not read there).
+  template <class Owner>
+  void CheckEffectParams(const std::string& prefix, const Owner& owner, bool per_type) const {
+    Owner copy = owner;  // FieldsOf hands out pointers into a mutable object
+    for (const EffectSpec& spec : EffectRegistry()) {
+      if (per_type && !spec.cable_fields) continue;
+      const EffectFields f = FieldsOf(spec, copy);
+      for (std::size_t i = 0; i < spec.params.size(); ++i) {
+        const EffectParam& p = spec.params[i];
+        if (per_type && !p.per_type) continue;
+        CheckEffectParam(prefix + "." + spec.key, p, f.params[i]);
       }
     }
-    NonNegative(key + ".pulley.radius", e.pulley.radius, "m");
-    if (e.pulley.axis) UnitVector(key + ".pulley.axis", *e.pulley.axis);
-    NonNegative(key + ".extra_length.length", e.extra_length.length, "m");
-    Fraction(key + ".cable_sag.weight_factor", e.cable_sag.weight_factor);
   }
 
+  void CheckEffectParam(const std::string& effect_key, const EffectParam& p, const EffectField& field) const {
+    const std::string key = effect_key + "." + p.key;
+    if (const auto* num = std::get_if<double*>(&field)) {
+      switch (p.range) {
+        case ParamRange::kNonNegative: NonNegative(key, **num, p.unit); break;
+        case ParamRange::kFraction: Fraction(key, **num); break;
+        default: Finite(key, **num); break;
+      }
+    } else if (const auto* vec = std::get_if<Eigen::Vector3d*>(&field)) {
+      Finite(key, **vec);
+      if (p.range == ParamRange::kNonNegative && (*vec)->minCoeff() < 0.0) {
+        Fail(key, "numbers >= 0 (" + p.unit + ")", FormatNumbers(**vec));
+      }
+    } else if (const auto* dir = std::get_if<std::optional<Eigen::Vector3d>*>(&field)) {
+      if (**dir) UnitVector(key, ***dir);
+    } else if (const auto* cables = std::get_if<std::vector<std::pair<int, double>>*>(&field)) {
+      const int n = c_.num_cables();
+      std::set<int> seen;
+      for (const auto& [j, value] : **cables) {
+        const std::string k = effect_key + ".L" + std::to_string(j + 1);
+        if (j < 0 || j >= n) {
+          Fail(k, "a cable column L1..L" + std::to_string(n), "'L" + std::to_string(j + 1) + "'");
+        }
+        if (!seen.insert(j).second) Fail(k, "one value per cable", "a second one");
+        Finite(k, value);
+      }
+    } else if (const auto* biases = std::get_if<std::vector<std::pair<std::string, double>>*>(&field)) {
+      const int n = c_.num_cables();
+      std::set<std::string> columns = {"x", "y", "z"};
+      if (!IsPointMass()) columns.insert({"alpha", "beta", "gamma"});
+      for (int j = 1; j <= n; ++j) {
+        columns.insert("T" + std::to_string(j));
+        columns.insert("P" + std::to_string(j));
+      }
+      std::set<std::string> seen;
+      for (const auto& [column, value] : **biases) {
+        const std::string k = effect_key + "." + column;
+        if (columns.count(column) == 0) {
+          Fail(k,
+               std::string("a measured column (x, y, z") + (IsPointMass() ? "" : ", alpha, beta, gamma") +
+                   ", T1..T" + std::to_string(n) + ", P1..P" + std::to_string(n) + ")",
+               "'" + column + "'");
+        }
+        if (!seen.insert(column).second) Fail(k, "one value per column", "a second one");
+        Finite(k, value);
+      }
+    }
+  }
+
+  /// EffectSpec::check reports through this.
+  class Problems : public EffectProblems {
+   public:
+    explicit Problems(const Checker& checker) : checker_(checker) {}
+    [[noreturn]] void Fail(const std::string& key, const std::string& expected,
+                           const std::string& found) const override {
+      checker_.Fail(key, expected, found);
+    }
+
+   private:
+    const Checker& checker_;
+  };
+
   void CheckEffects() const {
-    const Effects& e = c_.effects;
-    CheckCableEffects("effects", e.cable, /*per_type=*/false);
-    Finite("effects.external_wrench.force", e.external_wrench.force);
-    Finite("effects.external_wrench.torque", e.external_wrench.torque);
-    Fraction("effects.geometric_stiffness.factor", e.geometric_stiffness.factor);
-    NonNegative("effects.sensor_latency.seconds", e.sensor_latency.seconds, "s");
-
-    const int n = c_.num_cables();
-    std::set<int> offset_cables;
-    for (const auto& [j, offset] : e.length_offset) {
-      const std::string key = "effects.length_offset.L" + std::to_string(j + 1);
-      if (j < 0 || j >= n) {
-        Fail(key, "a cable column L1..L" + std::to_string(n), "'L" + std::to_string(j + 1) + "'");
-      }
-      if (!offset_cables.insert(j).second) Fail(key, "one offset per cable", "a second one");
-      Finite(key, offset);
-    }
-
-    std::set<std::string> columns = {"x", "y", "z"};
-    if (!IsPointMass()) columns.insert({"alpha", "beta", "gamma"});
-    for (int j = 1; j <= n; ++j) {
-      columns.insert("T" + std::to_string(j));
-      columns.insert("P" + std::to_string(j));
-    }
-    std::set<std::string> biased;
-    for (const auto& [column, offset] : e.sensor_bias) {
-      const std::string key = "effects.sensor_bias." + column;
-      if (columns.count(column) == 0) {
-        Fail(key,
-             std::string("a measured column (x, y, z") +
-                 (IsPointMass() ? "" : ", alpha, beta, gamma") + ", T1..T" + std::to_string(n) +
-                 ", P1..P" + std::to_string(n) + ")",
-             "'" + column + "'");
-      }
-      if (!biased.insert(column).second) Fail(key, "one bias per column", "a second one");
-      Finite(key, offset);
-    }
-
-    // Drag on the cable nodes acts on the projected area: it needs the diameter.
-    for (int j = 0; j < n; ++j) {
-      const AeroDragEffect drag = ResolveCableEffects(c_, j).aero_drag;
-      const CableType& type = c_.type_of(j);
-      if (drag.air_density > 0.0 && drag.cable_cd > 0.0 && !type.diameter) {
-        Fail("cable_types." + type.name + ".diameter",
-             "a diameter (aero_drag on cable " + c_.cables[j].name + " needs it)", "none");
-      }
+    CheckEffectParams("effects", c_.effects, /*per_type=*/false);
+    const Problems problems(*this);
+    for (const EffectSpec& spec : EffectRegistry()) {
+      if (spec.check) spec.check(c_, problems);
     }
   }
 
