@@ -18,6 +18,7 @@
 #include "cdpm/core/error.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/json.hpp"
+#include "cdpm/model/effect_registry.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 #include "cdpm/statics/stiffness.hpp"
 
@@ -83,13 +84,10 @@ int main(int argc, char** argv) {
       return 2;
     }
     const Case c = LoadCase(case_path);
-    // The statics has no pulley model (only the dynamics does): say so rather than ignore it.
-    for (int j = 0; j < c.num_cables(); ++j) {
-      const CableEffects e = ResolveCableEffects(c, j);
-      if (e.pulley.listed && e.pulley.radius > 0.0) {
-        std::cerr << "cdpm_static: note: " << case_path << ": effects.pulley is not modelled by the statics; cable "
-                  << c.cables[j].name << " leaves its anchor as a fixed point (only cdpm_dyn models the pulley)\n";
-      }
+    // Effects that act at rest but that the statics does not model (the registry says which): say so
+    // rather than ignore them.
+    for (const std::string& note : StaticsIgnoredEffects(c)) {
+      std::cerr << "cdpm_static: note: " << case_path << ": " << note << "\n";
     }
     const StaticSettings s = StaticSettingsFromCase(c, model);
     Vector6d q = c.end_effector.pose;

@@ -190,22 +190,7 @@ Candidate MakeCandidate(std::string name, std::string parameter, double lo, doub
   return cd;
 }
 
-std::vector<Candidate> ParameterCandidates(const Case& c, double span) {
-  const Case base = c;
-  std::vector<Candidate> v;
-  v.push_back(MakeCandidate("EA", "relative_change", -0.5, 0.5, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
-  }));
-  v.push_back(MakeCandidate("rho", "relative_change", -0.5, 1.0, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
-  }));
-  v.push_back(MakeCandidate("mass", "relative_change", -0.5, 0.5, true, 0.0,
-                            [base](Case& k, double x) { k.end_effector.mass = base.end_effector.mass * (1.0 + x); }));
-  v.push_back(MakeCandidate("pose_offset_z", "offset", -0.05 * span, 0.05 * span, true, 0.0, [base](Case& k, double x) {
-    for (size_t i = 0; i < k.cables.size(); ++i) k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
-  }));
-  return v;
-}
+// ParameterCandidates: src/compare/candidates.cpp (from the correction registry).
 
 std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const std::vector<std::string>& names) {
   if (names.empty()) return all;

@@ -185,91 +185,17 @@ Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, 
 }
 
 std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
-  double span = 0.0, ea_min = 1e300;
+  FitContext ctx;
+  ctx.dynamic = true;
+  ctx.ea_min = 1e300;
   for (int j = 0; j < c.num_cables(); ++j) {
-    span = std::max(span, (c.cables[j].anchor_W - c.end_effector.pose.head<3>()).norm());
-    ea_min = std::min(ea_min, c.type_of(j).EA);
+    ctx.span = std::max(ctx.span, (c.cables[j].anchor_W - c.end_effector.pose.head<3>()).norm());
+    ctx.ea_min = std::min(ctx.ea_min, c.type_of(j).EA);
   }
-  const Effects& e = c.effects;
-  const double weight = c.end_effector.mass * c.gravity.norm();
-  const Case base = c;
-  std::vector<Candidate> v;
-  auto add = [&](std::string name, std::string par, double lo, double hi, bool is_par, double b,
-                 std::function<void(Case&, double)> apply) {
-    v.push_back(MakeCandidate(std::move(name), std::move(par), lo, hi, is_par, b, std::move(apply)));
-    return &v.back();
-  };
-  // Effects.
-  add("cable_damping", "coefficient", 0.0, 0.05 * ea_min, false, e.cable.cable_damping.listed ? e.cable.cable_damping.coefficient : 0.0,
-      [](Case& k, double x) {
-        k.effects.cable.cable_damping = {true, x};
-        for (CableType& ty : k.cable_types) ty.effects.cable_damping.listed = false;
-      });
-  {
-    bool diameters = true;
-    for (const CableType& ty : c.cable_types) diameters = diameters && ty.diameter.has_value();
-    const AeroDragEffect& drag = e.cable.aero_drag;
-    if (diameters || drag.body_cda.norm() > 0.0) {
-      add("aero_drag", "air_density", 0.0, 2000.0, false, drag.listed ? drag.air_density : 0.0, [](Case& k, double x) {
-        AeroDragEffect& d = k.effects.cable.aero_drag;
-        d.listed = true;
-        d.air_density = x;
-        if (!(d.cable_cd > 0.0)) d.cable_cd = 1.2;  // a cylinder's normal drag coefficient
-        for (CableType& ty : k.cable_types) ty.effects.aero_drag.listed = false;
-      });
-    }
-  }
-  const char* axes[3] = {"x", "y", "z"};
-  for (int a = 0; a < 3; ++a) {
-    add("external_wrench", std::string("force_") + axes[a], -0.5 * weight, 0.5 * weight, false,
-        e.external_wrench.force(a), [a](Case& k, double x) {
-          k.effects.external_wrench.listed = true;
-          k.effects.external_wrench.force(a) = x;
-        });
-  }
-  if (c.dof() == 6) {
-    double arm = 0.0;
-    for (const Cable& cb : c.cables) arm = std::max(arm, cb.attachment_B.norm());
-    for (int a = 0; a < 3; ++a) {
-      add("external_wrench", std::string("torque_") + axes[a], -0.5 * weight * arm, 0.5 * weight * arm, false,
-          e.external_wrench.torque(a), [a](Case& k, double x) {
-            k.effects.external_wrench.listed = true;
-            k.effects.external_wrench.torque(a) = x;
-          });
-    }
-  }
-  add("extra_length", "length", 0.0, span, false, e.cable.extra_length.listed ? e.cable.extra_length.length : 0.0,
-      [](Case& k, double x) {
-        k.effects.cable.extra_length = {true, x};
-        for (CableType& ty : k.cable_types) ty.effects.extra_length.listed = false;
-      });
-  add("pulley", "radius", 0.0, 0.05 * span, false, e.cable.pulley.listed ? e.cable.pulley.radius : 0.0, [](Case& k, double x) {
-    k.effects.cable.pulley.listed = true;
-    k.effects.cable.pulley.radius = x;
-    for (CableType& ty : k.cable_types) ty.effects.pulley.listed = false;
-  });
-  if (c.discretization.scheme == Scheme::kDu2012 && !e.transport_terms.enabled) {
-    Candidate* cd = add("transport_terms", "enabled", 0.0, 1.0, false, 0.0,
-                        [](Case& k, double x) { k.effects.transport_terms = {true, x > 0.5}; });
-    cd->discrete = true;
-  }
-  for (int j = 0; j < c.num_cables(); ++j) {
-    double b = 0.0;
-    for (const auto& [jj, off] : e.length_offset) {
-      if (jj == j) b = off;
-    }
-    add("length_offset", "L" + std::to_string(j + 1), b - 0.05 * span, b + 0.05 * span, false, b, [j](Case& k, double x) {
-      for (auto& [jj, off] : k.effects.length_offset) {
-        if (jj == j) {
-          off = x;
-          return;
-        }
-      }
-      k.effects.length_offset.emplace_back(j, x);
-    });
-  }
+  ctx.weight = c.end_effector.mass * c.gravity.norm();
+  for (const Cable& cb : c.cables) ctx.arm = std::max(ctx.arm, cb.attachment_B.norm());
+  ctx.duration = t.t(t.t.size() - 1) - t.t(0);
   for (size_t k = 0; k < t.channels.size(); ++k) {
-    const std::string col = t.channels[k];
     const Eigen::VectorXd values = t.values.col(static_cast<Eigen::Index>(k));
     double lo = 1e300, hi = -1e300;
     for (Eigen::Index i = 0; i < values.size(); ++i) {
@@ -278,40 +204,9 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
         hi = std::max(hi, values(i));
       }
     }
-    const double range = std::max(hi - lo, 1e-3 * std::max(std::abs(hi), std::abs(lo))) + 1e-12;
-    double b = 0.0;
-    for (const auto& [cc, off] : e.sensor_bias) {
-      if (cc == col) b = off;
-    }
-    Candidate* bias = add("sensor_bias", col, b - range, b + range, false, b, [col](Case& kk, double x) {
-      for (auto& [cc, off] : kk.effects.sensor_bias) {
-        if (cc == col) {
-          off = x;
-          return;
-        }
-      }
-      kk.effects.sensor_bias.emplace_back(col, x);
-    });
-    bias->output_only = true;
+    ctx.channels.emplace_back(t.channels[k], std::max(hi - lo, 1e-3 * std::max(std::abs(hi), std::abs(lo))) + 1e-12);
   }
-  {
-    const double duration = t.t(t.t.size() - 1) - t.t(0);
-    const double b = e.sensor_latency.listed ? e.sensor_latency.seconds : 0.0;
-    add("sensor_latency", "seconds", 0.0, std::max(b, std::min(0.5, 0.25 * duration)), false, b,
-        [](Case& k, double x) { k.effects.sensor_latency = {true, x}; })->output_only = true;
-  }
-  // Parameter corrections (relative to the case as given): EA, rho, mass, pose_offset_z, the
-  // inertia of a rigid body and the initial pose offset.
-  for (Candidate& cd : ParameterCandidates(c, span)) v.push_back(std::move(cd));
-  if (c.dof() == 6) {
-    add("inertia", "relative_change", -0.5, 0.5, true, 0.0,
-        [base](Case& k, double x) { k.end_effector.inertia_B = base.end_effector.inertia_B * (1.0 + x); });
-  }
-  for (int a = 0; a < 3; ++a) {
-    add("initial_offset", axes[a], base.initial_state.pose_offset(a) - 0.05 * span,
-        base.initial_state.pose_offset(a) + 0.05 * span, true, base.initial_state.pose_offset(a),
-        [a](Case& k, double x) { k.initial_state.pose_offset(a) = x; });
-  }
+  std::vector<Candidate> v = RegistryCandidates(c, ctx);
   // Finite-difference steps: large enough that the integrator's error (rtol) does not swamp the
   // difference, small enough to stay linear: 1e-3 of the range.
   for (Candidate& cd : v) cd.step = 1e-3 * (cd.hi - cd.lo);

@@ -183,29 +183,10 @@ Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, d
 }
 
 std::vector<Candidate> StaticCandidates(const Case& c) {
+  FitContext ctx;
   // A length scale of the rig for the extra length and the pose offset ranges.
-  double span = 0.0;
-  for (const Cable& cb : c.cables) span = std::max(span, (cb.anchor_W - c.end_effector.pose.head<3>()).norm());
-  const Effects& e = c.effects;
-  std::vector<Candidate> v;
-  auto add = [&](std::string name, std::string par, double lo, double hi, bool is_par, double base,
-                 std::function<void(Case&, double)> apply) {
-    v.push_back(MakeCandidate(std::move(name), std::move(par), lo, hi, is_par, base, std::move(apply)));
-  };
-  add("cable_sag", "weight_factor", 0.0, 1.0, false, e.cable.cable_sag.listed ? e.cable.cable_sag.weight_factor : 0.0,
-      [](Case& k, double x) {
-        k.effects.cable.cable_sag = {true, x};
-        for (CableType& t : k.cable_types) t.effects.cable_sag.listed = false;
-      });
-  add("geometric_stiffness", "factor", 0.0, 1.0, false, e.geometric_stiffness.listed ? e.geometric_stiffness.factor : 0.0,
-      [](Case& k, double x) { k.effects.geometric_stiffness = {true, x}; });
-  add("extra_length", "length", 0.0, 2.0 * span, false, e.cable.extra_length.listed ? e.cable.extra_length.length : 0.0,
-      [](Case& k, double x) {
-        k.effects.cable.extra_length = {true, x};
-        for (CableType& t : k.cable_types) t.effects.extra_length.listed = false;
-      });
-  for (Candidate& cd : ParameterCandidates(c, span)) v.push_back(std::move(cd));
-  return v;
+  for (const Cable& cb : c.cables) ctx.span = std::max(ctx.span, (cb.anchor_W - c.end_effector.pose.head<3>()).norm());
+  return RegistryCandidates(c, ctx);
 }
 
 StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t, const Eigen::VectorXd& sigma,

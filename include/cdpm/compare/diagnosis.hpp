@@ -39,6 +39,7 @@
 #include <Eigen/Core>
 
 #include "cdpm/model/case.hpp"
+#include "cdpm/model/effect_registry.hpp"
 
 namespace cdpm {
 
@@ -131,6 +132,12 @@ struct Diagnosis {
 /// A candidate (see Candidate) in one call.
 Candidate MakeCandidate(std::string name, std::string parameter, double lo, double hi, bool is_parameter, double base,
                         std::function<void(Case&, double)> apply);
+
+/// The candidates of the effect registry (every effect whose entry is fitted by this kind of
+/// comparison: EffectSpec::compared, EffectSpec::fit) in registry order, then the corrections of
+/// the correction registry. Each apply is SetEffectValue / CorrectionSpec::apply, the change
+/// WriteCaseWithChanges makes for the same name and parameter.
+std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx);
 
 /// The parameter corrections static and dynamic comparisons share, relative to the case `c`
 /// as given: EA, rho (every cable type scaled by 1 + x), mass (scaled by 1 + x) and

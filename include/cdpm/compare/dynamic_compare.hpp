@@ -62,13 +62,12 @@ DynamicPrediction PredictDynamic(const Case& c, const DynamicTable& t, const Sim
 /// sigma per channel: given ones, else the third-difference estimate above.
 Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, double>& given);
 
-/// The dynamic candidates: cable_damping.coefficient, aero_drag.air_density (cable_cd 1.2 where
-/// the case gives none; needs cable diameters or body_cda), external_wrench.force_x/y/z
-/// (torque_x/y/z for a rigid body), extra_length.length, transport_terms.enabled (boolean,
-/// du2012 scheme), length_offset.Lj per cable, sensor_bias per measured column,
-/// sensor_latency.seconds; parameter corrections mass, inertia (rigid body), EA, rho (relative
-/// changes), pose_offset_z (anchors) and initial_offset x/y/z (initial_state.pose_offset);
-/// pulley.radius (every cable, fixed pulleys: the swivel axis is the case's if it gives one).
+/// The dynamic candidates: RegistryCandidates (compare/diagnosis.hpp) for a time series, i.e.
+/// every effect of the registry fitted by time series (docs/effects.md: cable_damping,
+/// aero_drag, external_wrench, extra_length, pulley, transport_terms, length_offset per cable,
+/// sensor_bias per measured column, sensor_latency) and the corrections EA, rho, mass,
+/// pose_offset_z, inertia (rigid body), initial_offset x/y/z; ranges from the case and the
+/// record (cdpm/model/effect_registry.cpp), finite-difference steps 1e-3 of each range.
 std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t);
 
 /// Error over a time window (cells whose time falls in it).

@@ -37,9 +37,10 @@ Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t);
 /// sigma per channel: given ones, else the second-difference estimate.
 Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, double>& given);
 
-/// The static candidates for a case (compare/diagnosis.hpp): cable_sag, geometric_stiffness,
-/// extra_length (effects); EA, rho, mass (relative changes) and the pose offset along z
-/// (parameters: the rig's true positions sit this far above the modelled ones).
+/// The static candidates for a case: RegistryCandidates (compare/diagnosis.hpp) for a static
+/// table, i.e. the effects of the registry fitted by static tables (cable_sag,
+/// geometric_stiffness, extra_length) and the corrections EA, rho, mass (relative changes) and
+/// pose_offset_z (the rig's true positions sit this far above the modelled ones).
 std::vector<Candidate> StaticCandidates(const Case& c);
 
 struct StaticDiagnosis : Diagnosis {
