@@ -16,8 +16,9 @@ std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx) 
     if ((spec.compared & comparison) == 0 || !spec.fit) continue;
     for (const EffectFit& f : spec.fit(c, ctx)) {
       const EffectSpec* s = &spec;  // the registry outlives every candidate
-      Candidate cd = MakeCandidate(spec.key, f.parameter, f.lo, f.hi, false, f.base,
-                                   [s, parameter = f.parameter](Case& k, double x) { SetEffectValue(k, *s, parameter, x); });
+      Candidate cd = MakeCandidate(
+          spec.key, f.parameter, f.lo, f.hi, false, f.base,
+          [s, parameter = f.parameter](Case& k, double x) { SetEffectValue(k, *s, parameter, x); });
       cd.discrete = f.discrete;
       cd.output_only = f.output_only;
       v.push_back(std::move(cd));
@@ -28,8 +29,9 @@ std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx) 
   for (const CorrectionSpec& spec : CorrectionRegistry()) {
     for (const EffectFit& f : spec.fit(c, ctx)) {
       const CorrectionSpec* s = &spec;
-      Candidate cd = MakeCandidate(spec.name, f.parameter, f.lo, f.hi, true, f.base,
-                                   [s, base, parameter = f.parameter](Case& k, double x) { s->apply(k, *base, parameter, x); });
+      Candidate cd = MakeCandidate(
+          spec.name, f.parameter, f.lo, f.hi, true, f.base,
+          [s, base, parameter = f.parameter](Case& k, double x) { s->apply(k, *base, parameter, x); });
       cd.discrete = f.discrete;
       cd.output_only = f.output_only;
       v.push_back(std::move(cd));

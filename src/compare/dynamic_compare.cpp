@@ -204,7 +204,8 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
         hi = std::max(hi, values(i));
       }
     }
-    ctx.channels.emplace_back(t.channels[k], std::max(hi - lo, 1e-3 * std::max(std::abs(hi), std::abs(lo))) + 1e-12);
+    ctx.channels.emplace_back(t.channels[k],
+                              std::max(hi - lo, 1e-3 * std::max(std::abs(hi), std::abs(lo))) + 1e-12);
   }
   std::vector<Candidate> v = RegistryCandidates(c, ctx);
   // Finite-difference steps: large enough that the integrator's error (rtol) does not swamp the

@@ -445,7 +445,8 @@ class Parser {
         if (auto* m = std::get_if<std::vector<std::pair<int, double>>*>(&fields.params.front())) {
           (*m)->emplace_back(CableIndexOfColumn(key, value), ReadNumber(value));
         } else {
-          std::get<std::vector<std::pair<std::string, double>>*>(fields.params.front())->emplace_back(key, ReadNumber(value));
+          std::get<std::vector<std::pair<std::string, double>>*>(fields.params.front())
+              ->emplace_back(key, ReadNumber(value));
         }
       }
       return;
@@ -459,21 +460,29 @@ class Parser {
     for (std::size_t i = 0; i < spec.params.size(); ++i) {
       const EffectParam& p = spec.params[i];
       if (per_type && !p.per_type) continue;
-      const std::string expected = p.kind == ParamKind::kBool ? std::string("true or false")
+      const std::string expected = p.kind == ParamKind::kBool         ? std::string("true or false")
                                    : p.range == ParamRange::kFraction ? std::string("a number in [0, 1]")
                                                                       : "a number (" + p.unit + ")";
       const Field* value = p.required ? &Require(m, p.key, expected) : m.Find(p.key);
       if (value == nullptr) continue;
       const EffectField& field = fields.params[i];
       switch (p.kind) {
-        case ParamKind::kNumber: *std::get<double*>(field) = ReadNumber(*value); break;
-        case ParamKind::kBool: *std::get<bool*>(field) = ReadBool(*value); break;
+        case ParamKind::kNumber:
+          *std::get<double*>(field) = ReadNumber(*value);
+          break;
+        case ParamKind::kBool:
+          *std::get<bool*>(field) = ReadBool(*value);
+          break;
         case ParamKind::kVector3:
           *std::get<Eigen::Vector3d*>(field) = ReadVector3(*value, p.components + " (" + p.unit + ")");
           break;
-        case ParamKind::kDirection: *std::get<std::optional<Eigen::Vector3d>*>(field) = ReadDirection(*value); break;
+        case ParamKind::kDirection:
+          *std::get<std::optional<Eigen::Vector3d>*>(field) = ReadDirection(*value);
+          break;
         case ParamKind::kCableMap:
-        case ParamKind::kColumnMap: CDPM_DEMAND(false, "a map parameter besides others: " + spec.key); break;
+        case ParamKind::kColumnMap:
+          CDPM_DEMAND(false, "a map parameter besides others: " + spec.key);
+          break;
       }
     }
   }

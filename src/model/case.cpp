@@ -285,9 +285,15 @@ class Checker {
     const std::string key = effect_key + "." + p.key;
     if (const auto* num = std::get_if<double*>(&field)) {
       switch (p.range) {
-        case ParamRange::kNonNegative: NonNegative(key, **num, p.unit); break;
-        case ParamRange::kFraction: Fraction(key, **num); break;
-        default: Finite(key, **num); break;
+        case ParamRange::kNonNegative:
+          NonNegative(key, **num, p.unit);
+          break;
+        case ParamRange::kFraction:
+          Fraction(key, **num);
+          break;
+        default:
+          Finite(key, **num);
+          break;
       }
     } else if (const auto* vec = std::get_if<Eigen::Vector3d*>(&field)) {
       Finite(key, **vec);

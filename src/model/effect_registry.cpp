@@ -25,7 +25,8 @@ EffectParam Number(std::string key, std::string unit, ParamRange range, bool req
   return p;
 }
 
-EffectParam Vector(std::string key, std::string components, std::string unit, ParamRange range, std::string doc) {
+EffectParam Vector(std::string key, std::string components, std::string unit, ParamRange range,
+                   std::string doc) {
   EffectParam p;
   p.key = std::move(key);
   p.kind = ParamKind::kVector3;
@@ -88,11 +89,16 @@ std::vector<EffectSpec> BuildRegistry() {
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kDynamics;
     s.params = {Number("coefficient", "N s", R::kNonNegative, true, "axial damping coefficient")};
-    s.physics = "axial internal (Kelvin-Voigt) damping: tension = EA eps + coefficient * d(eps)/dt, the same "
-                "meaning as MoorDyn's BA";
-    s.cable_fields = [](CableEffects& e) { return EffectFields{&e.cable_damping.listed, {&e.cable_damping.coefficient}}; };
+    s.physics =
+        "axial internal (Kelvin-Voigt) damping: tension = EA eps + coefficient * d(eps)/dt, the same "
+        "meaning as MoorDyn's BA";
+    s.cable_fields = [](CableEffects& e) {
+      return EffectFields{&e.cable_damping.listed, {&e.cable_damping.coefficient}};
+    };
     s.compared = kDynamics;
-    s.fit = [](const Case& c, const FitContext& x) { return One(c, "cable_damping", "coefficient", 0.0, 0.05 * x.ea_min); };
+    s.fit = [](const Case& c, const FitContext& x) {
+      return One(c, "cable_damping", "coefficient", 0.0, 0.05 * x.ea_min);
+    };
     r.push_back(std::move(s));
   }
   {
@@ -102,11 +108,13 @@ std::vector<EffectSpec> BuildRegistry() {
     s.subsystems = kDynamics;
     s.params = {Number("air_density", "kg/m^3", R::kNonNegative, true, "density of the air"),
                 Vector("wind", "[vx, vy, vz]", "m/s", R::kFinite, "wind velocity, world frame"),
-                Number("cable_cd", "-", R::kNonNegative, false, "normal drag coefficient of the cable (needs `diameter`)"),
+                Number("cable_cd", "-", R::kNonNegative, false,
+                       "normal drag coefficient of the cable (needs `diameter`)"),
                 CaseWideOnly(Vector("body_cda", "[x, y, z]", "m^2", R::kNonNegative,
                                     "drag coefficient times area of the end-effector per world axis"))};
-    s.physics = "quadratic drag on cable nodes (normal component, with `diameter`) and on the end-effector, "
-                "relative to the wind";
+    s.physics =
+        "quadratic drag on cable nodes (normal component, with `diameter`) and on the end-effector, "
+        "relative to the wind";
     s.statics_instead = "carries no wind load (nor does the end-effector)";
     s.acts_at_rest = {"air_density", "wind"};
     s.cable_fields = [](CableEffects& e) {
@@ -141,10 +149,12 @@ std::vector<EffectSpec> BuildRegistry() {
     EffectSpec s;
     s.key = "external_wrench";
     s.subsystems = kStatics | kDynamics;
-    s.params = {Vector("force", "[Fx, Fy, Fz]", "N", R::kFinite, "force, world frame"),
-                Vector("torque", "[Mx, My, Mz]", "N m", R::kFinite, "torque about the centroid, world frame")};
-    s.physics = "constant wrench on the end-effector at its centroid, world frame (a steady wind load, an "
-                "unmodelled attached mass)";
+    s.params = {
+        Vector("force", "[Fx, Fy, Fz]", "N", R::kFinite, "force, world frame"),
+        Vector("torque", "[Mx, My, Mz]", "N m", R::kFinite, "torque about the centroid, world frame")};
+    s.physics =
+        "constant wrench on the end-effector at its centroid, world frame (a steady wind load, an "
+        "unmodelled attached mass)";
     s.case_fields = [](Effects& e) {
       return EffectFields{&e.external_wrench.listed, {&e.external_wrench.force, &e.external_wrench.torque}};
     };
@@ -171,10 +181,13 @@ std::vector<EffectSpec> BuildRegistry() {
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kStatics;
     s.params = {Number("weight_factor", "-", R::kFraction, true, "fraction of the cable weight carried")};
-    s.physics = "statics only: 0 = straight cables, 1 = elastic catenaries carrying the cable's full weight, "
-                "between = that fraction of it (the dynamic cable always has its mass); a `--cable-model` "
-                "option on an app overrides it";
-    s.cable_fields = [](CableEffects& e) { return EffectFields{&e.cable_sag.listed, {&e.cable_sag.weight_factor}}; };
+    s.physics =
+        "statics only: 0 = straight cables, 1 = elastic catenaries carrying the cable's full weight, "
+        "between = that fraction of it (the dynamic cable always has its mass); a `--cable-model` "
+        "option on an app overrides it";
+    s.cable_fields = [](CableEffects& e) {
+      return EffectFields{&e.cable_sag.listed, {&e.cable_sag.weight_factor}};
+    };
     s.compared = kStatics;
     s.fit = [](const Case& c, const FitContext&) { return One(c, "cable_sag", "weight_factor", 0.0, 1.0); };
     r.push_back(std::move(s));
@@ -184,13 +197,16 @@ std::vector<EffectSpec> BuildRegistry() {
     s.key = "geometric_stiffness";
     s.subsystems = kStatics;
     s.params = {Number("factor", "-", R::kFraction, true, "fraction of the geometric stiffness included")};
-    s.physics = "statics only: the fraction of the tension-induced (geometric) stiffness included in the "
-                "stiffness matrix";
+    s.physics =
+        "statics only: the fraction of the tension-induced (geometric) stiffness included in the "
+        "stiffness matrix";
     s.case_fields = [](Effects& e) {
       return EffectFields{&e.geometric_stiffness.listed, {&e.geometric_stiffness.factor}};
     };
     s.compared = kStatics;
-    s.fit = [](const Case& c, const FitContext&) { return One(c, "geometric_stiffness", "factor", 0.0, 1.0); };
+    s.fit = [](const Case& c, const FitContext&) {
+      return One(c, "geometric_stiffness", "factor", 0.0, 1.0);
+    };
     r.push_back(std::move(s));
   }
   {
@@ -199,9 +215,12 @@ std::vector<EffectSpec> BuildRegistry() {
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kStatics | kDynamics;
     s.params = {Number("length", "m", R::kNonNegative, true, "unstretched length behind the anchor")};
-    s.physics = "an elastic, straight, massless stretch of cable behind each anchor (pulley to winch) "
-                "carrying the same tension: series compliance length/EA";
-    s.cable_fields = [](CableEffects& e) { return EffectFields{&e.extra_length.listed, {&e.extra_length.length}}; };
+    s.physics =
+        "an elastic, straight, massless stretch of cable behind each anchor (pulley to winch) "
+        "carrying the same tension: series compliance length/EA";
+    s.cable_fields = [](CableEffects& e) {
+      return EffectFields{&e.extra_length.listed, {&e.extra_length.length}};
+    };
     s.compared = kStatics | kDynamics;
     s.fit = [](const Case& c, const FitContext& x) {
       return One(c, "extra_length", "length", 0.0, x.dynamic ? x.span : 2.0 * x.span);
@@ -220,12 +239,15 @@ std::vector<EffectSpec> BuildRegistry() {
     axis.components = "[x, y, z]";
     axis.doc = "swivel axis through the anchor, world frame";
     s.params = {Number("radius", "m", R::kNonNegative, true, "pulley radius"), axis};
-    s.physics = "the cable wraps on a pulley of this radius instead of leaving a fixed point: the exit point "
-                "moves with the cable direction and the wrapped length changes the free length; with `axis`, "
-                "the pulley also swivels about that world-frame axis through the anchor";
+    s.physics =
+        "the cable wraps on a pulley of this radius instead of leaving a fixed point: the exit point "
+        "moves with the cable direction and the wrapped length changes the free length; with `axis`, "
+        "the pulley also swivels about that world-frame axis through the anchor";
     s.statics_instead = "leaves its anchor as a fixed point";
     s.acts_at_rest = {"radius"};
-    s.cable_fields = [](CableEffects& e) { return EffectFields{&e.pulley.listed, {&e.pulley.radius, &e.pulley.axis}}; };
+    s.cable_fields = [](CableEffects& e) {
+      return EffectFields{&e.pulley.listed, {&e.pulley.radius, &e.pulley.axis}};
+    };
     s.compared = kDynamics;
     s.fit = [](const Case& c, const FitContext& x) { return One(c, "pulley", "radius", 0.0, 0.05 * x.span); };
     r.push_back(std::move(s));
@@ -235,8 +257,9 @@ std::vector<EffectSpec> BuildRegistry() {
     s.key = "transport_terms";
     s.subsystems = kDynamics;
     s.params = {Flag("enabled", "keep the terms")};
-    s.physics = "keep the terms of Du et al. Eq. 8 that Eq. 9 drops (s-dot squared, s-double-dot); scheme "
-                "du2012 only";
+    s.physics =
+        "keep the terms of Du et al. Eq. 8 that Eq. 9 drops (s-dot squared, s-double-dot); scheme "
+        "du2012 only";
     s.case_fields = [](Effects& e) {
       return EffectFields{&e.transport_terms.listed, {&e.transport_terms.enabled}};
     };
@@ -254,8 +277,9 @@ std::vector<EffectSpec> BuildRegistry() {
     s.key = "length_offset";
     s.subsystems = kDynamics;
     s.params = {Map("Lj", ParamKind::kCableMap, "m", "offset of cable j, e.g. `{L1: 0.0, L3: 0.0}`")};
-    s.physics = "the true free length is the commanded one plus a constant offset (homing or calibration "
-                "error of the winches)";
+    s.physics =
+        "the true free length is the commanded one plus a constant offset (homing or calibration "
+        "error of the winches)";
     s.case_fields = [](Effects& e) { return EffectFields{nullptr, {&e.length_offset}}; };
     s.compared = kDynamics;
     s.fit = [](const Case& c, const FitContext& x) {
@@ -296,7 +320,9 @@ std::vector<EffectSpec> BuildRegistry() {
     s.subsystems = kSensors;
     s.params = {Number("seconds", "s", R::kNonNegative, true, "delay")};
     s.physics = "the sensor reads the true value this long ago";
-    s.case_fields = [](Effects& e) { return EffectFields{&e.sensor_latency.listed, {&e.sensor_latency.seconds}}; };
+    s.case_fields = [](Effects& e) {
+      return EffectFields{&e.sensor_latency.listed, {&e.sensor_latency.seconds}};
+    };
     s.compared = kDynamics;
     s.fit = [](const Case& c, const FitContext& x) {
       const double b = EffectValue(c, *FindEffect("sensor_latency"), "seconds");
@@ -312,26 +338,36 @@ std::vector<EffectSpec> BuildRegistry() {
 std::vector<CorrectionSpec> BuildCorrections() {
   std::vector<CorrectionSpec> r;
   r.push_back({"EA", "every cable type's EA scaled by 1 + x",
-               [](const Case&, const FitContext&) { return std::vector<EffectFit>{Fit("relative_change", -0.5, 0.5, 0.0)}; },
+               [](const Case&, const FitContext&) {
+                 return std::vector<EffectFit>{Fit("relative_change", -0.5, 0.5, 0.0)};
+               },
                [](Case& k, const Case& base, const std::string&, double x) {
-                 for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
+                 for (size_t i = 0; i < k.cable_types.size(); ++i)
+                   k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
                }});
   r.push_back({"rho", "every cable type's rho scaled by 1 + x",
-               [](const Case&, const FitContext&) { return std::vector<EffectFit>{Fit("relative_change", -0.5, 1.0, 0.0)}; },
+               [](const Case&, const FitContext&) {
+                 return std::vector<EffectFit>{Fit("relative_change", -0.5, 1.0, 0.0)};
+               },
                [](Case& k, const Case& base, const std::string&, double x) {
-                 for (size_t i = 0; i < k.cable_types.size(); ++i) k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
+                 for (size_t i = 0; i < k.cable_types.size(); ++i)
+                   k.cable_types[i].rho = base.cable_types[i].rho * (1.0 + x);
                }});
   r.push_back({"mass", "the end-effector's mass scaled by 1 + x",
-               [](const Case&, const FitContext&) { return std::vector<EffectFit>{Fit("relative_change", -0.5, 0.5, 0.0)}; },
+               [](const Case&, const FitContext&) {
+                 return std::vector<EffectFit>{Fit("relative_change", -0.5, 0.5, 0.0)};
+               },
                [](Case& k, const Case& base, const std::string&, double x) {
                  k.end_effector.mass = base.end_effector.mass * (1.0 + x);
                }});
-  r.push_back({"pose_offset_z", "the rig's true positions sit x above the modelled ones: anchors lowered by x",
+  r.push_back({"pose_offset_z",
+               "the rig's true positions sit x above the modelled ones: anchors lowered by x",
                [](const Case&, const FitContext& x) {
                  return std::vector<EffectFit>{Fit("offset", -0.05 * x.span, 0.05 * x.span, 0.0)};
                },
                [](Case& k, const Case& base, const std::string&, double x) {
-                 for (size_t i = 0; i < k.cables.size(); ++i) k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
+                 for (size_t i = 0; i < k.cables.size(); ++i)
+                   k.cables[i].anchor_W.z() = base.cables[i].anchor_W.z() - x;
                }});
   r.push_back({"inertia", "a rigid body's inertia scaled by 1 + x (time series)",
                [](const Case& c, const FitContext& x) -> std::vector<EffectFit> {
@@ -368,9 +404,9 @@ std::vector<CorrectionSpec> BuildCorrections() {
 /// Which parameter (index) and which part of it (vector component, map key) `parameter` names.
 struct Target {
   std::size_t index = 0;
-  int component = -1;      ///< vectors
-  std::string map_key;     ///< map kinds
-  int cable = -1;          ///< kCableMap: 0-based cable index
+  int component = -1;   ///< vectors
+  std::string map_key;  ///< map kinds
+  int cable = -1;       ///< kCableMap: 0-based cable index
 };
 
 std::optional<Target> FindTarget(const EffectSpec& spec, const std::string& parameter) {
@@ -410,7 +446,8 @@ Target RequireTarget(const EffectSpec& spec, const std::string& parameter) {
   std::string names;
   for (const EffectParam& p : spec.params) {
     if (p.kind == ParamKind::kDirection) continue;
-    names += (names.empty() ? "" : ", ") + (p.kind == ParamKind::kVector3 ? p.key + "_x.." + p.key + "_z" : p.key);
+    names +=
+        (names.empty() ? "" : ", ") + (p.kind == ParamKind::kVector3 ? p.key + "_x.." + p.key + "_z" : p.key);
   }
   throw Error("", 0, spec.key, "a parameter of " + spec.key + " (" + names + ")", "'" + parameter + "'");
 }
@@ -498,8 +535,10 @@ EffectFields FieldsOf(const EffectSpec& spec, CableEffects& type) {
 bool IsListed(const EffectFields& f) {
   if (f.listed) return *f.listed;
   for (const EffectField& p : f.params) {
-    if (const auto* m = std::get_if<std::vector<std::pair<int, double>>*>(&p); m && !(*m)->empty()) return true;
-    if (const auto* m = std::get_if<std::vector<std::pair<std::string, double>>*>(&p); m && !(*m)->empty()) return true;
+    if (const auto* m = std::get_if<std::vector<std::pair<int, double>>*>(&p); m && !(*m)->empty())
+      return true;
+    if (const auto* m = std::get_if<std::vector<std::pair<std::string, double>>*>(&p); m && !(*m)->empty())
+      return true;
   }
   return false;
 }
@@ -529,7 +568,8 @@ bool SameEffects(const Case& a, const Case& b) {
     if (!SameEffect(FieldsOf(s, x.effects), FieldsOf(s, y.effects))) return false;
     if (!s.cable_fields) continue;
     for (std::size_t t = 0; t < x.cable_types.size(); ++t) {
-      if (!SameEffect(FieldsOf(s, x.cable_types[t].effects), FieldsOf(s, y.cable_types[t].effects))) return false;
+      if (!SameEffect(FieldsOf(s, x.cable_types[t].effects), FieldsOf(s, y.cable_types[t].effects)))
+        return false;
     }
   }
   return true;
@@ -600,7 +640,8 @@ void SetEffectValue(Case& c, const EffectSpec& spec, const std::string& paramete
     }
   } else if (const auto* columns = std::get_if<std::vector<std::pair<std::string, double>>*>(&field)) {
     auto& entries = **columns;
-    auto it = std::find_if(entries.begin(), entries.end(), [&](const auto& e) { return e.first == t.map_key; });
+    auto it =
+        std::find_if(entries.begin(), entries.end(), [&](const auto& e) { return e.first == t.map_key; });
     if (it != entries.end()) {
       it->second = x;
     } else {
@@ -673,10 +714,14 @@ std::string EffectsMarkdown() {
   };
   auto range = [](const EffectParam& p) -> std::string {
     switch (p.range) {
-      case ParamRange::kFinite: return p.kind == ParamKind::kBool ? "true/false" : "finite";
-      case ParamRange::kNonNegative: return ">= 0";
-      case ParamRange::kFraction: return "0..1";
-      case ParamRange::kUnitVector: return "nonzero, normalised";
+      case ParamRange::kFinite:
+        return p.kind == ParamKind::kBool ? "true/false" : "finite";
+      case ParamRange::kNonNegative:
+        return ">= 0";
+      case ParamRange::kFraction:
+        return "0..1";
+      case ParamRange::kUnitVector:
+        return "nonzero, normalised";
     }
     return "";
   };
@@ -704,21 +749,24 @@ std::string EffectsMarkdown() {
       const std::string r = range(p);
       if (!r.empty() && r != "finite") attrs += (attrs.empty() ? "" : ", ") + r;
       if (p.required) attrs += std::string(attrs.empty() ? "" : ", ") + "required";
-      if (!p.per_type && s.scope == EffectScope::kCaseOrCableType) attrs += std::string(attrs.empty() ? "" : ", ") + "case-wide only";
+      if (!p.per_type && s.scope == EffectScope::kCaseOrCableType)
+        attrs += std::string(attrs.empty() ? "" : ", ") + "case-wide only";
       if (!attrs.empty()) one += " (" + attrs + ")";
       one += ": " + p.doc;
       params += (params.empty() ? "" : "; ") + one;
     }
-    const std::string where = s.scope == EffectScope::kCase ? "`effects`" : "`effects`, `cable_types.NAME.effects`";
+    const std::string where =
+        s.scope == EffectScope::kCase ? "`effects`" : "`effects`, `cable_types.NAME.effects`";
     std::string fitted;
     if (s.compared & kStatics) fitted += "static tables";
     if (s.compared & kDynamics) fitted += std::string(fitted.empty() ? "" : ", ") + "time series";
     if (fitted.empty()) fitted = "-";
-    md += "| `" + s.key + "` | " + where + " | " + params + " | " + subsystems(s.subsystems) + " | " + fitted + " | " +
-          s.physics + " |\n";
+    md += "| `" + s.key + "` | " + where + " | " + params + " | " + subsystems(s.subsystems) + " | " +
+          fitted + " | " + s.physics + " |\n";
   }
-  md += "\nParameter corrections that `cdpm_compare` fits besides the effects (zero = the case as given):\n\n"
-        "| name | what |\n| --- | --- |\n";
+  md +=
+      "\nParameter corrections that `cdpm_compare` fits besides the effects (zero = the case as given):\n\n"
+      "| name | what |\n| --- | --- |\n";
   for (const CorrectionSpec& s : CorrectionRegistry()) md += "| `" + s.name + "` | " + s.doc + " |\n";
   return md;
 }

@@ -18,10 +18,11 @@ using cdpm::EffectSpec;
 
 }  // namespace
 
-TEST_CASE("effect registry: every key of formats.md section 2, each once, with fields for every parameter", "[model]") {
-  const std::set<std::string> formats = {"cable_damping", "aero_drag",      "external_wrench",     "pulley",
-                                         "length_offset", "extra_length",   "transport_terms",     "cable_sag",
-                                         "geometric_stiffness", "sensor_bias", "sensor_latency"};
+TEST_CASE("effect registry: every key of formats.md section 2, each once, with fields for every parameter",
+          "[model]") {
+  const std::set<std::string> formats = {
+      "cable_damping",   "aero_drag", "external_wrench",     "pulley",      "length_offset", "extra_length",
+      "transport_terms", "cable_sag", "geometric_stiffness", "sensor_bias", "sensor_latency"};
   std::set<std::string> keys;
   cdpm::Effects e;
   cdpm::CableEffects t;
@@ -43,7 +44,8 @@ TEST_CASE("effect registry: every key of formats.md section 2, each once, with f
   for (const std::string& key : formats) CHECK(keys.count(key) == 1);  // the public keys stay
 }
 
-TEST_CASE("effect registry: SetEffectValue lists the effect case-wide and clears the per-type override", "[model]") {
+TEST_CASE("effect registry: SetEffectValue lists the effect case-wide and clears the per-type override",
+          "[model]") {
   cdpm::Case c;
   c.cable_types.resize(2);
   c.cable_types[0].effects.cable_damping = {true, 7.0};
@@ -105,10 +107,10 @@ TEST_CASE("effect registry: the statics names what it ignores at rest, and only 
   c.cables[1].name = "c2";
   c.cables[1].type = 1;
   CHECK(cdpm::StaticsIgnoredEffects(c).empty());
-  c.effects.cable.cable_damping = {true, 5.0};        // no force at rest
+  c.effects.cable.cable_damping = {true, 5.0};  // no force at rest
   c.effects.cable.aero_drag.listed = true;
-  c.effects.cable.aero_drag.air_density = 1.2;        // no wind: no force at rest either
-  c.effects.cable.extra_length = {true, 1.0};         // modelled by the statics
+  c.effects.cable.aero_drag.air_density = 1.2;  // no wind: no force at rest either
+  c.effects.cable.extra_length = {true, 1.0};   // modelled by the statics
   CHECK(cdpm::StaticsIgnoredEffects(c).empty());
   c.cable_types[1].effects.pulley = {true, 0.05, std::nullopt};
   c.effects.cable.aero_drag.wind = Eigen::Vector3d(3.0, 0.0, 0.0);

@@ -28,8 +28,8 @@ enum Subsystem : unsigned { kStatics = 1u, kDynamics = 2u, kSensors = 4u };
 
 /// Where an effect may be given in a case file.
 enum class EffectScope {
-  kCase,           ///< `effects` only
-  kCaseOrCableType ///< `effects` (every cable) or `cable_types.NAME.effects` (that type's cables)
+  kCase,            ///< `effects` only
+  kCaseOrCableType  ///< `effects` (every cable) or `cable_types.NAME.effects` (that type's cables)
 };
 
 /// How a parameter is written in the case file.
@@ -51,23 +51,23 @@ enum class ParamRange {
 };
 
 struct EffectParam {
-  std::string key;          ///< e.g. "coefficient"; for the map kinds the doc name of the keys ("Lj")
+  std::string key;  ///< e.g. "coefficient"; for the map kinds the doc name of the keys ("Lj")
   ParamKind kind = ParamKind::kNumber;
-  std::string unit;         ///< SI unit, "-" when dimensionless, "" for a bool
+  std::string unit;  ///< SI unit, "-" when dimensionless, "" for a bool
   ParamRange range = ParamRange::kFinite;
   bool required = false;
-  bool per_type = true;     ///< may be given under cable_types.NAME.effects (false: a body property)
-  std::string components;   ///< vectors: how the reader names them, e.g. "[vx, vy, vz]"
+  bool per_type = true;    ///< may be given under cable_types.NAME.effects (false: a body property)
+  std::string components;  ///< vectors: how the reader names them, e.g. "[vx, vy, vz]"
   std::string doc;
 };
 
 /// Pointers to one effect's fields inside an Effects or CableEffects object.
-using EffectField = std::variant<double*, Eigen::Vector3d*, bool*, std::optional<Eigen::Vector3d>*,
-                                 std::vector<std::pair<int, double>>*,
-                                 std::vector<std::pair<std::string, double>>*>;
+using EffectField =
+    std::variant<double*, Eigen::Vector3d*, bool*, std::optional<Eigen::Vector3d>*,
+                 std::vector<std::pair<int, double>>*, std::vector<std::pair<std::string, double>>*>;
 struct EffectFields {
-  bool* listed = nullptr;            ///< null for the map kinds: listed = not empty
-  std::vector<EffectField> params;   ///< in the order of EffectSpec::params
+  bool* listed = nullptr;           ///< null for the map kinds: listed = not empty
+  std::vector<EffectField> params;  ///< in the order of EffectSpec::params
 };
 
 /// What a comparison knows when it asks an effect for its candidates.
@@ -86,8 +86,8 @@ struct FitContext {
 struct EffectFit {
   std::string parameter;  ///< the effect's parameter, a vector component (force_x), Lj, a column
   double lo = 0.0, hi = 0.0;
-  double base = 0.0;      ///< the case's own value
-  bool discrete = false;  ///< a boolean: base (off) and hi (on) only
+  double base = 0.0;         ///< the case's own value
+  bool discrete = false;     ///< a boolean: base (off) and hi (on) only
   bool output_only = false;  ///< changes what the sensors report, not the physics
 };
 
@@ -102,9 +102,9 @@ class EffectProblems {
 struct EffectSpec {
   std::string key;
   EffectScope scope = EffectScope::kCase;
-  unsigned subsystems = 0;           ///< Subsystem bits
+  unsigned subsystems = 0;  ///< Subsystem bits
   std::vector<EffectParam> params;
-  std::string physics;               ///< one line for the docs table
+  std::string physics;  ///< one line for the docs table
   /// Non-empty: the effect changes a static equilibrium even though the statics does not model
   /// it; cdpm_static says so, with this text (what the statics does instead).
   std::string statics_instead;
@@ -152,7 +152,7 @@ void SetEffectValue(Case& c, const EffectSpec& spec, const std::string& paramete
 
 /// A correction of a case parameter that the comparisons fit (zero = the case as given).
 struct CorrectionSpec {
-  std::string name;       ///< e.g. "EA"
+  std::string name;  ///< e.g. "EA"
   std::string doc;
   std::vector<EffectFit> (*fit)(const Case&, const FitContext&) = nullptr;
   /// Sets the correction `parameter` to x on k, relative to the case as given (`base`).
