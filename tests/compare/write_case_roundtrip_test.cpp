@@ -14,6 +14,7 @@
 #include "cdpm/compare/static_compare.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/case_writer.hpp"
+#include "cdpm/model/effect_registry.hpp"
 
 namespace {
 
@@ -84,6 +85,8 @@ void CheckEveryCandidate(const std::string& path, const std::vector<cdpm::Candid
     cdpm::WriteCaseWithChanges(path, {{cd.name, cd.parameter, x}}, out);
     const cdpm::Case back = cdpm::LoadCase(out);
     CheckSameModel(fitted, back);
+    // Every effect of the registry, case-wide and per type, also those added after this test.
+    CHECK(cdpm::SameEffects(fitted, back));
   }
 }
 

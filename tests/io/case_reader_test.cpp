@@ -431,6 +431,7 @@ TEST_CASE("unknown keys are errors", "[io]") {
                                      "    effects:\n      sensor_latency: {seconds: 0.1}\n");
     REQUIRE_CASE_ERROR(text, "cable_types.steel.effects.sensor_latency",
                        LineOf(text, "sensor_latency"));
+    REQUIRE_THROWS_WITH(Parse(text), Contains("not a cable property (give it under effects)"));
   }
   SECTION("body_cda is the end-effector's, not a cable type's") {
     const std::string text =
