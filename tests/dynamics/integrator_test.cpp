@@ -15,6 +15,7 @@
 #include "cdpm/dynamics/integrator.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
+#include "typed_integrators.hpp"
 // Test hook: the Jacobian builder is private to src/ (it is plain Eigen, no SUNDIALS).
 #include "../../src/dynamics/sparse_fd_jacobian.hpp"
 
@@ -23,13 +24,15 @@ namespace {
 using cdpm::IntegrationOutcome;
 using cdpm::IntegratorKind;
 using cdpm::IntegratorOptions;
+using Reason = cdpm::IntegrationReason;
 using Eigen::Ref;
 using Eigen::VectorXd;
 
-constexpr IntegratorKind kAdaptive[] = {IntegratorKind::kArkodeErk, IntegratorKind::kCvodeBdf,
-                                        IntegratorKind::kArkodeDirk};
-constexpr IntegratorKind kAll[] = {IntegratorKind::kArkodeErk, IntegratorKind::kCvodeBdf,
-                                   IntegratorKind::kArkodeDirk, IntegratorKind::kRk4};
+using cdpm::testing::Adaptive;
+using cdpm::testing::AdaptiveKinds;
+using cdpm::testing::AllKinds;
+using cdpm::testing::Implicit;
+using cdpm::testing::ImplicitKinds;
 
 struct Run {
   IntegrationOutcome outcome;
@@ -72,7 +75,7 @@ IntegratorOptions Options(IntegratorKind kind, double rtol, double atol, double 
   o.kind = kind;
   o.rtol = rtol;
   o.atol = atol;
-  if (kind == IntegratorKind::kRk4) o.max_step = rk4_step;
+  if (!Adaptive(kind)) o.max_step = rk4_step;  // the fixed step
   return o;
 }
 
@@ -93,15 +96,29 @@ bool Oscillator(double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
 
 }  // namespace
 
-TEST_CASE("integrator kinds have round-trip names", "[dynamics]") {
-  for (const IntegratorKind k : kAll) {
-    REQUIRE(cdpm::IntegratorKindFromString(cdpm::ToString(k)) == k);
+TEST_CASE("the list of integrators: unique round-trip names, descriptions, consistent flags", "[dynamics]") {
+  REQUIRE(cdpm::Integrators().size() >= 4);
+  std::string joined;
+  for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) {
+    INFO(k.name);
+    REQUIRE(cdpm::IntegratorKindFromString(k.name) == k.kind);
+    CHECK(std::string(cdpm::ToString(k.kind)) == k.name);
+    CHECK(&cdpm::InfoOf(k.kind) != nullptr);
+    CHECK(std::string(cdpm::InfoOf(k.kind).name) == k.name);
+    CHECK(std::string(k.description).size() > 10);
+    CHECK(k.implicit == k.needs_pattern);  // the implicit methods solve with the sparse Jacobian
+    joined += (joined.empty() ? "" : ", ") + std::string(k.name);
   }
+  CHECK(cdpm::IntegratorNames() == joined);
+  // The names are the case files' contract (formats.md: simulation.integrator).
   CHECK(std::string(cdpm::ToString(IntegratorKind::kCvodeBdf)) == "cvode_bdf");
   CHECK(std::string(cdpm::ToString(IntegratorKind::kArkodeErk)) == "arkode_erk");
   CHECK(std::string(cdpm::ToString(IntegratorKind::kArkodeDirk)) == "arkode_dirk");
   CHECK(std::string(cdpm::ToString(IntegratorKind::kRk4)) == "rk4");
   CHECK_FALSE(cdpm::IntegratorKindFromString("auto").has_value());
+  CHECK_FALSE(Adaptive(IntegratorKind::kRk4));
+  CHECK(Implicit(IntegratorKind::kCvodeBdf));
+  CHECK_FALSE(Implicit(IntegratorKind::kArkodeErk));
 }
 
 TEST_CASE("every integrator follows exponential decay and a harmonic oscillator", "[dynamics]") {
@@ -109,53 +126,51 @@ TEST_CASE("every integrator follows exponential decay and a harmonic oscillator"
   // times the local tolerance over these spans (a decay contracts errors; the oscillator,
   // 3 periods, accumulates them linearly). RK4 with h = 1e-3: C h^4 with C ~ (omega^5 T)/120.
   const double rtol = 1e-10, atol = 1e-12;
-  for (const IntegratorKind kind : kAll) {
-    DYNAMIC_SECTION(cdpm::ToString(kind)) {
-      const IntegratorOptions opt = Options(kind, rtol, atol, 1e-3);
-      const double tol = kind == IntegratorKind::kRk4 ? 1e-10 : 1e-7;
-      {
-        const VectorXd y0 = (VectorXd(3) << 1.0, -2.0, 0.5).finished();
-        const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
-        const std::vector<double> times = Grid(0.0, 3.0, 30);
-        const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
-        REQUIRE(r.outcome.ok());
-        INFO(r.outcome.message);
-        REQUIRE(r.t.size() == times.size());
-        CHECK(r.outcome.t_reached == times.back());
-        double err = 0.0;
-        for (std::size_t k = 0; k < times.size(); ++k) {
-          REQUIRE(r.t[k] == times[k]);  // output exactly at the requested times
-          const VectorXd exact = y0.cwiseProduct((-kLambda * times[k]).array().exp().matrix());
-          err = std::max(err, (r.y[k] - exact).cwiseAbs().maxCoeff());
-        }
-        INFO("decay max error " << err << ", steps " << r.outcome.stats.steps << ", rhs evals "
-                                << r.outcome.stats.rhs_evals);
-        CHECK(err < tol);
-        CHECK(r.outcome.stats.steps > 0);
-        // The reported count includes the finite-difference Jacobian's evaluations.
-        CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
-      }
-      {
-        const VectorXd y0 = (VectorXd(2) << 1.0, 0.0).finished();
-        Eigen::SparseMatrix<double> pattern(2, 2);
-        pattern.insert(0, 1) = 1.0;
-        pattern.insert(1, 0) = 1.0;
-        const double period = 2.0 * M_PI / kOmega;
-        const std::vector<double> times = Grid(0.0, 3.0 * period, 60);
-        const Run r = Integrate(Oscillator, 0.0, y0, times, opt, &pattern);
-        REQUIRE(r.outcome.ok());
-        REQUIRE(r.t.size() == times.size());
-        double err = 0.0;
-        for (std::size_t k = 0; k < times.size(); ++k) {
-          err = std::max({err, std::abs(r.y[k][0] - std::cos(kOmega * times[k])),
-                          std::abs(r.y[k][1] + kOmega * std::sin(kOmega * times[k])) / kOmega});
-        }
-        INFO("oscillator max error " << err << ", steps " << r.outcome.stats.steps << ", rhs evals "
-                                     << r.outcome.stats.rhs_evals);
-        CHECK(err < tol);
-        CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
-      }
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  const IntegratorOptions opt = Options(kind, rtol, atol, 1e-3);
+  const double tol = Adaptive(kind) ? 1e-7 : 1e-10;
+  {
+    const VectorXd y0 = (VectorXd(3) << 1.0, -2.0, 0.5).finished();
+    const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
+    const std::vector<double> times = Grid(0.0, 3.0, 30);
+    const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
+    REQUIRE(r.outcome.ok());
+    INFO(r.outcome.message);
+    REQUIRE(r.t.size() == times.size());
+    CHECK(r.outcome.t_reached == times.back());
+    double err = 0.0;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      REQUIRE(r.t[k] == times[k]);  // output exactly at the requested times
+      const VectorXd exact = y0.cwiseProduct((-kLambda * times[k]).array().exp().matrix());
+      err = std::max(err, (r.y[k] - exact).cwiseAbs().maxCoeff());
     }
+    INFO("decay max error " << err << ", steps " << r.outcome.stats.steps << ", rhs evals "
+                            << r.outcome.stats.rhs_evals);
+    CHECK(err < tol);
+    CHECK(r.outcome.stats.steps > 0);
+    // The reported count includes the finite-difference Jacobian's evaluations.
+    CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
+  }
+  {
+    const VectorXd y0 = (VectorXd(2) << 1.0, 0.0).finished();
+    Eigen::SparseMatrix<double> pattern(2, 2);
+    pattern.insert(0, 1) = 1.0;
+    pattern.insert(1, 0) = 1.0;
+    const double period = 2.0 * M_PI / kOmega;
+    const std::vector<double> times = Grid(0.0, 3.0 * period, 60);
+    const Run r = Integrate(Oscillator, 0.0, y0, times, opt, &pattern);
+    REQUIRE(r.outcome.ok());
+    REQUIRE(r.t.size() == times.size());
+    double err = 0.0;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      err = std::max({err, std::abs(r.y[k][0] - std::cos(kOmega * times[k])),
+                      std::abs(r.y[k][1] + kOmega * std::sin(kOmega * times[k])) / kOmega});
+    }
+    INFO("oscillator max error " << err << ", steps " << r.outcome.stats.steps << ", rhs evals "
+                                 << r.outcome.stats.rhs_evals);
+    CHECK(err < tol);
+    CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
   }
 }
 
@@ -213,9 +228,8 @@ TEST_CASE("implicit methods need far fewer RHS evaluations than ERK on a stiff s
   };
   const std::vector<double> times = Grid(0.0, 10.0, 100);
   const Eigen::SparseMatrix<double> pattern = Dense(2);
-  long evals[3] = {0, 0, 0};
-  for (int i = 0; i < 3; ++i) {
-    const IntegratorKind kind = kAdaptive[i];
+  long fewest_explicit = std::numeric_limits<long>::max(), most_implicit = 0;
+  for (const IntegratorKind kind : AdaptiveKinds()) {
     const Run r = Integrate(f, 0.0, y0, times, Options(kind, 1e-6, 1e-9, 0.0), &pattern);
     INFO(cdpm::ToString(kind) << ": " << r.outcome.message);
     REQUIRE(r.outcome.ok());
@@ -227,16 +241,109 @@ TEST_CASE("implicit methods need far fewer RHS evaluations than ERK on a stiff s
                       << r.outcome.stats.rhs_evals << ", jacobians " << r.outcome.stats.jac_evals);
     CHECK(err < 1e-4);  // 100 x rtol relative to the O(1) solution
     CHECK(r.outcome.stats.rhs_evals == r.rhs_calls);
-    if (kind != IntegratorKind::kArkodeErk) {
+    if (Implicit(kind)) {
       CHECK(r.outcome.stats.jac_evals > 0);
       CHECK(r.outcome.stats.linear_setups > 0);
+      most_implicit = std::max(most_implicit, r.outcome.stats.rhs_evals);
+    } else {
+      CHECK(r.outcome.stats.rhs_evals > 100'000);  // the stability limit: ~3e5 steps of 6-7 stages
+      fewest_explicit = std::min(fewest_explicit, r.outcome.stats.rhs_evals);
     }
-    evals[i] = r.outcome.stats.rhs_evals;
   }
-  INFO("RHS evaluations: ERK " << evals[0] << ", CVODE BDF " << evals[1] << ", ARKODE DIRK " << evals[2]);
-  CHECK(evals[0] > 100'000);  // the stability limit: ~3e5 steps of 6-7 stages
-  CHECK(100 * evals[1] < evals[0]);
-  CHECK(100 * evals[2] < evals[0]);
+  INFO("RHS evaluations: fewest of an explicit method " << fewest_explicit << ", most of an implicit one "
+                                                        << most_implicit);
+  CHECK(most_implicit > 0);
+  CHECK(100 * most_implicit < fewest_explicit);
+}
+
+// ---------------------------------------------------------------- physics over every method
+
+namespace {
+
+// Tolerances of the typed suite: adaptive methods at rtol 1e-10 keep global errors of these
+// well-conditioned problems within ~1e-7; RK4 with its step h has the error C h^4.
+constexpr double kTightRtol = 1e-10, kTightAtol = 1e-12;
+
+}  // namespace
+
+TEST_CASE("every integrator follows a damped oscillator's closed-form decay", "[dynamics]") {
+  // x'' + 2 zeta w x' + w^2 x = 0, x(0) = 1, x'(0) = 0, underdamped:
+  //   x = e^{-zeta w t} (cos(wd t) + zeta w / wd sin(wd t)),  wd = w sqrt(1 - zeta^2).
+  // The envelope decays by e^{-2 pi zeta w / wd} per period: a wrong damping shows at once.
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  const double w = 3.0, zeta = 0.05, wd = w * std::sqrt(1.0 - zeta * zeta);
+  auto f = [&](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot[0] = y[1];
+    ydot[1] = -w * w * y[0] - 2.0 * zeta * w * y[1];
+    return true;
+  };
+  auto x_exact = [&](double t) {
+    return std::exp(-zeta * w * t) * (std::cos(wd * t) + zeta * w / wd * std::sin(wd * t));
+  };
+  const double period = 2.0 * M_PI / wd;
+  const std::vector<double> times = Grid(0.0, 10.0 * period, 200);
+  const Eigen::SparseMatrix<double> pattern = Dense(2);
+  const Run r = Integrate(f, 0.0, (VectorXd(2) << 1.0, 0.0).finished(), times,
+                          Options(kind, kTightRtol, kTightAtol, 1e-3), &pattern);
+  INFO(r.outcome.message);
+  REQUIRE(r.outcome.ok());
+  REQUIRE(r.t == times);
+  double err = 0.0;
+  for (std::size_t k = 0; k < times.size(); ++k) err = std::max(err, std::abs(r.y[k][0] - x_exact(times[k])));
+  INFO("max error " << err << " (amplitude after 10 periods " << std::exp(-zeta * w * times.back()) << ")");
+  // arkode_dirk is the exception, measured: 1.7e-5 here at rtol 1e-10 (4.9e-5 at 1e-8, 7.8e-7
+  // at 1e-12, erratic between w = 2 and 3 and with zeta = 0), where CVODE has 2e-9; not from
+  // the dense output (the same at 20 and 200 samples) nor the Newton tolerance.
+  const bool dirk = kind == IntegratorKind::kArkodeDirk;
+  CHECK(err < (!Adaptive(kind) ? 1e-9 : dirk ? 1e-4 : 1e-7));
+  // The decay itself: the amplitude after 10 periods, 4.3 % of the initial one.
+  CHECK(r.y.back()[0] == Approx(x_exact(times.back())).margin(dirk ? 1e-5 : 1e-7));
+}
+
+TEST_CASE("every integrator follows a stiff linear decay onto its slow solution", "[dynamics]") {
+  // y' = -k (y - cos t) - sin t: y = cos t + (y0 - 1) e^{-k t}, k = 1e3. The fast transient
+  // dies within 1e-2 s; the methods must then track cos t (adaptive explicit ones at their
+  // stability limit; RK4 with h k = 0.01, which resolves the transient to ~1e-12).
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  const double kf = 1e3;
+  auto f = [&](double t, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot[0] = -kf * (y[0] - std::cos(t)) - std::sin(t);
+    return true;
+  };
+  const std::vector<double> times = {1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0, 2.0};
+  const Eigen::SparseMatrix<double> pattern = Dense(1);
+  const Run r = Integrate(f, 0.0, VectorXd::Constant(1, 3.0), times, Options(kind, 1e-8, 1e-10, 1e-5), &pattern);
+  INFO(r.outcome.message);
+  REQUIRE(r.outcome.ok());
+  REQUIRE(r.t == times);
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const double exact = std::cos(times[k]) + 2.0 * std::exp(-kf * times[k]);
+    INFO("t = " << times[k] << ": " << r.y[k][0] << " vs " << exact);
+    CHECK(r.y[k][0] == Approx(exact).epsilon(1e-6).margin(1e-8));
+  }
+}
+
+TEST_CASE("every integrator outputs exactly at irregular times, t0 included", "[dynamics]") {
+  // Output times closer than a step, not multiples of RK4's step, and one at t0: each sample is
+  // at its time exactly, in order, and equals the closed form there (interpolated or stepped to).
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  const std::vector<double> times = {0.0, 1e-9, 0.0101, 0.0102, 0.333, 0.5, 0.5 + 1e-7, 1.7, 3.0};
+  const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
+  const VectorXd y0 = (VectorXd(3) << 1.0, -2.0, 0.5).finished();
+  const Run r = Integrate(Decay, 0.0, y0, times, Options(kind, kTightRtol, kTightAtol, 0.01), &pattern);
+  INFO(r.outcome.message);
+  REQUIRE(r.outcome.ok());
+  REQUIRE(r.t == times);  // bit for bit
+  CHECK(r.outcome.t_reached == times.back());
+  CHECK(r.y[0] == y0);
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const VectorXd exact = y0.cwiseProduct((-kLambda * times[k]).array().exp().matrix());
+    INFO("t = " << times[k]);
+    CHECK((r.y[k] - exact).cwiseAbs().maxCoeff() < 1e-8);
+  }
 }
 
 // ---------------------------------------------------------------- the coloured FD Jacobian
@@ -421,7 +528,7 @@ TEST_CASE("CVODE with the sparse Jacobian solves a stiff banded chain", "[dynami
   const std::vector<double> times = {1e-3, 0.01, 0.5};
   const Run ref = Integrate(f, 0.0, y0, times, Options(IntegratorKind::kArkodeErk, 1e-10, 1e-13, 0), nullptr);
   REQUIRE(ref.outcome.ok());
-  for (const IntegratorKind kind : {IntegratorKind::kCvodeBdf, IntegratorKind::kArkodeDirk}) {
+  for (const IntegratorKind kind : ImplicitKinds()) {
     const Run r = Integrate(f, 0.0, y0, times, Options(kind, 1e-8, 1e-12, 0), &pattern);
     INFO(cdpm::ToString(kind) << ": " << r.outcome.message << " steps " << r.outcome.stats.steps << " rhs "
                               << r.outcome.stats.rhs_evals << " jac " << r.outcome.stats.jac_evals);
@@ -443,20 +550,19 @@ TEST_CASE("a derivative that turns NaN after t = 1 ends the run there", "[dynami
   };
   const VectorXd y0 = VectorXd::Ones(2);
   const Eigen::SparseMatrix<double> pattern = Dense(2);
-  for (const IntegratorKind kind : kAll) {
-    DYNAMIC_SECTION(cdpm::ToString(kind)) {
-      const Run r = Integrate(f, 0.0, y0, Grid(0.0, 2.0, 40), Options(kind, 1e-6, 1e-9, 0.01), &pattern);
-      INFO(r.outcome.message);
-      CHECK(r.outcome.status == cdpm::IntegratorStatus::kFailed);
-      CHECK(r.outcome.t_reached <= 1.0 + 1e-9);
-      CHECK(r.outcome.t_reached >= 0.95);  // the steps closed in on t = 1
-      CHECK_THAT(r.outcome.message, Catch::Contains("non-finite derivative at t = "));
-      REQUIRE(!r.t.empty());
-      CHECK(r.t.back() <= r.outcome.t_reached);  // nothing after t_reached is output
-      CHECK(r.t.back() >= 0.95);
-      for (const VectorXd& y : r.y) CHECK(y.allFinite());
-    }
-  }
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  const Run r = Integrate(f, 0.0, y0, Grid(0.0, 2.0, 40), Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+  INFO(r.outcome.message);
+  CHECK(r.outcome.reason == Reason::kNonFinite);
+  CHECK_FALSE(r.outcome.ok());
+  CHECK(r.outcome.t_reached <= 1.0 + 1e-9);
+  CHECK(r.outcome.t_reached >= 0.95);  // the steps closed in on t = 1
+  CHECK_THAT(r.outcome.message, Catch::Contains("non-finite derivative at t = "));
+  REQUIRE(!r.t.empty());
+  CHECK(r.t.back() <= r.outcome.t_reached);  // nothing after t_reached is output
+  CHECK(r.t.back() >= 0.95);
+  for (const VectorXd& y : r.y) CHECK(y.allFinite());
 }
 
 TEST_CASE("a right-hand side that keeps rejecting the state fails with the cause", "[dynamics]") {
@@ -466,69 +572,65 @@ TEST_CASE("a right-hand side that keeps rejecting the state fails with the cause
   };
   const VectorXd y0 = VectorXd::Ones(1);
   const Eigen::SparseMatrix<double> pattern = Dense(1);
-  for (const IntegratorKind kind : kAll) {
-    DYNAMIC_SECTION(cdpm::ToString(kind)) {
-      const Run r = Integrate(f, 0.0, y0, {0.25, 1.0}, Options(kind, 1e-6, 1e-9, 0.01), &pattern);
-      INFO(r.outcome.message);
-      CHECK_FALSE(r.outcome.ok());
-      CHECK(r.outcome.t_reached <= 0.5 + 1e-9);
-      CHECK(r.outcome.t_reached >= 0.25);
-      CHECK_THAT(r.outcome.message, Catch::Contains("rejected the state") && Catch::Contains("t = "));
-      CHECK(r.t == std::vector<double>{0.25});
-    }
-  }
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  const Run r = Integrate(f, 0.0, y0, {0.25, 1.0}, Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+  INFO(r.outcome.message);
+  CHECK_FALSE(r.outcome.ok());
+  CHECK(r.outcome.reason == Reason::kRhsFailure);
+  CHECK(r.outcome.t_reached <= 0.5 + 1e-9);
+  CHECK(r.outcome.t_reached >= 0.25);
+  CHECK_THAT(r.outcome.message, Catch::Contains("rejected the state") && Catch::Contains("t = "));
+  CHECK(r.t == std::vector<double>{0.25});
 }
 
 TEST_CASE("exceptions from the RHS and the output callback propagate out of Integrate", "[dynamics]") {
   const VectorXd y0 = VectorXd::Ones(2);
   const Eigen::SparseMatrix<double> pattern = Dense(2);
-  for (const IntegratorKind kind : kAll) {
-    DYNAMIC_SECTION(cdpm::ToString(kind)) {
-      const IntegratorOptions opt = Options(kind, 1e-6, 1e-9, 0.01);
-      auto throwing_rhs = [](double t, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) -> bool {
-        if (t > 0.5) throw std::runtime_error("cable model exploded");
-        ydot = -y;
-        return true;
-      };
-      int outputs = 0;
-      auto count = [&](double, const VectorXd&) {
-        ++outputs;
-        return true;
-      };
-      CHECK_THROWS_WITH(cdpm::Integrate(throwing_rhs, 0.0, y0, Grid(0, 1, 10), count, opt, &pattern),
-                        "cable model exploded");
-      CHECK(outputs <= 5);  // none after the last good time
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  const IntegratorOptions opt = Options(kind, 1e-6, 1e-9, 0.01);
+  auto throwing_rhs = [](double t, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) -> bool {
+    if (t > 0.5) throw std::runtime_error("cable model exploded");
+    ydot = -y;
+    return true;
+  };
+  int outputs = 0;
+  auto count = [&](double, const VectorXd&) {
+    ++outputs;
+    return true;
+  };
+  CHECK_THROWS_WITH(cdpm::Integrate(throwing_rhs, 0.0, y0, Grid(0, 1, 10), count, opt, &pattern),
+                    "cable model exploded");
+  CHECK(outputs <= 5);  // none after the last good time
 
-      auto throwing_out = [](double t, const VectorXd&) -> bool {
-        if (t > 0.3) throw std::logic_error("writer failed");
-        return true;
-      };
-      const Eigen::SparseMatrix<double> pattern3 = Eigen::MatrixXd::Identity(3, 3).sparseView();
-      CHECK_THROWS_AS(
-          cdpm::Integrate(Decay, 0.0, VectorXd::Ones(3), Grid(0, 1, 10), throwing_out, opt, &pattern3),
-          std::logic_error);
-    }
-  }
+  auto throwing_out = [](double t, const VectorXd&) -> bool {
+    if (t > 0.3) throw std::logic_error("writer failed");
+    return true;
+  };
+  const Eigen::SparseMatrix<double> pattern3 = Eigen::MatrixXd::Identity(3, 3).sparseView();
+  CHECK_THROWS_AS(
+      cdpm::Integrate(Decay, 0.0, VectorXd::Ones(3), Grid(0, 1, 10), throwing_out, opt, &pattern3),
+      std::logic_error);
 }
 
 TEST_CASE("an output callback returning false stops the run early, successfully", "[dynamics]") {
   const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
-  for (const IntegratorKind kind : kAll) {
-    DYNAMIC_SECTION(cdpm::ToString(kind)) {
-      std::vector<double> seen;
-      const IntegrationOutcome o = cdpm::Integrate(
-          Decay, 0.0, VectorXd::Ones(3), Grid(0.0, 1.0, 10),
-          [&](double t, const VectorXd&) {
-            seen.push_back(t);
-            return seen.size() < 3;
-          },
-          Options(kind, 1e-6, 1e-9, 0.01), &pattern);
-      CHECK(o.ok());
-      CHECK(o.message.empty());
-      CHECK(o.t_reached == Approx(0.3).margin(1e-15));
-      CHECK(seen.size() == 3);
-    }
-  }
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  std::vector<double> seen;
+  const IntegrationOutcome o = cdpm::Integrate(
+      Decay, 0.0, VectorXd::Ones(3), Grid(0.0, 1.0, 10),
+      [&](double t, const VectorXd&) {
+        seen.push_back(t);
+        return seen.size() < 3;
+      },
+      Options(kind, 1e-6, 1e-9, 0.01), &pattern);
+  CHECK(o.ok());
+  CHECK(o.reason == Reason::kStoppedByOutput);
+  CHECK(o.message.empty());
+  CHECK(o.t_reached == Approx(0.3).margin(1e-15));
+  CHECK(seen.size() == 3);
 }
 
 TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dynamics]") {
@@ -540,16 +642,17 @@ TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dyn
     IntegratorOptions opt;
     opt.kind = IntegratorKind::kRk4;
     const Run r = Integrate(Decay, 0.0, y0, times, opt, nullptr);
-    CHECK(r.outcome.status == cdpm::IntegratorStatus::kFailed);
+    CHECK(r.outcome.reason == Reason::kInvalidInput);
     CHECK(r.outcome.t_reached == 0.0);
     CHECK_THAT(r.outcome.message, Catch::Contains("max_step must be > 0"));
     CHECK(r.rhs_calls == 0);
     CHECK(r.t.empty());
   }
   SECTION("implicit methods without a pattern") {
-    for (const IntegratorKind kind : {IntegratorKind::kCvodeBdf, IntegratorKind::kArkodeDirk}) {
-      const Run r = Integrate(Decay, 0.0, y0, times, Options(kind, 1e-6, 1e-9, 0), nullptr);
-      CHECK_FALSE(r.outcome.ok());
+    for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) {
+      if (!k.needs_pattern) continue;
+      const Run r = Integrate(Decay, 0.0, y0, times, Options(k.kind, 1e-6, 1e-9, 0), nullptr);
+      CHECK(r.outcome.reason == Reason::kInvalidInput);
       CHECK_THAT(r.outcome.message, Catch::Contains("sparsity pattern"));
     }
   }
@@ -564,7 +667,7 @@ TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dyn
                Catch::Contains("atol_vector"));
   }
   SECTION("max_step bounds the adaptive steps") {
-    for (const IntegratorKind kind : kAdaptive) {
+    for (const IntegratorKind kind : AdaptiveKinds()) {
       IntegratorOptions opt = Options(kind, 1e-6, 1e-9, 0);
       opt.max_step = 0.01;
       const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
@@ -574,12 +677,12 @@ TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dyn
     }
   }
   SECTION("max_steps limits the whole run") {
-    for (const IntegratorKind kind : kAll) {
+    for (const IntegratorKind kind : AllKinds()) {
       IntegratorOptions opt = Options(kind, 1e-10, 1e-12, 0.001);
       opt.max_steps = 20;
       const Run r = Integrate(Decay, 0.0, y0, times, opt, &pattern);
       INFO(cdpm::ToString(kind) << ": " << r.outcome.message);
-      CHECK_FALSE(r.outcome.ok());
+      CHECK(r.outcome.reason == Reason::kTooManySteps);
       CHECK_THAT(r.outcome.message, Catch::Contains("max_steps = 20") && Catch::Contains("t = "));
       CHECK(r.outcome.t_reached > 0.0);
       CHECK(r.outcome.t_reached < 1.0);
@@ -587,7 +690,7 @@ TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dyn
     }
   }
   SECTION("a per-component atol_vector and an initial step are accepted") {
-    for (const IntegratorKind kind : kAdaptive) {
+    for (const IntegratorKind kind : AdaptiveKinds()) {
       IntegratorOptions opt = Options(kind, 1e-8, 0.0, 0);
       opt.atol_vector = (VectorXd(3) << 1e-12, 1e-10, 1e-11).finished();
       opt.initial_step = 1e-6;
@@ -597,9 +700,9 @@ TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dyn
     }
   }
   SECTION("an output at t0 reports the initial state; no output times is a no-op") {
-    for (const IntegratorKind kind : kAll) {
+    for (const IntegratorKind kind : AllKinds()) {
       const Run r = Integrate(Decay, 0.0, y0, {0.0, 0.5}, Options(kind, 1e-6, 1e-9, 0.01), &pattern);
-      REQUIRE(r.outcome.ok());
+      REQUIRE(r.outcome.reason == Reason::kOk);
       REQUIRE(r.t == std::vector<double>{0.0, 0.5});
       CHECK(r.y[0] == y0);
       const Run none = Integrate(Decay, 0.0, y0, {}, Options(kind, 1e-6, 1e-9, 0.01), &pattern);
@@ -607,6 +710,98 @@ TEST_CASE("integrator options are honoured and invalid ones fail clearly", "[dyn
       CHECK(none.rhs_calls == 0);
     }
   }
+}
+
+TEST_CASE("a failing SUNDIALS set-up call is a kSetupFailure naming the call", "[dynamics]") {
+  // Options only SUNDIALS checks: CVODE's BDF order is at most 5, KLU has orderings 0-2.
+  const VectorXd y0 = VectorXd::Ones(3);
+  const Eigen::SparseMatrix<double> pattern = Eigen::MatrixXd::Identity(3, 3).sparseView();
+  IntegratorOptions opt = Options(IntegratorKind::kCvodeBdf, 1e-6, 1e-9, 0);
+  opt.max_order = 7;
+  const Run r = Integrate(Decay, 0.0, y0, Grid(0.0, 1.0, 4), opt, &pattern);
+  CHECK(r.outcome.reason == Reason::kSetupFailure);
+  CHECK_THAT(r.outcome.message, Catch::Contains("CVodeSetMaxOrd returned"));
+  CHECK(r.t.empty());
+  CHECK(r.rhs_calls == 0);
+  for (const IntegratorKind kind : ImplicitKinds()) {
+    IntegratorOptions o = Options(kind, 1e-6, 1e-9, 0);
+    o.klu_ordering = 9;
+    const Run k = Integrate(Decay, 0.0, y0, Grid(0.0, 1.0, 4), o, &pattern);
+    INFO(cdpm::ToString(kind) << ": " << k.outcome.message);
+    CHECK(k.outcome.reason == Reason::kSetupFailure);
+    CHECK_THAT(k.outcome.message, Catch::Contains("SUNLinSol_KLUSetOrdering returned"));
+    CHECK(k.t.empty());
+  }
+}
+
+TEST_CASE("a solution that blows up in finite time ends at the singularity with a reason", "[dynamics]") {
+  // y' = y^2, y(0) = 1: y = 1 / (1 - t), infinite at t = 1. The adaptive methods cut the step
+  // until it collapses to the minimum (kStepTooSmall) just past the numerical solution's own
+  // singularity (1 + O(rtol)); RK4's fixed steps jump over it into an overflow (kNonFinite).
+  const IntegratorKind kind = GENERATE(from_range(AllKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  auto f = [](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot = y.cwiseProduct(y);
+    return true;
+  };
+  const Eigen::SparseMatrix<double> pattern = Dense(1);
+  const Run r = Integrate(f, 0.0, VectorXd::Ones(1), Grid(0.0, 2.0, 200), Options(kind, 1e-8, 1e-10, 1e-3),
+                          &pattern);
+  INFO(r.outcome.message << " [" << cdpm::ToString(r.outcome.reason) << "]");
+  CHECK_FALSE(r.outcome.ok());
+  CHECK(r.outcome.reason == (Adaptive(kind) ? Reason::kStepTooSmall : Reason::kNonFinite));
+  CHECK(r.outcome.t_reached > 0.99);
+  CHECK(r.outcome.t_reached < (Adaptive(kind) ? 1.0 + 1e-6 : 1.0 + 3e-3));  // RK4: within 3 steps
+  REQUIRE(!r.t.empty());
+  CHECK(r.t.back() <= r.outcome.t_reached);  // nothing output after the failure
+  for (std::size_t k = 0; k < r.t.size(); ++k) {
+    if (r.t[k] <= 0.9) CHECK(r.y[k][0] == Approx(1.0 / (1.0 - r.t[k])).epsilon(1e-5));
+  }
+}
+
+TEST_CASE("a wrong analytic Jacobian ends an implicit run with kConvergenceFailures", "[dynamics]") {
+  // y' = -1e8 y with a Jacobian of 0: Newton becomes the fixed-point iteration y = y_p + gamma f(y),
+  // which diverges unless gamma = h beta < 1e-8. From an initial step of 0.1, the step cuts on
+  // convergence failures (x 0.25, at most 10 on one step) end above 0.1 x 0.25^10 ~ 1e-7:
+  // the step fails on convergence with the step far above its minimum.
+  const IntegratorKind kind = GENERATE(from_range(ImplicitKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  auto f = [](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot = -1e8 * y;
+    return true;
+  };
+  IntegratorOptions opt = Options(kind, 1e-6, 1e-9, 0.0);
+  opt.initial_step = 0.1;
+  opt.jacobian = [](double, const Ref<const VectorXd>&, double* values) {
+    values[0] = 0.0;
+    return true;
+  };
+  const Eigen::SparseMatrix<double> pattern = Dense(1);
+  const Run r = Integrate(f, 0.0, VectorXd::Ones(1), Grid(0.0, 1.0, 10), opt, &pattern);
+  INFO(r.outcome.message << " [" << cdpm::ToString(r.outcome.reason) << "]");
+  CHECK(r.outcome.reason == Reason::kConvergenceFailures);
+  CHECK(r.outcome.stats.nonlinear_conv_fails >= 10);
+  CHECK(r.t.empty());
+}
+
+TEST_CASE("a forcing no step can resolve ends an adaptive run with kErrorTestFailures", "[dynamics]") {
+  // y' = 1e3 sin(1e9 t): from an initial step of 0.1 the error test fails 7 times on the first
+  // step (the solvers' limit), each failure cutting h by at most ~10x, far from the ~1e-10 s
+  // the forcing needs and far above the minimum step.
+  const IntegratorKind kind = GENERATE(from_range(AdaptiveKinds()));
+  INFO("integrator " << cdpm::ToString(kind));
+  auto f = [](double t, const Ref<const VectorXd>&, Ref<VectorXd> ydot) {
+    ydot[0] = 1e3 * std::sin(1e9 * t);
+    return true;
+  };
+  IntegratorOptions opt = Options(kind, 1e-8, 1e-12, 0.0);
+  opt.initial_step = 0.1;
+  const Eigen::SparseMatrix<double> pattern = Dense(1);
+  const Run r = Integrate(f, 0.0, VectorXd::Zero(1), Grid(0.0, 1.0, 10), opt, &pattern);
+  INFO(r.outcome.message << " [" << cdpm::ToString(r.outcome.reason) << "]");
+  CHECK(r.outcome.reason == Reason::kErrorTestFailures);
+  CHECK(r.outcome.stats.error_test_fails >= 7);
+  CHECK(r.t.empty());
 }
 
 // ---------------------------------------------------------------- no allocation in the hot loop
@@ -632,7 +827,7 @@ TEST_CASE("no heap allocation between right-hand side calls once a run is set up
   const Eigen::SparseMatrix<double> pattern = Banded(n, 1);
   const VectorXd y0 = VectorXd::LinSpaced(n, 0.0, 1.0);
   const std::vector<double> times = Grid(0.0, 1.0, 100);
-  for (const IntegratorKind kind : kAll) {
+  for (const IntegratorKind kind : AllKinds()) {
     long calls = 0, mallocs_at_10 = 0, mallocs_at_last = 0;
     auto f = [&](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
       if (++calls == 10) mallocs_at_10 = g_mallocs.load();
@@ -650,7 +845,7 @@ TEST_CASE("no heap allocation between right-hand side calls once a run is set up
                               << o.stats.jac_evals);
     REQUIRE(o.ok());
     CHECK(calls > 100);
-    if (kind == IntegratorKind::kCvodeBdf || kind == IntegratorKind::kArkodeDirk) {
+    if (Implicit(kind)) {
       CHECK(o.stats.jac_evals > 1);
     }
     CHECK(mallocs_at_last - mallocs_at_10 == 0);

@@ -1,7 +1,9 @@
 #pragma once
 /// @file
 /// Time integration of y' = f(t, y) for the coupled cable-plus-body system, behind a small
-/// interface that keeps SUNDIALS out of public headers.
+/// interface that keeps SUNDIALS out of public headers. The methods are listed by Integrators()
+/// (name, description, explicit or implicit, what they need); each is one stepper class in
+/// src/dynamics/steppers/.
 ///  - kArkodeErk: ARKODE ERKStep, adaptive explicit Runge-Kutta (Dormand-Prince 5(4))
 ///  - kCvodeBdf:  CVODE BDF with Newton iterations and a sparse (KLU) Jacobian: the caller's
 ///                analytic one (IntegratorOptions::jacobian) or finite differences with column
@@ -11,6 +13,7 @@
 
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -20,6 +23,24 @@
 namespace cdpm {
 
 enum class IntegratorKind { kArkodeErk, kCvodeBdf, kArkodeDirk, kRk4 };
+
+/// One integration method as the case reader, the command-line usage texts, the docs and the
+/// typed tests see it.
+struct IntegratorInfo {
+  IntegratorKind kind;
+  const char* name;         ///< the `simulation.integrator` / `--integrator` value
+  const char* description;  ///< one line, for usage texts and docs
+  bool implicit;            ///< solves a nonlinear system per step (Newton with a sparse KLU solve)
+  bool needs_pattern;       ///< Integrate() needs the Jacobian's sparsity pattern
+  bool adaptive;            ///< error-controlled steps (rtol, atol); false: fixed h = max_step
+};
+
+/// Every method, in a fixed order (the order usage texts list them in).
+std::span<const IntegratorInfo> Integrators();
+/// The entry of `k`; aborts on a value outside the enum.
+const IntegratorInfo& InfoOf(IntegratorKind k);
+/// The names of Integrators() joined with `separator`, e.g. "arkode_erk, cvode_bdf, ...".
+std::string IntegratorNames(const std::string& separator = ", ");
 const char* ToString(IntegratorKind k);
 std::optional<IntegratorKind> IntegratorKindFromString(const std::string& s);
 
@@ -65,19 +86,36 @@ struct IntegratorStats {
   double last_step = 0.0;
 };
 
-enum class IntegratorStatus { kOk, kFailed };
+/// Why a run ended. kOk and kStoppedByOutput are successes; every other value is a failure,
+/// with the details (time, step, solver flag) in IntegrationOutcome::message.
+enum class IntegrationReason {
+  kOk,                    ///< every output time reached
+  kStoppedByOutput,       ///< the output callback returned false
+  kInvalidInput,          ///< the arguments or options were rejected before any step
+  kSetupFailure,          ///< a SUNDIALS set-up call failed (the message names the call)
+  kTooManySteps,          ///< IntegratorOptions::max_steps reached
+  kTooMuchAccuracy,       ///< the tolerances cannot be met in double precision
+  kErrorTestFailures,     ///< the local error test failed repeatedly on one step
+  kConvergenceFailures,   ///< the Newton iteration failed to converge repeatedly on one step
+  kStepTooSmall,          ///< error-test or convergence failures with the step at its minimum
+  kLinearSolverFailure,   ///< the Jacobian / KLU set-up or the linear solve failed
+  kRhsFailure,            ///< the right-hand side (or Jacobian) kept returning false
+  kNonFinite,             ///< a non-finite state or derivative that smaller steps did not cure
+  kSolverFailure,         ///< any other solver error (the message has the SUNDIALS flag)
+};
+const char* ToString(IntegrationReason r);
 
 struct IntegrationOutcome {
-  IntegratorStatus status = IntegratorStatus::kOk;
+  IntegrationReason reason = IntegrationReason::kOk;
   double t_reached = 0.0;             ///< the last time the solution is valid at
   std::string message;                ///< empty when ok; else the cause, with the time
   IntegratorStats stats;
-  bool ok() const { return status == IntegratorStatus::kOk; }
+  bool ok() const { return reason == IntegrationReason::kOk || reason == IntegrationReason::kStoppedByOutput; }
 };
 
 /// The right-hand side. Returns false when the state is not admissible (e.g. non-finite or a
 /// cable model failure): adaptive methods then retry with a smaller step; a persistent failure
-/// ends the run with kFailed. Exceptions thrown inside are caught, end the run and are
+/// ends the run with kRhsFailure (kNonFinite for a non-finite derivative). Exceptions thrown inside are caught, end the run and are
 /// rethrown from Integrate() after the solver has been cleaned up.
 using RhsFunction = std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                                        Eigen::Ref<Eigen::VectorXd> ydot)>;
