@@ -9,6 +9,7 @@
 // exits 1. Bad input exits 2.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -26,9 +27,21 @@
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: cdpm_dyn CASE.yaml [--out DIR] [--t-end T] [--integrator auto|arkode_erk|cvode_bdf|arkode_dirk|rk4]\n"
-    "                [--nodes N] [--scheme du2012|lumped] [--rtol R] [--profiles-every K]\n";
+// The integrators come from the library's list of methods.
+std::string Usage() {
+  std::string u = "usage: cdpm_dyn CASE.yaml [--out DIR] [--t-end T] [--integrator auto|" +
+                  cdpm::IntegratorNames("|") +
+                  "]\n"
+                  "                [--nodes N] [--scheme du2012|lumped] [--rtol R] [--profiles-every K]\n"
+                  "integrators:\n"
+                  "  auto          the default: the method cdpm picks for the case\n";
+  for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) {
+    std::string name = k.name;
+    name.resize(std::max<std::size_t>(name.size(), 12), ' ');
+    u += "  " + name + "  " + k.description + "\n";
+  }
+  return u;
+}
 
 double Number(const std::string& opt, const std::string& v) {
   const std::optional<double> x = cdpm::ParseFiniteNumber(v);
@@ -79,7 +92,7 @@ int main(int argc, char** argv) {
         scheme = SchemeFromString(v);
         if (!scheme) throw Error("", 0, a, "du2012 or lumped", "'" + v + "'");
       } else if (a == "-h" || a == "--help") {
-        std::cout << kUsage;
+        std::cout << Usage();
         return 0;
       } else if (!a.empty() && a[0] == '-') {
         throw Error("", 0, a, "a known option", "an unknown option");
@@ -90,14 +103,19 @@ int main(int argc, char** argv) {
       }
     }
     if (case_path.empty()) {
-      std::cerr << kUsage;
+      std::cerr << Usage();
       return 2;
     }
     const Case c = LoadCase(case_path);
     SimulationSettings s = SimulationSettingsFromCase(c);
     if (t_end) s.t_end = *t_end;
     if (rtol) s.rtol = *rtol;
-    if (integrator) s.integrator = *integrator;
+    if (integrator) {
+      if (*integrator != "auto" && !IntegratorKindFromString(*integrator)) {
+        throw Error("", 0, "--integrator", "auto, " + IntegratorNames(), "'" + *integrator + "'");
+      }
+      s.integrator = *integrator;
+    }
     s.model.nodes = nodes;
     s.model.scheme = scheme;
     s.profile_every = profiles_every;

@@ -9,6 +9,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "cdpm/dynamics/integrator.hpp"
+
 namespace {
 
 struct Run {
@@ -70,8 +72,18 @@ TEST_CASE("cdpm_dyn: a failed run exits 1, names time and cause, writes no traje
 TEST_CASE("cdpm_dyn: bad input exits 2 naming the option", "[apps]") {
   Run r = Exec(Data("fast50m.yaml") + " --integrator euler");
   CHECK(r.status == 2);
-  CHECK_THAT(r.out, Catch::Matchers::Contains("simulation.integrator"));
+  CHECK_THAT(r.out, Catch::Matchers::Contains("--integrator") &&
+                        Catch::Matchers::Contains("auto, " + cdpm::IntegratorNames()));
   r = Exec(Data("fast50m.yaml") + " --nodes 2");
   CHECK(r.status == 2);
   CHECK_THAT(r.out, Catch::Matchers::Contains("--nodes"));
+}
+
+TEST_CASE("cdpm_dyn --help lists every integrator of the library's list", "[apps]") {
+  const Run r = Exec("--help");
+  CHECK(r.status == 0);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("--integrator auto|" + cdpm::IntegratorNames("|") + "]"));
+  for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) {
+    CHECK_THAT(r.out, Catch::Matchers::Contains(k.name) && Catch::Matchers::Contains(k.description));
+  }
 }
