@@ -20,6 +20,7 @@
 
 #include "../model/case_validation.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/dynamics/integrator.hpp"
 #include "cdpm/io/csv.hpp"
 
 namespace cdpm {
@@ -568,7 +569,13 @@ class Parser {
     s.listed = true;
     s.t_end = ReadNumber(Require(m, "t_end", "a number (s)"));
     if (const Field* dt = m.Find("output_dt")) s.output_dt = ReadNumber(*dt);
-    if (const Field* integrator = m.Find("integrator")) s.integrator = ReadString(*integrator);
+    if (const Field* integrator = m.Find("integrator")) {
+      // "auto" or a name from the library's list of methods, checked here for the key's line.
+      s.integrator = ReadString(*integrator);
+      if (s.integrator != "auto" && !IntegratorKindFromString(s.integrator)) {
+        Fail(*integrator, "one of auto, " + IntegratorNames(), "'" + s.integrator + "'");
+      }
+    }
     if (const Field* rtol = m.Find("rtol")) s.rtol = ReadNumber(*rtol);
     if (const Field* atol = m.Find("atol")) s.atol = ReadNumber(*atol);
   }

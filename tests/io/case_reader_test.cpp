@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "cdpm/core/error.hpp"
+#include "cdpm/dynamics/integrator.hpp"
 #include "test_support.hpp"
 #include "cdpm/io/case_reader.hpp"
 
@@ -659,6 +660,23 @@ TEST_CASE("unknown enum values are errors", "[io]") {
   SECTION("the format version") {
     const std::string text = Replace(kBase, "cdpm-case/1", "cdpm-case/2");
     REQUIRE_CASE_ERROR(text, "format", 1);
+  }
+  SECTION("an integrator that does not exist fails in the reader, with the known ones") {
+    // Until the reader checked it, LoadCase passed and Simulate failed later without a line.
+    const std::string text = Replace(kBase, "  t_end: 1.0\n", "  t_end: 1.0\n  integrator: cvode_adams\n");
+    REQUIRE_CASE_ERROR(text, "simulation.integrator", LineOf(text, "cvode_adams"));
+    std::string known = "expected one of auto";
+    for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) known += std::string(", ") + k.name;
+    REQUIRE_THROWS_WITH(Parse(text), Contains(known + ", found 'cvode_adams'"));
+  }
+}
+
+TEST_CASE("every integrator of the list and auto are accepted by the reader", "[io]") {
+  CHECK(Parse(Replace(kBase, "  t_end: 1.0\n", "  t_end: 1.0\n  integrator: auto\n")).simulation.integrator == "auto");
+  for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) {
+    const std::string text =
+        Replace(kBase, "  t_end: 1.0\n", "  t_end: 1.0\n  integrator: " + std::string(k.name) + "\n");
+    CHECK(Parse(text).simulation.integrator == k.name);
   }
 }
 
