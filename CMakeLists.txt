@@ -14,7 +14,19 @@ option(CDPM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${CDPM_TOP_LE
 option(CDPM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6.4 REQUIRED)
+# SUNDIALS: the 6.x API (6.4 or later). SUNDIALS 7 removed the *SetErrHandlerFn calls the
+# integrators use to capture solver messages and changed SUNContext_Create, so it is refused
+# here, at configure time, rather than failing to compile. The search takes any version so
+# that the refusal can say which one was found.
+find_package(SUNDIALS CONFIG REQUIRED)
+if(SUNDIALS_VERSION VERSION_LESS 6.4 OR NOT SUNDIALS_VERSION VERSION_LESS 7)
+  message(FATAL_ERROR
+    "cdpm needs SUNDIALS 6.x (>= 6.4, < 7): its integrators use the SUNDIALS 6 API "
+    "(ARKStepSetErrHandlerFn, ERKStepSetErrHandlerFn, CVodeSetErrHandlerFn, SUNContext_Create(void*, ...)), "
+    "which SUNDIALS 7.0 removed. Found SUNDIALS ${SUNDIALS_VERSION} in ${SUNDIALS_DIR}. "
+    "Install a SUNDIALS 6.x >= 6.4 (Debian 12's libsundials-dev is 6.4.1) and, if it is not the "
+    "one found, point -DSUNDIALS_DIR=<prefix>/lib/cmake/sundials at it.")
+endif()
 find_package(yaml-cpp REQUIRED)
 
 # Strict warnings and sanitizers on our own targets only; nothing leaks to consumers.
