@@ -13,6 +13,7 @@
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 #include "cdpm/statics/stiffness.hpp"
+#include "typed_integrators.hpp"
 
 using namespace cdpm;
 
@@ -41,6 +42,29 @@ struct Run {
   IntegrationOutcome outcome;
 };
 
+// A fixed step for RK4 well inside its stability limit (|h lambda| <= 2.78 on the negative real
+// axis, 2.83 on the imaginary one): h = 2 / rho(J), with the spectral radius of the Jacobian at
+// (t, y) from the growth of J^k v (power iteration; complex pairs need no convergence of v).
+double StableRk4Step(const CableSystem& sys, double t, const Eigen::VectorXd& y) {
+  Eigen::SparseMatrix<double> J = sys.JacobianPattern();
+  REQUIRE(sys.EvalJacobian(t, y, J.valuePtr()));
+  Eigen::VectorXd v = Eigen::VectorXd::Ones(y.size()), w(y.size());
+  for (Eigen::Index i = 0; i < v.size(); ++i) v(i) += 0.1 * std::sin(1.0 + 7.0 * static_cast<double>(i));
+  v.normalize();
+  double log_growth = 0.0;
+  const int k_max = 400;
+  for (int k = 0; k < k_max; ++k) {
+    w = J * v;
+    const double g = w.norm();
+    REQUIRE(g > 0.0);
+    log_growth += std::log(g);
+    v = w / g;
+  }
+  return 2.0 / std::exp(log_growth / k_max);
+}
+
+// The typed suite's options for one kind: RK4 steps with StableRk4Step at y0, the implicit
+// methods use the model's analytic Jacobian (Simulate's default).
 Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, double dt, IntegratorKind kind,
               double rtol = 1e-8, double atol = 1e-10) {
   std::vector<double> times;
@@ -50,6 +74,12 @@ Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, d
   opt.kind = kind;
   opt.rtol = rtol;
   opt.atol = atol;
+  if (!testing::Adaptive(kind)) opt.max_step = StableRk4Step(sys, 0.0, y0);
+  if (testing::Implicit(kind)) {
+    opt.jacobian = [&sys](double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) {
+      return sys.EvalJacobian(t, y, values);
+    };
+  }
   const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
   r.outcome = cdpm::Integrate(
       [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
@@ -78,6 +108,8 @@ double Period(const std::vector<double>& t, const std::vector<double>& s) {
 }  // namespace
 
 TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]") {
+  const IntegratorKind kind = GENERATE(from_range(testing::AllKinds()));
+  INFO("integrator " << ToString(kind));
   Case c = LoadCase(Data("fast50m.yaml"));
   c.drive = Drive{};  // lengths fixed at their t = 0 values
   for (Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
@@ -89,7 +121,10 @@ TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]")
     const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
     INFO(msg);
     REQUIRE(ok);
-    const Run r = Integrate(sys, y0, 10.0, 0.5, IntegratorKind::kCvodeBdf, 1e-6, 1e-9);
+    // Implicit methods over 10 s; the explicit ones, held to the axial modes' stability limit,
+    // over 2 s (ERK takes 5 s of CPU for 10 s): a residual acceleration of 1e-7 g would still
+    // move the body by 2e-6 m in that time.
+    const Run r = Integrate(sys, y0, testing::Implicit(kind) ? 10.0 : 2.0, 0.5, kind, 1e-6, 1e-9);
     INFO(r.outcome.message);
     REQUIRE(r.outcome.ok());
     double drift = 0.0;
@@ -122,7 +157,22 @@ TEST_CASE("the discrete equilibrium is found at fine discretisations too (FAST 5
   }
 }
 
-TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 nodes", "[dynamics]") {
+namespace {
+
+// Kinds whose runs of the longer cable tests take over ~5 s in Release (measured on the taut
+// string: arkode_dirk 18 s, ~9 KLU solves per step over its 5 stages, against 2.5 s for
+// cvode_bdf): they run in the cases tagged [slow].
+bool SlowOnCables(IntegratorKind k) { return k == IntegratorKind::kArkodeDirk; }
+std::vector<IntegratorKind> CableKinds(bool slow) {
+  std::vector<IntegratorKind> v;
+  for (const IntegratorKind k : testing::AllKinds()) {
+    if (SlowOnCables(k) == slow) v.push_back(k);
+  }
+  return v;
+}
+
+void CheckTautStringModes(IntegratorKind kind) {
+  INFO("integrator " << ToString(kind));
   // No gravity, a (practically) immovable end mass: a string of chord 1 m under tension T.
   const double EA = 1e4, rho = 1.0, chord = 1.0, L = 0.99;
   const double T = EA * (chord - L) / L;
@@ -141,7 +191,10 @@ TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 node
       const int n = sys.nodes(0) - 1;
       for (int i = 1; i < n; ++i) y0(sys.node_offset(0) + 6 * (i - 1) + 1) = 1e-4 * std::sin(k * M_PI * i / n);
       const double f_exact = k / (2.0 * chord) * std::sqrt(T / rho_stretched);
-      const Run r = Integrate(sys, y0, 4.0 / f_exact, 0.01 / f_exact, IntegratorKind::kArkodeErk, 1e-9, 1e-13);
+      // The implicit methods at rtol 1e-7 (1 % on a period needs far less; at 1e-9 cvode_bdf
+      // takes 1.5 s here).
+      const Run r = Integrate(sys, y0, 4.0 / f_exact, 0.01 / f_exact, kind,
+                              testing::Implicit(kind) ? 1e-7 : 1e-9, 1e-13);
       REQUIRE(r.outcome.ok());
       std::vector<double> s;
       for (const auto& y : r.y) {
@@ -154,6 +207,17 @@ TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 node
       CHECK(std::abs(f / f_exact - 1.0) < 0.01);
     }
   }
+}
+
+}  // namespace
+
+TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 nodes", "[dynamics]") {
+  CheckTautStringModes(GENERATE(from_range(CableKinds(false))));
+}
+
+TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 nodes, slow integrators",
+          "[dynamics][slow]") {
+  CheckTautStringModes(GENERATE(from_range(CableKinds(true))));
 }
 
 namespace {
@@ -207,6 +271,8 @@ TEST_CASE("hanging mass: the frequency converges under refinement, the lumped sc
 }
 
 TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) within 5 %", "[dynamics]") {
+  const IntegratorKind kind = GENERATE(from_range(testing::AllKinds()));
+  INFO("integrator " << ToString(kind));
   const double EA = 1e5, rho = 0.05, L = 10.0, M = 20.0, g = 9.8;
   // A light cable: the mode is the mass on the spring EA / L, w = sqrt(EA / (L M)) (cable mass
   // corrected through the exact equation as above).
@@ -227,7 +293,7 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
   off(2) = -1e-3;
   sys.ApplyInitialOffset(y0, off, Vector6d::Zero());
   const double T = 2.0 * M_PI / w;
-  const Run r = Integrate(sys, y0, 8.0 * T, T / 400.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-13);
+  const Run r = Integrate(sys, y0, 8.0 * T, T / 400.0, kind, 1e-9, 1e-13);
   REQUIRE(r.outcome.ok());
   // Logarithmic decrement over the peaks of the displacement.
   std::vector<double> peaks;
@@ -243,7 +309,10 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
   CHECK(std::abs(zeta / zeta_target - 1.0) < 0.05);
 }
 
-TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped scheme)", "[dynamics]") {
+namespace {
+
+void CheckEnergyConserved(IntegratorKind kind) {
+  INFO("integrator " << ToString(kind));
   Case c = LoadCase(Data("planar2.yaml"));
   c.drive = Drive{};
   DynamicOptions o;
@@ -262,13 +331,26 @@ TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped 
   y0 = sys_pushed.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>()), &ok, &msg);
   REQUIRE(ok);
   const double E0 = sys.Energy(0.0, y0);
-  const Run r = Integrate(sys, y0, 20.0, 0.05, IntegratorKind::kArkodeErk, 1e-8, 1e-11);
+  // The implicit methods over 2 s: they resolve the axial modes as ERK does, at a higher cost
+  // per step (20 s took cvode_bdf 10 s of CPU, arkode_dirk 108 s).
+  const Run r = Integrate(sys, y0, testing::Implicit(kind) ? 2.0 : 20.0, 0.05, kind, 1e-8, 1e-11);
   REQUIRE(r.outcome.ok());
   double worst = 0.0;
   for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k]) - E0));
   INFO("energy put in by the offset " << E0 - E_eq << " J, worst change " << worst << " J; total " << E0 << " J");
   CHECK(worst < 1e-3 * std::abs(E0));
   CHECK(worst < 1e-3 * (E0 - E_eq));  // stricter: 0.1 % of the vibration energy itself
+}
+
+}  // namespace
+
+TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped scheme)", "[dynamics]") {
+  CheckEnergyConserved(GENERATE(from_range(CableKinds(false))));
+}
+
+TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped scheme), slow integrators",
+          "[dynamics][slow]") {
+  CheckEnergyConserved(GENERATE(from_range(CableKinds(true))));
 }
 
 TEST_CASE("energy is conserved with a turning rigid body whose lumped end masses outweigh it", "[dynamics]") {
