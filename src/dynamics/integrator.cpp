@@ -35,7 +35,7 @@ const Method kMethods[] = {
       "ARKODE ARKStep: adaptive diagonally implicit Runge-Kutta (SDIRK 5-3-4), sparse KLU Jacobian", kImplicit,
       kPattern, kAdaptive},
      internal::MakeArkodeDirkStepper},
-    {{IntegratorKind::kRk4, "rk4", "classical 4th-order Runge-Kutta with the fixed step max_step (Du et al.)",
+    {{IntegratorKind::kRk4, "rk4", "classical 4th-order Runge-Kutta with a fixed step (Du et al.)",
       kExplicit, kNoPattern, kFixed},
      internal::MakeRk4Stepper},
 };

@@ -142,6 +142,7 @@ SundialsStepper::SundialsStepper(const Problem& p, const char* solver_name, bool
       t0_(p.t0),
       t_stop_(p.t_end),
       max_steps_(p.opt.max_steps),
+      jac_rhs_(&p.f),
       y_out_(p.y0.size()),
       t_good_(p.t0) {
   // Step-size collapse: a step below 1e-14 of the run's time scale cannot make progress in
@@ -266,7 +267,7 @@ int SundialsStepper::EvalJacobian(double t, N_Vector y, N_Vector fy, SUNMatrix J
     const Eigen::Map<const Eigen::VectorXd> fy_map(N_VGetArrayPointer(fy), n_);
     auto eval = [&](const Eigen::Ref<const Eigen::VectorXd>& yp, Eigen::Ref<Eigen::VectorXd> fp) {
       ++fd_rhs_evals_;
-      if (!f_(t, yp, fp)) {
+      if (!(*jac_rhs_)(t, yp, fp)) {
         RecordRhsFailure(t, RhsFailure::kRejected);
         return false;
       }

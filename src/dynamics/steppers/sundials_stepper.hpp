@@ -88,6 +88,9 @@ class SundialsStepper : public Stepper {
   double hmin() const { return hmin_; }
   /// Keeps a copy of the state after every accepted step (for methods that restart from it).
   void KeepLastGoodState();
+  /// The function the finite-difference Jacobian differentiates (default: the problem's f); a
+  /// method with a split right-hand side (IMEX) passes its implicit part. `g` must outlive the stepper.
+  void DifferentiateForJacobian(const RhsFunction& g) { jac_rhs_ = &g; }
 
   /// The method's solver memory and its free function (ERKStepFree, CVodeFree, ...): freed
   /// first by the destructor, also when the method's constructor throws.
@@ -120,6 +123,7 @@ class SundialsStepper : public Stepper {
   // Sparse FD Jacobian (implicit methods only).
   std::unique_ptr<SparseFdJacobian> jac_;
   JacobianFunction jac_fn_;  // analytic Jacobian (empty: jac_ by finite differences)
+  const RhsFunction* jac_rhs_;  // what jac_ differentiates
   long fd_rhs_evals_ = 0;
   // The output vector handed to the output callback; y_out_nv_ wraps its storage.
   Eigen::VectorXd y_out_;
