@@ -25,18 +25,18 @@ struct Method {
 constexpr bool kExplicit = false, kImplicit = true, kNoPattern = false, kPattern = true, kFixed = false,
                kAdaptive = true;
 const Method kMethods[] = {
-    {{IntegratorKind::kArkodeErk, "arkode_erk", "ARKODE ERKStep: adaptive explicit Runge-Kutta, Dormand-Prince 5(4)",
-      kExplicit, kNoPattern, kAdaptive},
+    {{IntegratorKind::kArkodeErk, "arkode_erk",
+      "ARKODE ERKStep: adaptive explicit Runge-Kutta, Dormand-Prince 5(4)", kExplicit, kNoPattern, kAdaptive},
      internal::MakeArkodeErkStepper},
-    {{IntegratorKind::kCvodeBdf, "cvode_bdf", "CVODE: adaptive BDF (orders 1-5), Newton with a sparse KLU Jacobian",
-      kImplicit, kPattern, kAdaptive},
+    {{IntegratorKind::kCvodeBdf, "cvode_bdf",
+      "CVODE: adaptive BDF (orders 1-5), Newton with a sparse KLU Jacobian", kImplicit, kPattern, kAdaptive},
      internal::MakeCvodeBdfStepper},
     {{IntegratorKind::kArkodeDirk, "arkode_dirk",
-      "ARKODE ARKStep: adaptive diagonally implicit Runge-Kutta (SDIRK 5-3-4), sparse KLU Jacobian", kImplicit,
-      kPattern, kAdaptive},
+      "ARKODE ARKStep: adaptive diagonally implicit Runge-Kutta (SDIRK 5-3-4), sparse KLU Jacobian",
+      kImplicit, kPattern, kAdaptive},
      internal::MakeArkodeDirkStepper},
-    {{IntegratorKind::kRk4, "rk4", "classical 4th-order Runge-Kutta with a fixed step (Du et al.)",
-      kExplicit, kNoPattern, kFixed},
+    {{IntegratorKind::kRk4, "rk4", "classical 4th-order Runge-Kutta with a fixed step (Du et al.)", kExplicit,
+      kNoPattern, kFixed},
      internal::MakeRk4Stepper},
 };
 
@@ -90,19 +90,32 @@ std::optional<IntegratorKind> IntegratorKindFromString(const std::string& s) {
 
 const char* ToString(IntegrationReason r) {
   switch (r) {
-    case IntegrationReason::kOk: return "ok";
-    case IntegrationReason::kStoppedByOutput: return "stopped_by_output";
-    case IntegrationReason::kInvalidInput: return "invalid_input";
-    case IntegrationReason::kSetupFailure: return "setup_failure";
-    case IntegrationReason::kTooManySteps: return "too_many_steps";
-    case IntegrationReason::kTooMuchAccuracy: return "too_much_accuracy";
-    case IntegrationReason::kErrorTestFailures: return "error_test_failures";
-    case IntegrationReason::kConvergenceFailures: return "convergence_failures";
-    case IntegrationReason::kStepTooSmall: return "step_too_small";
-    case IntegrationReason::kLinearSolverFailure: return "linear_solver_failure";
-    case IntegrationReason::kRhsFailure: return "rhs_failure";
-    case IntegrationReason::kNonFinite: return "non_finite";
-    case IntegrationReason::kSolverFailure: return "solver_failure";
+    case IntegrationReason::kOk:
+      return "ok";
+    case IntegrationReason::kStoppedByOutput:
+      return "stopped_by_output";
+    case IntegrationReason::kInvalidInput:
+      return "invalid_input";
+    case IntegrationReason::kSetupFailure:
+      return "setup_failure";
+    case IntegrationReason::kTooManySteps:
+      return "too_many_steps";
+    case IntegrationReason::kTooMuchAccuracy:
+      return "too_much_accuracy";
+    case IntegrationReason::kErrorTestFailures:
+      return "error_test_failures";
+    case IntegrationReason::kConvergenceFailures:
+      return "convergence_failures";
+    case IntegrationReason::kStepTooSmall:
+      return "step_too_small";
+    case IntegrationReason::kLinearSolverFailure:
+      return "linear_solver_failure";
+    case IntegrationReason::kRhsFailure:
+      return "rhs_failure";
+    case IntegrationReason::kNonFinite:
+      return "non_finite";
+    case IntegrationReason::kSolverFailure:
+      return "solver_failure";
   }
   return "unknown";
 }
@@ -149,7 +162,8 @@ std::string CheckSteps(const IntegratorInfo& info, const IntegratorOptions& opt)
   }
   if (!(opt.max_steps > 0)) return "max_steps must be > 0 (got " + std::to_string(opt.max_steps) + ")";
   if (!info.adaptive && !(opt.max_step > 0.0)) {
-    return std::string(info.name) + " takes fixed steps h = max_step: IntegratorOptions::max_step must be > 0 (got " +
+    return std::string(info.name) +
+           " takes fixed steps h = max_step: IntegratorOptions::max_step must be > 0 (got " +
            Num("%g", opt.max_step) + ")";
   }
   if (info.adaptive && (!(opt.initial_step >= 0.0) || !std::isfinite(opt.initial_step))) {
@@ -190,8 +204,8 @@ std::string CheckPattern(const IntegratorInfo& info, Eigen::Index n, const Integ
     return std::string(info.name) + " needs the Jacobian's sparsity pattern (pattern == nullptr)";
   }
   if (pattern->rows() != n || pattern->cols() != n) {
-    return "the sparsity pattern is " + std::to_string(pattern->rows()) + " x " + std::to_string(pattern->cols()) +
-           ", the state has " + std::to_string(n) + " components";
+    return "the sparsity pattern is " + std::to_string(pattern->rows()) + " x " +
+           std::to_string(pattern->cols()) + ", the state has " + std::to_string(n) + " components";
   }
   if (opt.jacobian) {
     // The analytic Jacobian writes the pattern's own entries: they must be the CSC structure
@@ -201,8 +215,8 @@ std::string CheckPattern(const IntegratorInfo& info, Eigen::Index n, const Integ
       bool found = false;
       for (Eigen::SparseMatrix<double>::InnerIterator it(*pattern, j); it; ++it) found |= it.row() == j;
       if (!found) {
-        return "an analytic Jacobian needs the diagonal in the sparsity pattern (missing at " + std::to_string(j) +
-               ")";
+        return "an analytic Jacobian needs the diagonal in the sparsity pattern (missing at " +
+               std::to_string(j) + ")";
       }
     }
   }
@@ -229,8 +243,9 @@ IntegrationOutcome Integrate(const RhsFunction& f, double t0, const Eigen::Vecto
   const Method* method = FindMethod(opt.kind);
   if (method == nullptr) {
     return internal::Failed(IntegrationReason::kInvalidInput, t0,
-                            "Integrate: unknown IntegratorKind " + std::to_string(static_cast<int>(opt.kind)) +
-                                " (known: " + IntegratorNames() + ")");
+                            "Integrate: unknown IntegratorKind " +
+                                std::to_string(static_cast<int>(opt.kind)) + " (known: " + IntegratorNames() +
+                                ")");
   }
   if (const std::string invalid = ValidateInputs(method->info, t0, y0, output_times, opt, pattern);
       !invalid.empty()) {

@@ -94,7 +94,9 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     io.kind = AutoIntegrator();
   } else {
     const auto k = IntegratorKindFromString(s.integrator);
-    if (!k) throw Error(c.path, 0, "simulation.integrator", "auto, " + IntegratorNames(), "'" + s.integrator + "'");
+    if (!k) {
+      throw Error(c.path, 0, "simulation.integrator", "auto, " + IntegratorNames(), "'" + s.integrator + "'");
+    }
     io.kind = *k;
   }
   io.max_order = s.max_order;

@@ -314,7 +314,8 @@ TEST_CASE("every integrator follows a stiff linear decay onto its slow solution"
   };
   const std::vector<double> times = {1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0, 2.0};
   const Eigen::SparseMatrix<double> pattern = Dense(1);
-  const Run r = Integrate(f, 0.0, VectorXd::Constant(1, 3.0), times, Options(kind, 1e-8, 1e-10, 1e-5), &pattern);
+  const Run r =
+      Integrate(f, 0.0, VectorXd::Constant(1, 3.0), times, Options(kind, 1e-8, 1e-10, 1e-5), &pattern);
   INFO(r.outcome.message);
   REQUIRE(r.outcome.ok());
   REQUIRE(r.t == times);

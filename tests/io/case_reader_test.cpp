@@ -672,7 +672,8 @@ TEST_CASE("unknown enum values are errors", "[io]") {
 }
 
 TEST_CASE("every integrator of the list and auto are accepted by the reader", "[io]") {
-  CHECK(Parse(Replace(kBase, "  t_end: 1.0\n", "  t_end: 1.0\n  integrator: auto\n")).simulation.integrator == "auto");
+  const std::string with_auto = Replace(kBase, "  t_end: 1.0\n", "  t_end: 1.0\n  integrator: auto\n");
+  CHECK(Parse(with_auto).simulation.integrator == "auto");
   for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) {
     const std::string text =
         Replace(kBase, "  t_end: 1.0\n", "  t_end: 1.0\n  integrator: " + std::string(k.name) + "\n");

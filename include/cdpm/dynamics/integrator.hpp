@@ -110,13 +110,16 @@ struct IntegrationOutcome {
   double t_reached = 0.0;             ///< the last time the solution is valid at
   std::string message;                ///< empty when ok; else the cause, with the time
   IntegratorStats stats;
-  bool ok() const { return reason == IntegrationReason::kOk || reason == IntegrationReason::kStoppedByOutput; }
+  bool ok() const {
+    return reason == IntegrationReason::kOk || reason == IntegrationReason::kStoppedByOutput;
+  }
 };
 
 /// The right-hand side. Returns false when the state is not admissible (e.g. non-finite or a
 /// cable model failure): adaptive methods then retry with a smaller step; a persistent failure
-/// ends the run with kRhsFailure (kNonFinite for a non-finite derivative). Exceptions thrown inside are caught, end the run and are
-/// rethrown from Integrate() after the solver has been cleaned up.
+/// ends the run with kRhsFailure (kNonFinite for a non-finite derivative). Exceptions thrown
+/// inside are caught, end the run and are rethrown from Integrate() after the solver has been
+/// cleaned up.
 using RhsFunction = std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                                        Eigen::Ref<Eigen::VectorXd> ydot)>;
 
@@ -125,9 +128,10 @@ using OutputFunction = std::function<bool(double t, const Eigen::VectorXd& y)>;
 
 /// Integrates from t0 with y0 and reports y at each time in `output_times` (increasing, > t0
 /// or == t0 for the first sample). `pattern` is the Jacobian's sparsity (structural nonzeros
-/// of df/dy, n x n); needed by the implicit methods, ignored by the explicit ones.
-/// Every failure (error-test or convergence failures, NaN, step-size collapse, too many steps)
-/// is reported in the outcome with the time and the cause: nothing after t_reached is output.
+/// of df/dy, n x n); needed by the methods whose IntegratorInfo::needs_pattern, ignored by the
+/// others. Every failure (error-test or convergence failures, NaN, step-size collapse, too many
+/// steps, invalid options, a failed SUNDIALS set-up) is reported in the outcome with its reason,
+/// the time and the cause: nothing after t_reached is output.
 IntegrationOutcome Integrate(const RhsFunction& f, double t0, const Eigen::VectorXd& y0,
                              const std::vector<double>& output_times, const OutputFunction& out,
                              const IntegratorOptions& opt,

@@ -16,12 +16,13 @@ class ArkodeDirkStepper final : public ArkStepStepper {
     // be large and noisy there, for the dense output.
     Check(ARKStepSetInterpolantType(mem_, ARK_INTERP_LAGRANGE), "ARKStepSetInterpolantType");
     ConfigureCommon(p.opt, true);
-
   }
 };
 
 }  // namespace
 
-std::unique_ptr<Stepper> MakeArkodeDirkStepper(const Problem& p) { return std::make_unique<ArkodeDirkStepper>(p); }
+std::unique_ptr<Stepper> MakeArkodeDirkStepper(const Problem& p) {
+  return std::make_unique<ArkodeDirkStepper>(p);
+}
 
 }  // namespace cdpm::internal

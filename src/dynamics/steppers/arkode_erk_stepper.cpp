@@ -1,7 +1,7 @@
 // ARKODE ERKStep: adaptive explicit Runge-Kutta (Dormand-Prince 5(4)).
-#include <memory>
-
 #include <arkode/arkode_erkstep.h>
+
+#include <memory>
 
 #include "sundials_stepper.hpp"
 
@@ -38,7 +38,9 @@ class ArkodeErkStepper final : public SundialsStepper {
 
  private:
   int Step(double* t_ret) override { return ERKStepEvolve(mem_, t_stop(), y(), t_ret, ARK_ONE_STEP); }
-  void Interpolate(double t, N_Vector out) override { Check(ERKStepGetDky(mem_, t, 0, out), "ERKStepGetDky"); }
+  void Interpolate(double t, N_Vector out) override {
+    Check(ERKStepGetDky(mem_, t, 0, out), "ERKStepGetDky");
+  }
   double CurrentStep() override {
     double h = 0.0;
     Check(ERKStepGetCurrentStep(mem_, &h), "ERKStepGetCurrentStep");
@@ -68,13 +70,16 @@ class ArkodeErkStepper final : public SundialsStepper {
     return true;
   }
   const char* DescribeRhsGiveUp(int flag) const override {
-    return IsRhsFailureFlag(flag) ? "it kept failing as the step was cut (ERKStep restarted from the last good step)"
-                                  : SundialsStepper::DescribeRhsGiveUp(flag);
+    return IsRhsFailureFlag(flag)
+               ? "it kept failing as the step was cut (ERKStep restarted from the last good step)"
+               : SundialsStepper::DescribeRhsGiveUp(flag);
   }
 };
 
 }  // namespace
 
-std::unique_ptr<Stepper> MakeArkodeErkStepper(const Problem& p) { return std::make_unique<ArkodeErkStepper>(p); }
+std::unique_ptr<Stepper> MakeArkodeErkStepper(const Problem& p) {
+  return std::make_unique<ArkodeErkStepper>(p);
+}
 
 }  // namespace cdpm::internal

@@ -40,7 +40,9 @@ class ArkStepStepper : public SundialsStepper {
   }
 
   int Step(double* t_ret) override { return ARKStepEvolve(mem_, t_stop(), y(), t_ret, ARK_ONE_STEP); }
-  void Interpolate(double t, N_Vector out) override { Check(ARKStepGetDky(mem_, t, 0, out), "ARKStepGetDky"); }
+  void Interpolate(double t, N_Vector out) override {
+    Check(ARKStepGetDky(mem_, t, 0, out), "ARKStepGetDky");
+  }
   double CurrentStep() override {
     double h = 0.0;
     Check(ARKStepGetCurrentStep(mem_, &h), "ARKStepGetCurrentStep");
@@ -55,7 +57,8 @@ class ArkStepStepper : public SundialsStepper {
     Check(ARKStepGetNumErrTestFails(mem_, &s.error_test_fails), "ARKStepGetNumErrTestFails");
     if (matrix() != nullptr) {
       Check(ARKStepGetNumJacEvals(mem_, &s.jac_evals), "ARKStepGetNumJacEvals");
-      Check(ARKStepGetNumNonlinSolvConvFails(mem_, &s.nonlinear_conv_fails), "ARKStepGetNumNonlinSolvConvFails");
+      Check(ARKStepGetNumNonlinSolvConvFails(mem_, &s.nonlinear_conv_fails),
+            "ARKStepGetNumNonlinSolvConvFails");
       Check(ARKStepGetNumLinSolvSetups(mem_, &s.linear_setups), "ARKStepGetNumLinSolvSetups");
       Check(ARKStepGetNumNonlinSolvIters(mem_, &s.newton_iters), "ARKStepGetNumNonlinSolvIters");
     }

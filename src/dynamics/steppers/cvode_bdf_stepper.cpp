@@ -1,8 +1,8 @@
 // CVODE BDF with Newton iterations and the sparse KLU Jacobian (analytic or coloured FD).
-#include <memory>
-
 #include <cvode/cvode.h>
 #include <cvode/cvode_ls.h>
+
+#include <memory>
 
 #include "sundials_stepper.hpp"
 
@@ -33,7 +33,8 @@ class CvodeBdfStepper final : public SundialsStepper {
     if (opt.jac_eval_frequency > 0) {
       Check(CVodeSetJacEvalFrequency(mem_, opt.jac_eval_frequency), "CVodeSetJacEvalFrequency");
     }
-    if (opt.lsetup_frequency > 0) Check(CVodeSetLSetupFrequency(mem_, opt.lsetup_frequency), "CVodeSetLSetupFrequency");
+    if (opt.lsetup_frequency > 0)
+      Check(CVodeSetLSetupFrequency(mem_, opt.lsetup_frequency), "CVodeSetLSetupFrequency");
     if (opt.dgmax_lsetup > 0.0) {
       Check(CVodeSetDeltaGammaMaxLSetup(mem_, opt.dgmax_lsetup), "CVodeSetDeltaGammaMaxLSetup");
     }
@@ -67,6 +68,8 @@ class CvodeBdfStepper final : public SundialsStepper {
 
 }  // namespace
 
-std::unique_ptr<Stepper> MakeCvodeBdfStepper(const Problem& p) { return std::make_unique<CvodeBdfStepper>(p); }
+std::unique_ptr<Stepper> MakeCvodeBdfStepper(const Problem& p) {
+  return std::make_unique<CvodeBdfStepper>(p);
+}
 
 }  // namespace cdpm::internal

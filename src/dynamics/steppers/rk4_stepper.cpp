@@ -38,8 +38,7 @@ class Rk4Stepper final : public Stepper {
         const double m = std::max(1.0, std::ceil((tk - ta) / h_ - 1e-9));
         for (double i = 1.0; i <= m; i += 1.0) {
           if (stats_.steps >= max_steps_) {
-            return Failed(IntegrationReason::kTooManySteps,
-                          t_,
+            return Failed(IntegrationReason::kTooManySteps, t_,
                           "RK4: too much work: max_steps = " + std::to_string(max_steps_) +
                               " steps taken before t = " + TimeStr(tk) + " s (reached t = " + TimeStr(t_) +
                               " s)",
@@ -82,8 +81,8 @@ class Rk4Stepper final : public Stepper {
     yt_ = y_ + (hs / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
     if (!AllFinite(yt_)) {
       *failed = Failed(IntegrationReason::kNonFinite, t_,
-                       "RK4: non-finite state at t = " + TimeStr(t_next) + " s (step from t = " + TimeStr(t_) +
-                           " s, h = " + StepStr(hs) + ")",
+                       "RK4: non-finite state at t = " + TimeStr(t_next) +
+                           " s (step from t = " + TimeStr(t_) + " s, h = " + StepStr(hs) + ")",
                        stats_);
       return false;
     }

@@ -4,14 +4,13 @@
 // list of methods (integrator.cpp) and runs it. A new method is one class deriving from
 // Stepper (or from SundialsStepper / ArkStepStepper for a SUNDIALS method), its factory
 // declared below, and one row in that list (plus its IntegratorKind enumerator).
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
 #include <exception>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/SparseCore>
 
 #include "cdpm/dynamics/integrator.hpp"
 
@@ -60,6 +59,7 @@ std::unique_ptr<Stepper> MakeRk4Stepper(const Problem& p);
 // Shared by the steppers' messages.
 std::string TimeStr(double t);  ///< "%.12g"
 std::string StepStr(double h);  ///< "%.3g"
-IntegrationOutcome Failed(IntegrationReason reason, double t, std::string message, IntegratorStats stats = {});
+IntegrationOutcome Failed(IntegrationReason reason, double t, std::string message,
+                          IntegratorStats stats = {});
 
 }  // namespace cdpm::internal

@@ -1,15 +1,15 @@
 #include "sundials_stepper.hpp"
 
+#include <arkode/arkode.h>
+#include <cvode/cvode.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <utility>
-
-#include <arkode/arkode.h>
-#include <cvode/cvode.h>
-#include <sunlinsol/sunlinsol_klu.h>
-#include <sunmatrix/sunmatrix_sparse.h>
 
 #include "cdpm/core/finite.hpp"
 
@@ -26,22 +26,33 @@ static_assert(CV_TOO_MUCH_WORK == ARK_TOO_MUCH_WORK && CV_TOO_MUCH_ACC == ARK_TO
               CV_ERR_FAILURE == ARK_ERR_FAILURE && CV_CONV_FAILURE == ARK_CONV_FAILURE &&
               CV_LSETUP_FAIL == ARK_LSETUP_FAIL && CV_LSOLVE_FAIL == ARK_LSOLVE_FAIL &&
               CV_RHSFUNC_FAIL == ARK_RHSFUNC_FAIL && CV_FIRST_RHSFUNC_ERR == ARK_FIRST_RHSFUNC_ERR &&
-              CV_REPTD_RHSFUNC_ERR == ARK_REPTD_RHSFUNC_ERR && CV_UNREC_RHSFUNC_ERR == ARK_UNREC_RHSFUNC_ERR &&
-              CV_WARNING == ARK_WARNING);
+              CV_REPTD_RHSFUNC_ERR == ARK_REPTD_RHSFUNC_ERR &&
+              CV_UNREC_RHSFUNC_ERR == ARK_UNREC_RHSFUNC_ERR && CV_WARNING == ARK_WARNING);
 
 const char* DescribeFlag(int flag) {
   switch (flag) {
-    case CV_TOO_MUCH_WORK: return "too much work (internal step limit)";
-    case CV_TOO_MUCH_ACC: return "the requested accuracy cannot be reached in double precision";
-    case CV_ERR_FAILURE: return "the error test failed repeatedly or with |h| = hmin";
-    case CV_CONV_FAILURE: return "the Newton convergence test failed repeatedly or with |h| = hmin";
-    case CV_LSETUP_FAIL: return "the linear solver set-up (Jacobian or KLU factorisation) failed";
-    case CV_LSOLVE_FAIL: return "the linear solve failed";
-    case CV_RHSFUNC_FAIL: return "the right-hand side failed unrecoverably";
-    case CV_FIRST_RHSFUNC_ERR: return "the right-hand side failed at the first call";
-    case CV_REPTD_RHSFUNC_ERR: return "the right-hand side failed repeatedly";
-    case CV_UNREC_RHSFUNC_ERR: return "the right-hand side failed and the solver could not recover";
-    default: return nullptr;
+    case CV_TOO_MUCH_WORK:
+      return "too much work (internal step limit)";
+    case CV_TOO_MUCH_ACC:
+      return "the requested accuracy cannot be reached in double precision";
+    case CV_ERR_FAILURE:
+      return "the error test failed repeatedly or with |h| = hmin";
+    case CV_CONV_FAILURE:
+      return "the Newton convergence test failed repeatedly or with |h| = hmin";
+    case CV_LSETUP_FAIL:
+      return "the linear solver set-up (Jacobian or KLU factorisation) failed";
+    case CV_LSOLVE_FAIL:
+      return "the linear solve failed";
+    case CV_RHSFUNC_FAIL:
+      return "the right-hand side failed unrecoverably";
+    case CV_FIRST_RHSFUNC_ERR:
+      return "the right-hand side failed at the first call";
+    case CV_REPTD_RHSFUNC_ERR:
+      return "the right-hand side failed repeatedly";
+    case CV_UNREC_RHSFUNC_ERR:
+      return "the right-hand side failed and the solver could not recover";
+    default:
+      return nullptr;
   }
 }
 
@@ -53,15 +64,19 @@ bool IsRhsFlag(int flag) {
 // The reason for a failed step whose cause was not the right-hand side.
 IntegrationReason ReasonOfFlag(int flag, bool step_at_minimum) {
   switch (flag) {
-    case CV_TOO_MUCH_WORK: return IntegrationReason::kTooManySteps;
-    case CV_TOO_MUCH_ACC: return IntegrationReason::kTooMuchAccuracy;
+    case CV_TOO_MUCH_WORK:
+      return IntegrationReason::kTooManySteps;
+    case CV_TOO_MUCH_ACC:
+      return IntegrationReason::kTooMuchAccuracy;
     case CV_ERR_FAILURE:
       return step_at_minimum ? IntegrationReason::kStepTooSmall : IntegrationReason::kErrorTestFailures;
     case CV_CONV_FAILURE:
       return step_at_minimum ? IntegrationReason::kStepTooSmall : IntegrationReason::kConvergenceFailures;
     case CV_LSETUP_FAIL:
-    case CV_LSOLVE_FAIL: return IntegrationReason::kLinearSolverFailure;
-    default: return IsRhsFlag(flag) ? IntegrationReason::kRhsFailure : IntegrationReason::kSolverFailure;
+    case CV_LSOLVE_FAIL:
+      return IntegrationReason::kLinearSolverFailure;
+    default:
+      return IsRhsFlag(flag) ? IntegrationReason::kRhsFailure : IntegrationReason::kSolverFailure;
   }
 }
 
@@ -70,7 +85,9 @@ IntegrationReason ReasonOfFlag(int flag, bool step_at_minimum) {
 // so the hot operations are replaced by Eigen's vectorised loops. Every vector the solvers
 // use is a clone of y_ and inherits these ops; all are contiguous serial arrays.
 using VecMap = Eigen::Map<Eigen::VectorXd>;
-VecMap Vec(N_Vector v) { return VecMap(N_VGetArrayPointer(v), static_cast<Eigen::Index>(N_VGetLength_Serial(v))); }
+VecMap Vec(N_Vector v) {
+  return VecMap(N_VGetArrayPointer(v), static_cast<Eigen::Index>(N_VGetLength_Serial(v)));
+}
 
 void FastLinearSum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
   VecMap zz = Vec(z);
@@ -124,8 +141,8 @@ int SundialsStepper::RhsCallback(double t, N_Vector y, N_Vector ydot, void* user
   auto* self = static_cast<SundialsStepper*>(user_data);
   return self->EvalRhs(self->f_, t, y, ydot);
 }
-int SundialsStepper::JacobianCallback(double t, N_Vector y, N_Vector fy, SUNMatrix J, void* user_data, N_Vector,
-                                      N_Vector, N_Vector) {
+int SundialsStepper::JacobianCallback(double t, N_Vector y, N_Vector fy, SUNMatrix J, void* user_data,
+                                      N_Vector, N_Vector, N_Vector) {
   return static_cast<SundialsStepper*>(user_data)->EvalJacobian(t, y, fy, J);
 }
 void SundialsStepper::ErrorHandler(int code, const char* module, const char* function, char* msg,
@@ -208,8 +225,8 @@ void SundialsStepper::KeepLastGoodState() {
 void SundialsStepper::Check(int flag, const char* call) {
   last_call_ = call;
   if (flag < 0) {
-    throw SetupError(std::string(solver_name_) + ": SUNDIALS call " + call + " returned " + std::to_string(flag) +
-                     (sundials_message_.empty() ? "" : ": " + sundials_message_));
+    throw SetupError(std::string(solver_name_) + ": SUNDIALS call " + call + " returned " +
+                     std::to_string(flag) + (sundials_message_.empty() ? "" : ": " + sundials_message_));
   }
 }
 
@@ -217,10 +234,14 @@ void SundialsStepper::Check(int flag, const char* call) {
 
 const char* SundialsStepper::Describe(RhsFailure r) {
   switch (r) {
-    case RhsFailure::kNone: return "";
-    case RhsFailure::kRejected: return "the right-hand side rejected the state (returned false)";
-    case RhsFailure::kNonFiniteState: return "non-finite state";
-    case RhsFailure::kNonFiniteDerivative: return "non-finite derivative";
+    case RhsFailure::kNone:
+      return "";
+    case RhsFailure::kRejected:
+      return "the right-hand side rejected the state (returned false)";
+    case RhsFailure::kNonFiniteState:
+      return "non-finite state";
+    case RhsFailure::kNonFiniteDerivative:
+      return "non-finite derivative";
   }
   return "";
 }
@@ -321,19 +342,20 @@ IntegrationOutcome SundialsStepper::Failure(int flag, double t_good) {
   msg += ": ";
   IntegrationReason reason;
   const bool rhs_cause = last_rhs_failure_ != RhsFailure::kNone;
-  if (rhs_cause && (IsRhsFlag(flag) || flag == CV_CONV_FAILURE || flag == CV_ERR_FAILURE ||
-                    flag == CV_LSETUP_FAIL)) {
+  if (rhs_cause &&
+      (IsRhsFlag(flag) || flag == CV_CONV_FAILURE || flag == CV_ERR_FAILURE || flag == CV_LSETUP_FAIL)) {
     // The right-hand side kept failing while the solver cut the step: report what it said.
     reason = last_rhs_failure_ == RhsFailure::kRejected ? IntegrationReason::kRhsFailure
                                                         : IntegrationReason::kNonFinite;
     msg += std::string(Describe(last_rhs_failure_)) + " at t = " + TimeStr(last_rhs_failure_t_) + " s";
     const char* d = DescribeRhsGiveUp(flag);
-    msg += std::string("; ") + (d != nullptr ? d : "the solver gave up") + " (last good t = " + TimeStr(t_good) +
-           " s, h = " + StepStr(h) + ")";
+    msg += std::string("; ") + (d != nullptr ? d : "the solver gave up") +
+           " (last good t = " + TimeStr(t_good) + " s, h = " + StepStr(h) + ")";
   } else {
     reason = ReasonOfFlag(flag, at_minimum);
     const char* d = DescribeFlag(flag);
-    msg += std::string(d != nullptr ? d : "failed") + " at t = " + TimeStr(t_good) + " s (h = " + StepStr(h) + ")";
+    msg += std::string(d != nullptr ? d : "failed") + " at t = " + TimeStr(t_good) + " s (h = " + StepStr(h) +
+           ")";
     if (d == nullptr && !sundials_message_.empty()) msg += ": " + sundials_message_;
   }
   if ((flag == CV_ERR_FAILURE || flag == CV_CONV_FAILURE || IsRhsFlag(flag)) && at_minimum) {

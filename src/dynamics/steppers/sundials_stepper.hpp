@@ -6,15 +6,15 @@
 // (one-step mode, dense output at the requested times, failure -> IntegrationReason).
 // A method derives from it, creates its solver memory in its constructor, frees it in its
 // destructor and implements the few calls that differ between ERKStep, ARKStep and CVODE.
-#include <exception>
-#include <memory>
-#include <string>
-#include <vector>
-
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
+
+#include <exception>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "../sparse_fd_jacobian.hpp"
 #include "stepper.hpp"
@@ -53,7 +53,8 @@ class SundialsStepper : public Stepper {
   template <class P>
   P CheckPtr(P p, const char* call) {
     last_call_ = call;
-    if (p == nullptr) throw SetupError(std::string(solver_name_) + ": SUNDIALS call " + call + " returned null");
+    if (p == nullptr)
+      throw SetupError(std::string(solver_name_) + ": SUNDIALS call " + call + " returned null");
     return p;
   }
 
@@ -70,7 +71,9 @@ class SundialsStepper : public Stepper {
   /// A step that failed because the right-hand side rejected a stage at t_failed, which the
   /// method can recover from by itself (ERKStep): true to try again. `attempts` counts the
   /// recoveries since the last accepted step. The default recovers nothing.
-  virtual bool Recover(int /*flag*/, double /*t_good*/, double /*t_failed*/, int /*attempts*/) { return false; }
+  virtual bool Recover(int /*flag*/, double /*t_good*/, double /*t_failed*/, int /*attempts*/) {
+    return false;
+  }
   /// The phrase for "the right-hand side kept failing" in a failure message.
   virtual const char* DescribeRhsGiveUp(int flag) const;
   /// One of the (shared CVODE / ARKODE) flags for a failing right-hand side.
@@ -122,7 +125,7 @@ class SundialsStepper : public Stepper {
   SUNLinearSolver LS_ = nullptr;
   // Sparse FD Jacobian (implicit methods only).
   std::unique_ptr<SparseFdJacobian> jac_;
-  JacobianFunction jac_fn_;  // analytic Jacobian (empty: jac_ by finite differences)
+  JacobianFunction jac_fn_;     // analytic Jacobian (empty: jac_ by finite differences)
   const RhsFunction* jac_rhs_;  // what jac_ differentiates
   long fd_rhs_evals_ = 0;
   // The output vector handed to the output callback; y_out_nv_ wraps its storage.
