@@ -80,8 +80,8 @@ IntegrationReason ReasonOfFlag(int flag, bool step_at_minimum) {
   }
 }
 
-// Vector kernels for the serial N_Vector: the distribution's SUNDIALS build spends ~19
-// instructions per element in N_VLinearSum (measured with callgrind: a third of an ERK run),
+// Vector kernels for the serial N_Vector: the distribution's SUNDIALS build's N_VLinearSum is
+// slow (measured: docs/benchmarks.md, "Code history"),
 // so the hot operations are replaced by Eigen's vectorised loops. Every vector the solvers
 // use is a clone of y_ and inherits these ops; all are contiguous serial arrays.
 using VecMap = Eigen::Map<Eigen::VectorXd>;
