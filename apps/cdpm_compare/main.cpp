@@ -27,6 +27,7 @@
 #include "cdpm/compare/dynamic_compare.hpp"
 #include "cdpm/compare/static_compare.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 #include "cdpm/dynamics/modal.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/case_writer.hpp"
@@ -322,10 +323,7 @@ int main(int argc, char** argv) {
       else if (a == "--modes") modes_only = true;
       else if (a == "--no-modes") modes = false;
       else if (a == "--threads") {
-        const std::string v = next();
-        const std::optional<long long> n = cdpm::ParseWholeInteger(v);
-        if (!n || *n < 0 || *n > 4096) throw Error("", 0, "--threads", "a thread count >= 0 (0: all cores)", "'" + v + "'");
-        threads = static_cast<int>(*n);
+        threads = static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
       }
       else if (a == "--t") {
         const std::string v = next();
@@ -335,6 +333,10 @@ int main(int argc, char** argv) {
       } else if (a == "--candidates") {
         const std::string v = next();
         if (v != "all") candidates = SplitList(v, ',');
+        if (candidates.empty() && v != "all") throw Error("", 0, a, "all or a comma-separated list of candidates", "''");
+        for (const std::string& name : candidates) {
+          if (name.empty()) throw Error("", 0, a, "a comma-separated list of candidate names", "'" + v + "'");
+        }
       } else if (a == "--noise") {
         for (const std::string& item : SplitList(next(), ',')) {
           const auto eq = item.find('=');

@@ -14,10 +14,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <string>
 
 #include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/case_reader.hpp"
@@ -30,11 +32,6 @@ constexpr const char* kUsage =
     "usage: cdpm_dyn CASE.yaml [--out DIR] [--t-end T] [--integrator auto|arkode_erk|cvode_bdf|arkode_dirk|rk4]\n"
     "                [--nodes N] [--scheme du2012|lumped] [--rtol R] [--profiles-every K]\n";
 
-double Number(const std::string& opt, const std::string& v) {
-  const std::optional<double> x = cdpm::ParseFiniteNumber(v);
-  if (!x) throw cdpm::Error("", 0, opt, "a number", "'" + v + "'");
-  return *x;
-}
 
 void WriteAtomically(const std::filesystem::path& p, const std::string& text) {
   const std::filesystem::path tmp = p.string() + ".tmp";
@@ -54,6 +51,7 @@ int main(int argc, char** argv) {
   std::optional<double> t_end, rtol;
   std::optional<std::string> integrator;
   int nodes = 0, profiles_every = 0;
+  std::string nodes_text;
   std::optional<Scheme> scheme;
   try {
     for (int i = 1; i < argc; ++i) {
@@ -63,17 +61,18 @@ int main(int argc, char** argv) {
         return argv[++i];
       };
       if (a == "--out") out_dir = next();
-      else if (a == "--t-end") t_end = Number(a, next());
-      else if (a == "--rtol") rtol = Number(a, next());
-      else if (a == "--integrator") integrator = next();
+      else if (a == "--t-end") t_end = NumberOption(a, next(), "an end time > 0 (s)", [](double t) { return t > 0.0; });
+      else if (a == "--rtol") {
+        rtol = NumberOption(a, next(), "a relative tolerance in " + RangeText(limits::kMinRtol, limits::kMaxRtol),
+                            [](double r) { return r >= limits::kMinRtol && r <= limits::kMaxRtol; });
+      } else if (a == "--integrator") integrator = next();
       else if (a == "--nodes") {
-        const double v = Number(a, next());
-        if (v < 3 || v != std::floor(v)) throw Error("", 0, a, "a whole number >= 3", std::to_string(v));
-        nodes = static_cast<int>(v);
+        nodes = static_cast<int>(IntegerOption(a, next(), limits::kMinNodes, limits::kMaxNodesPerCable,
+                                               " (nodes per cable, both ends included)"));
+        nodes_text = argv[i];
       } else if (a == "--profiles-every") {
-        const double v = Number(a, next());
-        if (v < 1 || v != std::floor(v)) throw Error("", 0, a, "a whole number >= 1", std::to_string(v));
-        profiles_every = static_cast<int>(v);
+        profiles_every = static_cast<int>(IntegerOption(a, next(), 1, std::numeric_limits<int>::max(),
+                                                        " (every k-th output sample)"));
       } else if (a == "--scheme") {
         const std::string v = next();
         scheme = SchemeFromString(v);
@@ -94,6 +93,13 @@ int main(int argc, char** argv) {
       return 2;
     }
     const Case c = LoadCase(case_path);
+    if (nodes > 0 && static_cast<long long>(nodes) * c.num_cables() > limits::kMaxTotalNodes) {
+      throw Error("", 0, "--nodes",
+                  "at most " + std::to_string(limits::kMaxTotalNodes) + " nodes over all cables (" +
+                      std::to_string(limits::kMaxTotalNodes / c.num_cables()) + " per cable for the " +
+                      std::to_string(c.num_cables()) + " cables of " + case_path + ")",
+                  "'" + nodes_text + "'");
+    }
     SimulationSettings s = SimulationSettingsFromCase(c);
     if (t_end) s.t_end = *t_end;
     if (rtol) s.rtol = *rtol;
@@ -101,7 +107,10 @@ int main(int argc, char** argv) {
     s.model.nodes = nodes;
     s.model.scheme = scheme;
     s.profile_every = profiles_every;
-    if (!(s.t_end > 0.0)) throw Error(case_path, 0, "simulation.t_end", "a positive end time (or --t-end)", "none");
+    if (!(s.t_end > 0.0)) {
+      throw Error(case_path, 0, "simulation.t_end", "an end time > 0 (s) in the case or from --t-end",
+                  "no simulation section and no --t-end");
+    }
     const bool tty = isatty(STDERR_FILENO);
     if (tty) {
       s.progress = [&](double t) {

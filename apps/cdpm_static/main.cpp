@@ -60,9 +60,8 @@ int main(int argc, char** argv) {
         model = CableModelFromString(m);
         if (!model) throw Error("", 0, a, "straight, parabolic or catenary", "'" + m + "'");
       } else if (a == "--geometric") {
-        const std::vector<double> g = ParseList(a, next());
-        if (g.size() != 1 || g[0] < 0.0 || g[0] > 1.0) throw Error("", 0, a, "one number in [0, 1]", "");
-        geometric = g[0];
+        geometric = NumberOption(a, next(), "one number in [0, 1] (the fraction of the geometric stiffness)",
+                                 [](double g) { return g >= 0.0 && g <= 1.0; });
       } else if (a == "--no-elastic") {
         elastic = false;
       } else if (a == "--json") {

@@ -12,7 +12,9 @@
 // evaluates its share and rank 0 writes (MPI is initialised only under a launcher).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <cstdlib>
 #include <optional>
 #include <cmath>
@@ -27,6 +29,7 @@
 
 #include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/workspace/report.hpp"
 #include "cdpm/workspace/study.hpp"
@@ -52,11 +55,6 @@ double ParseNumber(const std::string& option, const std::string& text) {
   return *v;
 }
 
-long long ParseInteger(const std::string& option, const std::string& text, long long min) {
-  const std::optional<long long> v = cdpm::ParseWholeInteger(text);
-  if (!v || *v < min) throw cdpm::Error("", 0, option, "an integer >= " + std::to_string(min), "'" + text + "'");
-  return *v;
-}
 
 // PARAM=V1,V2,... or PARAM=FROM:TO:STEPS
 cdpm::SweepAxis ParseSweep(const std::string& text) {
@@ -69,8 +67,8 @@ cdpm::SweepAxis ParseSweep(const std::string& text) {
   const std::vector<std::string> range = SplitList(values, ':');
   if (range.size() == 3) {
     const double from = ParseNumber("--sweep", range[0]), to = ParseNumber("--sweep", range[1]);
-    const long long steps = ParseInteger("--sweep", range[2], 2);
-    if (steps > 100000) throw cdpm::Error("", 0, "--sweep", "at most 100000 steps", range[2]);
+    const long long steps = cdpm::IntegerOption("--sweep", range[2], 2, cdpm::limits::kMaxDesigns,
+                                                " (STEPS of PARAM=FROM:TO:STEPS, both ends included)");
     for (long long k = 0; k < steps; ++k) {
       axis.values.push_back(k == steps - 1 ? to : from + (to - from) * static_cast<double>(k) / static_cast<double>(steps - 1));
     }
@@ -139,19 +137,24 @@ int main(int argc, char** argv) {
         return argv[++i];
       };
       if (a == "--samples") {
-        samples = ParseInteger(a, next(), 1);
+        samples = IntegerOption(a, next(), 1, limits::kMaxWorkspaceSamples, " (pose samples per design)");
       } else if (a == "--seed") {
-        seed = ParseInteger(a, next(), 0);
+        seed = IntegerOption(a, next(), 0, std::numeric_limits<long long>::max());
       } else if (a == "--sampling") {
         const std::string m = next();
         sampling = SamplingMethodFromString(m);
         if (!sampling) throw Error("", 0, a, "random, sobol, halton or grid", "'" + m + "'");
       } else if (a == "--cable-model") {
-        models = SplitList(next(), ',');
+        const std::string v = next();
+        models = SplitList(v, ',');
+        const bool empty_item = std::find(models->begin(), models->end(), "") != models->end();
+        if (models->empty() || empty_item) {
+          throw Error("", 0, a, std::string("a comma-separated list of ") + kWorkspaceModelNames, "'" + v + "'");
+        }
       } else if (a == "--sweep") {
         sweep.push_back(ParseSweep(next()));
       } else if (a == "--threads") {
-        threads = static_cast<int>(ParseInteger(a, next(), 1));
+        threads = static_cast<int>(IntegerOption(a, next(), 1, limits::kMaxThreads, " (threads)"));
       } else if (a == "--out") {
         out_dir = next();
       } else if (a == "--no-stiffness") {
@@ -189,7 +192,22 @@ int main(int argc, char** argv) {
                                                                         : *CableModelFromString(models->front());
       }
     }
-    if (!sweep.empty()) c.workspace.sweep = sweep;
+    if (!sweep.empty()) {
+      // The grid of designs is the product of the axes: checked here, before any of it is made,
+      // so that the message names the option (Validate checks the same for the case file).
+      double designs = 1.0;
+      std::string sizes;
+      for (const SweepAxis& axis : sweep) {
+        designs *= static_cast<double>(axis.values.size());
+        sizes += (sizes.empty() ? "" : " x ") + std::to_string(axis.values.size());
+      }
+      if (designs > static_cast<double>(limits::kMaxDesigns)) {
+        throw Error("", 0, "--sweep",
+                    "at most " + std::to_string(limits::kMaxDesigns) + " designs (the product of the axes' values)",
+                    sizes);
+      }
+      c.workspace.sweep = sweep;
+    }
     if (samples) c.workspace.samples = static_cast<long>(*samples);
     if (seed) c.workspace.seed = static_cast<unsigned long>(*seed);
     if (sampling) c.workspace.sampling = ToString(*sampling);

@@ -4,8 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <cstdio>
 
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 #include "cdpm/dynamics/length_schedule.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/io/csv.hpp"
@@ -23,6 +25,13 @@ bool IsCableColumn(const std::string& name, char prefix, int n) {
     j = 10 * j + (name[i] - '0');
   }
   return j >= 1 && j <= n;
+}
+
+// A time for a message: all its digits that matter ("1e-09", not std::to_string's "0.000000").
+std::string TimeText(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g s", t);
+  return buf;
 }
 
 double Median(std::vector<double> v) {
@@ -66,7 +75,11 @@ Eigen::VectorXd Rate(const std::vector<double>& t, const Eigen::VectorXd& v) {
 }  // namespace
 
 DynamicTable ReadDynamicTable(const std::string& path, const Case& c) {
-  const CsvTable csv = ReadCsv(path);
+  return DynamicTableFromCsv(ReadCsv(path), c);
+}
+
+DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c) {
+  const std::string& path = csv.path;
   DynamicTable t;
   t.path = path;
   if (csv.columns.empty() || csv.columns[0] != "t")
@@ -93,14 +106,35 @@ DynamicTable ReadDynamicTable(const std::string& path, const Case& c) {
   }
   if (t.channels.empty()) throw Error(path, 1, "", "at least one measured column", "t only");
   const Eigen::Index K = csv.values.rows();
-  if (K < 4) throw Error(path, 0, "t", "at least 4 samples", std::to_string(K));
+  if (K < 4) throw Error(path, 1, "t", "at least 4 samples after the header", std::to_string(K));
+  if (K > limits::kMaxDynamicTableSamples) {
+    throw Error(path, static_cast<int>(limits::kMaxDynamicTableSamples) + 2, "t",
+                "a time series of at most " + std::to_string(limits::kMaxDynamicTableSamples) + " samples",
+                std::to_string(K) + " samples");
+  }
   t.t = csv.values.col(0);
   for (Eigen::Index i = 0; i < K; ++i) {
     if (std::isnan(t.t(i))) throw Error(path, static_cast<int>(i) + 2, "t", "a time", "an empty cell");
     if (i > 0 && !(t.t(i) > t.t(i - 1)))
-      throw Error(path, static_cast<int>(i) + 2, "t", "strictly increasing times", std::to_string(t.t(i)));
+      throw Error(path, static_cast<int>(i) + 2, "t", "strictly increasing times", TimeText(t.t(i)) + " after " + TimeText(t.t(i - 1)));
   }
-  if (t.t(0) < 0.0) throw Error(path, 2, "t", "times >= 0 (the run starts at t = 0)", std::to_string(t.t(0)));
+  if (t.t(0) < 0.0) throw Error(path, 2, "t", "times >= 0 (the run starts at t = 0)", TimeText(t.t(0)));
+  // The model runs from 0 to the last time with an output every median spacing (or finer):
+  // bound the number of its output samples before anything runs.
+  {
+    std::vector<double> dts;
+    for (Eigen::Index i = 1; i < K; ++i) dts.push_back(t.t(i) - t.t(i - 1));
+    const double outputs = t.t(K - 1) / Median(dts);
+    if (!(outputs <= static_cast<double>(limits::kMaxCompareOutputSamples))) {
+      char found[160];
+      std::snprintf(found, sizeof found, "times up to %.6g s with a median spacing of %.3g s: %.3g samples",
+                    t.t(K - 1), Median(dts), outputs);
+      throw Error(path, static_cast<int>(K) + 1, "t",
+                  "times whose median spacing gives at most " + std::to_string(limits::kMaxCompareOutputSamples) +
+                      " model output samples from t = 0 to the last time",
+                  found);
+    }
+  }
   t.values.resize(K, static_cast<Eigen::Index>(idx.size()));
   for (size_t k = 0; k < idx.size(); ++k) t.values.col(static_cast<Eigen::Index>(k)) = csv.values.col(idx[k]);
   return t;
@@ -175,11 +209,16 @@ Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, 
       const double a = t.values(i, e), b = t.values(i - 1, e), c = t.values(i - 2, e), d = t.values(i - 3, e);
       if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d)) d3.push_back(std::abs(a - 3 * b + 3 * c - d));
     }
+    // Whole-column problems: named at the header line, where the column is, with the rows.
+    const std::string rows = "lines 2-" + std::to_string(t.values.rows() + 1);
     if (d3.size() < 4)
-      throw Error(t.path, 0, t.channels[k], "four consecutive samples or more to estimate its noise (or --noise)", std::to_string(d3.size()) + " runs");
+      throw Error(t.path, 1, t.channels[k],
+                  "at least 4 runs of 4 consecutive samples to estimate its noise (or --noise col=sigma)",
+                  std::to_string(d3.size()) + " such runs in " + rows);
     sigma(e) = 1.4826 * Median(d3) / std::sqrt(20.0);
     if (!(sigma(e) > 0.0))
-      throw Error(t.path, 0, t.channels[k], "a noisy channel (or --noise col=sigma)", "third differences of zero: noise-free data");
+      throw Error(t.path, 1, t.channels[k], "a noisy channel (or --noise col=sigma)",
+                  "third differences of zero in " + rows + ": noise-free data");
   }
   return sigma;
 }
@@ -449,7 +488,9 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   std::vector<double> dts;
   for (Eigen::Index i = 1; i < K; ++i) dts.push_back(t.t(i) - t.t(i - 1));
   const double dt = Median(dts);
-  const int max_lag = std::max(1, static_cast<int>(std::round(0.5 / dt)));
+  // Lags up to 0.5 s, but never beyond the record (no overlap is left there): a table sampled
+  // every 1e-9 s would otherwise ask for 5e8 lags of a few hundred samples each.
+  const int max_lag = static_cast<int>(std::clamp(std::round(0.5 / dt), 1.0, static_cast<double>(std::max<Eigen::Index>(1, K - 1))));
   for (Eigen::Index k = 0; k < C; ++k) {
     ChannelDiagnostics ch;
     ch.channel = t.channels[static_cast<size_t>(k)];

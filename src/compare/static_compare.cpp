@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 #include "cdpm/io/csv.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 #include "cdpm/statics/stiffness.hpp"
@@ -20,8 +21,10 @@ constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 
-StaticTable ReadStaticTable(const std::string& path, const Case& c) {
-  const CsvTable csv = ReadCsv(path);
+StaticTable ReadStaticTable(const std::string& path, const Case& c) { return StaticTableFromCsv(ReadCsv(path), c); }
+
+StaticTable StaticTableFromCsv(const CsvTable& csv, const Case& c) {
+  const std::string& path = csv.path;
   StaticTable t;
   t.path = path;
   const int npose = c.dof() == 6 ? 6 : 3;
@@ -57,6 +60,13 @@ StaticTable ReadStaticTable(const std::string& path, const Case& c) {
     chan_idx.push_back(static_cast<int>(k));
   }
   if (t.channels.empty()) throw Error(path, 1, "", "at least one measured column", "pose columns only");
+  if (csv.values.rows() > limits::kMaxStaticTableRows) {
+    // Every model evaluation of the diagnosis solves the statics of every row.
+    throw Error(path, static_cast<int>(limits::kMaxStaticTableRows) + 2, "",
+                "a static table of at most " + std::to_string(limits::kMaxStaticTableRows) +
+                    " rows (poses; each costs an inverse statics per model evaluation)",
+                std::to_string(csv.values.rows()) + " rows");
+  }
   t.values.resize(csv.values.rows(), static_cast<Eigen::Index>(t.channels.size()));
   for (Eigen::Index i = 0; i < csv.values.rows(); ++i) {
     Vector6d q = Vector6d::Zero();

@@ -16,11 +16,14 @@
 #include <utility>
 #include <vector>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include "../model/case_validation.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 #include "cdpm/io/csv.hpp"
+#include "text_file.hpp"
 
 namespace cdpm {
 namespace {
@@ -115,9 +118,19 @@ class Parser {
       : file_(std::move(file)), base_dir_(std::move(base_dir)) {}
 
   Case Parse(const std::string& text) {
+    if (text.size() > limits::kMaxCaseFileBytes) {
+      throw Error(file_, 0, "", "a case file of at most " + internal::FormatBytes(limits::kMaxCaseFileBytes),
+                  internal::FormatBytes(text.size()));
+    }
+    internal::RejectNulBytes(text, file_, "a YAML case file");
     std::vector<YAML::Node> documents;
     try {
       documents = YAML::LoadAll(text);
+    } catch (const YAML::DeepRecursion& e) {
+      // yaml-cpp's own word for it is "bad file".
+      throw Error(file_, e.mark.line >= 0 ? e.mark.line + 1 : 0, "",
+                  "YAML nested less than " + std::to_string(e.depth()) + " levels deep",
+                  "nesting " + std::to_string(e.depth()) + " levels deep");
     } catch (const YAML::Exception& e) {
       throw Error(file_, e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "valid YAML", e.msg);
     }
@@ -127,7 +140,9 @@ class Parser {
     }
     const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
     const Field top_field{root, "", 1};
-    if (!root.IsMap()) Fail(top_field, "a case: a YAML map starting with format: cdpm-case/1");
+    const char* kCase = "a case: a YAML map starting with format: cdpm-case/1";
+    if (documents.empty()) Fail(top_field, kCase, "an empty file");
+    if (!root.IsMap()) Fail(top_field, kCase);
     const Entries top = ReadMap(top_field,
                                 {"format", "name", "source", "gravity", "end_effector",
                                  "cable_types", "cables", "discretization", "effects", "drive",
@@ -682,7 +697,9 @@ class Parser {
         const double to = ReadNumber(Require(range, "to", "a number"));
         const Field& steps_field = Require(range, "steps", "an integer >= 2 (values, both ends included)");
         const int steps = ReadInt(steps_field);
-        if (steps < 2 || steps > 100000) Fail(steps_field, "an integer in [2, 100000]");
+        if (steps < 2 || steps > limits::kMaxDesigns) {
+          Fail(steps_field, "an integer in [2, " + std::to_string(limits::kMaxDesigns) + "]");
+        }
         for (int k = 0; k < steps; ++k) {
           // Both ends exactly as written; the interior by linear interpolation.
           axis.values.push_back(k == steps - 1 ? to : from + (to - from) * k / (steps - 1));
@@ -732,14 +749,10 @@ Case ParseCase(const std::string& yaml_text, const std::string& path_for_message
 }
 
 Case LoadCase(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path, 0, "", "a readable case file", std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw Error(path, 0, "", "a readable case file", "a read error");
+  const std::string text = internal::ReadTextFile(path, limits::kMaxCaseFileBytes, "case file");
   std::string base_dir = std::filesystem::path(path).parent_path().string();
   if (base_dir.empty()) base_dir = ".";
-  return ParseCase(text.str(), path, base_dir);
+  return ParseCase(text, path, base_dir);
 }
 
 }  // namespace cdpm

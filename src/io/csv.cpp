@@ -1,5 +1,6 @@
 #include "cdpm/io/csv.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -13,6 +14,8 @@
 #include <string_view>
 
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
+#include "text_file.hpp"
 
 namespace cdpm {
 namespace {
@@ -97,8 +100,29 @@ int CsvTable::ColumnIndex(const std::string& name) const {
 
 CsvTable ParseCsv(const std::string& text, const std::string& path_for_messages) {
   const std::string& path = path_for_messages;
+  if (text.size() > limits::kMaxCsvFileBytes) {
+    throw Error(path, 0, "", "a CSV file of at most " + internal::FormatBytes(limits::kMaxCsvFileBytes),
+                internal::FormatBytes(text.size()));
+  }
+  internal::RejectNulBytes(text, path, "a CSV table");
   std::string_view body = text;
   if (body.substr(0, 3) == "\xEF\xBB\xBF") body.remove_prefix(3);  // UTF-8 byte-order mark
+  // The size of the table, checked before anything of that size is allocated.
+  const auto newlines = static_cast<long>(std::count(body.begin(), body.end(), '\n'));
+  if (newlines > limits::kMaxCsvRows + 1) {
+    throw Error(path, 0, "", "a table of at most " + std::to_string(limits::kMaxCsvRows) + " rows",
+                std::to_string(newlines) + " lines");
+  }
+  const std::string_view first_line = body.substr(0, body.find('\n'));
+  const auto header_cells = 1 + static_cast<long>(std::count(first_line.begin(), first_line.end(), ','));
+  if (header_cells > limits::kMaxCsvColumns) {
+    throw Error(path, 1, "", "a table of at most " + std::to_string(limits::kMaxCsvColumns) + " columns",
+                std::to_string(header_cells) + " columns");
+  }
+  if (static_cast<double>(header_cells) * static_cast<double>(newlines) > static_cast<double>(limits::kMaxCsvCells)) {
+    throw Error(path, 0, "", "a table of at most " + std::to_string(limits::kMaxCsvCells) + " cells",
+                std::to_string(header_cells) + " columns x " + std::to_string(newlines) + " rows");
+  }
   const std::vector<std::string_view> lines = SplitLines(body);
   if (lines.empty()) throw Error(path, 1, "", "a header row of column names", "an empty file");
 
@@ -148,17 +172,16 @@ CsvTable ParseCsv(const std::string& text, const std::string& path_for_messages)
 }
 
 CsvTable ReadCsv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path, 0, "", "a readable CSV file", std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw Error(path, 0, "", "a readable CSV file", "a read error");
-  return ParseCsv(text.str(), path);
+  return ParseCsv(internal::ReadTextFile(path, limits::kMaxCsvFileBytes, "CSV file"), path);
 }
 
 LengthTable ReadLengthTable(const std::string& path, int num_cables) {
+  return LengthTableFromCsv(ReadCsv(path), num_cables);
+}
+
+LengthTable LengthTableFromCsv(const CsvTable& csv, int num_cables) {
   CDPM_DEMAND(num_cables > 0, "a length table needs at least one cable");
-  const CsvTable csv = ReadCsv(path);
+  const std::string& path = csv.path;
 
   std::vector<std::string> expected = {"t"};
   for (int j = 1; j <= num_cables; ++j) expected.push_back("L" + std::to_string(j));
@@ -167,7 +190,7 @@ LengthTable ReadLengthTable(const std::string& path, int num_cables) {
                 JoinColumns(csv.columns));
   }
   if (csv.values.rows() < 2) {
-    throw Error(path, 0, "", "at least 2 rows of samples",
+    throw Error(path, 1, "", "at least 2 rows of samples after the header",
                 std::to_string(csv.values.rows()) + " rows");
   }
   for (Eigen::Index r = 0; r < csv.values.rows(); ++r) {

@@ -10,6 +10,7 @@
 
 #include "case_validation.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 
 namespace cdpm {
 
@@ -134,10 +135,7 @@ class Checker {
     if (c_.format != "cdpm-case/1") Fail("format", "'cdpm-case/1'", "'" + c_.format + "'");
     Finite("gravity", c_.gravity);
     CheckEndEffector();
-    if (c_.discretization.nodes < 3) {
-      Fail("discretization.nodes", "an integer >= 3 (nodes per cable, both ends included)",
-           std::to_string(c_.discretization.nodes));
-    }
+    Nodes("discretization.nodes", c_.discretization.nodes);
     CheckCableTypes();
     CheckCables();
     CheckEffects();
@@ -172,6 +170,22 @@ class Checker {
   void NonNegative(const std::string& key, double v, const std::string& unit) const {
     Finite(key, v);
     if (v < 0.0) Fail(key, "a number >= 0 (" + unit + ")", FormatNumber(v));
+  }
+  /// A value in [lo, hi] (`what`: what it is, with its unit).
+  void InRange(const std::string& key, double v, double lo, double hi, const std::string& what) const {
+    Finite(key, v);
+    if (!(v >= lo && v <= hi)) {
+      Fail(key, what + " in [" + FormatNumber(lo) + ", " + FormatNumber(hi) + "]", FormatNumber(v));
+    }
+  }
+  /// Nodes per cable: limits::kMinNodes .. limits::kMaxNodesPerCable.
+  void Nodes(const std::string& key, int nodes) const {
+    if (nodes < limits::kMinNodes || nodes > limits::kMaxNodesPerCable) {
+      Fail(key,
+           "an integer in [" + std::to_string(limits::kMinNodes) + ", " +
+               std::to_string(limits::kMaxNodesPerCable) + "] (nodes per cable, both ends included)",
+           std::to_string(nodes));
+    }
   }
   void Fraction(const std::string& key, double v) const {
     Finite(key, v);
@@ -228,7 +242,9 @@ class Checker {
       }
       const std::string key = "cable_types." + t.name;
       Positive(key + ".EA", t.EA, "N");
-      NonNegative(key + ".rho", t.rho, "kg/m");
+      // Every cable model divides by the weight per length (catenary parameter EA / (rho g),
+      // node masses rho l): a massless cable has no dynamics and no catenary.
+      Positive(key + ".rho", t.rho, "kg/m");
       if (t.diameter) Positive(key + ".diameter", *t.diameter, "m");
       if (t.breaking_load) Positive(key + ".breaking_load", *t.breaking_load, "N");
       CheckCableEffects(key + ".effects", t.effects, /*per_type=*/true);
@@ -237,9 +253,13 @@ class Checker {
 
   void CheckCables() const {
     if (c_.cables.empty()) Fail("cables", "at least one cable", "none");
+    if (c_.cables.size() > static_cast<std::size_t>(limits::kMaxCables)) {
+      Fail("cables", "at most " + std::to_string(limits::kMaxCables) + " cables", std::to_string(c_.cables.size()));
+    }
     const Pose pose = IsPointMass() ? Pose::FromPosition(c_.end_effector.pose.head<3>())
                                     : Pose::FromVector(c_.end_effector.pose);
     std::set<std::string> names;
+    long long total_nodes = 0;
     for (std::size_t j = 0; j < c_.cables.size(); ++j) {
       const Cable& cable = c_.cables[j];
       const std::string key = Index("cables", j);
@@ -257,9 +277,12 @@ class Checker {
              FormatNumbers(cable.attachment_B));
       }
       if (cable.length) Positive(key + ".length", *cable.length, "m");
-      if (cable.nodes < 3) {
-        Fail(key + ".nodes", "an integer >= 3 (nodes per cable, both ends included)",
-             std::to_string(cable.nodes));
+      Nodes(key + ".nodes", cable.nodes);
+      total_nodes += cable.nodes;
+      if (total_nodes > limits::kMaxTotalNodes) {
+        Fail(key + ".nodes",
+             "at most " + std::to_string(limits::kMaxTotalNodes) + " nodes over all cables (memory)",
+             std::to_string(total_nodes) + " up to this cable");
       }
       // A zero-length chord has no direction: no cable model is defined there.
       const Eigen::Vector3d p_W = pose.Transform(cable.attachment_B);
@@ -398,6 +421,14 @@ class Checker {
           Finite(item, waypoints[k].second);
           NoAngles(item, waypoints[k].second, "angles");
         }
+        // The path becomes a length table with a knot (an inverse statics) every 0.02 s.
+        const double span = waypoints.back().first - waypoints.front().first;
+        if (span > limits::kMaxPosePathSeconds) {
+          Fail(Index(key, waypoints.size() - 1),
+               "a path of at most " + FormatNumber(limits::kMaxPosePathSeconds) +
+                   " s from the first waypoint to the last",
+               FormatNumber(span) + " s");
+        }
         return;
       }
       case Drive::Kind::kSine: {
@@ -436,8 +467,8 @@ class Checker {
     Positive("simulation.t_end", s.t_end, "s");
     Positive("simulation.output_dt", s.output_dt, "s");
     if (s.integrator.empty()) Fail("simulation.integrator", "an integrator name", "''");
-    Positive("simulation.rtol", s.rtol, "-");
-    Positive("simulation.atol", s.atol, "-");
+    InRange("simulation.rtol", s.rtol, limits::kMinRtol, limits::kMaxRtol, "a relative tolerance");
+    InRange("simulation.atol", s.atol, limits::kMinAtol, limits::kMaxAtol, "an absolute tolerance");
   }
 
   void CheckWorkspace() const {
@@ -514,8 +545,10 @@ class Checker {
     if (kSampling.count(w.sampling) == 0) {
       Fail("workspace.sampling", "one of random, sobol, halton, grid", "'" + w.sampling + "'");
     }
-    if (w.samples <= 0) {
-      Fail("workspace.samples", "a positive number of samples", std::to_string(w.samples));
+    if (w.samples <= 0 || w.samples > limits::kMaxWorkspaceSamples) {
+      Fail("workspace.samples",
+           "a number of samples in [1, " + std::to_string(limits::kMaxWorkspaceSamples) + "]",
+           std::to_string(w.samples));
     }
     CheckWorkspaceModels();
     if (w.layout.listed) CheckLayout();
@@ -563,6 +596,26 @@ class Checker {
     static const std::set<std::string> kParameters = {"diameter", "height", "cable_diameter", "mass"};
     const Workspace& w = c_.workspace;
     std::set<std::string> seen;
+    // The designs are the grid of the axes' values: its size is checked before any is made.
+    double designs = 1.0;
+    std::string sizes;
+    for (const SweepAxis& axis : w.sweep) {
+      designs *= static_cast<double>(axis.values.size());
+      sizes += (sizes.empty() ? "" : " x ") + std::to_string(axis.values.size());
+    }
+    if (designs > static_cast<double>(limits::kMaxDesigns)) {
+      Fail("workspace.sweep",
+           "at most " + std::to_string(limits::kMaxDesigns) + " designs (the product of the axes' values)",
+           sizes + " = " + FormatNumber(designs));
+    }
+    const double models = static_cast<double>(std::max<std::size_t>(1, w.models.size()));
+    const double evaluations = static_cast<double>(w.samples) * (w.sweep.empty() ? 1.0 : designs + 1.0) * models;
+    if (evaluations > limits::kMaxPoseEvaluations) {
+      Fail(w.sweep.empty() ? "workspace.samples" : "workspace.sweep",
+           "at most " + FormatNumber(limits::kMaxPoseEvaluations) +
+               " pose evaluations (samples x (designs + nominal) x cable models)",
+           FormatNumber(evaluations));
+    }
     for (const SweepAxis& axis : w.sweep) {
       const std::string key = "workspace.sweep." + axis.parameter;
       if (kParameters.count(axis.parameter) == 0) {

@@ -75,3 +75,44 @@ TEST_CASE("cdpm_dyn: bad input exits 2 naming the option", "[apps]") {
   CHECK(r.status == 2);
   CHECK_THAT(r.out, Catch::Matchers::Contains("--nodes"));
 }
+
+TEST_CASE("cdpm_dyn: command-line numbers are parsed in full and range-checked", "[apps]") {
+  struct Bad {
+    const char* args;
+    const char* expected;
+    const char* found;
+  };
+  // Each of these ran before, with the case's nodes (integer overflow), no profiles, a wrong
+  // answer (rtol 1: tensions 25-159 N on a mass at rest) or a "failed run" (rtol -1).
+  for (const Bad& b : {
+           Bad{"--nodes 1e10", "key '--nodes': expected an integer in [3, 100000]", "found '1e10'"},
+           Bad{"--nodes 3000000000", "key '--nodes': expected an integer in [3, 100000]", "found '3000000000'"},
+           Bad{"--nodes 1e300", "key '--nodes': expected an integer in [3, 100000]", "found '1e300'"},
+           Bad{"--nodes 50000", "at most 200000 nodes over all cables (33333 per cable", "found '50000'"},
+           Bad{"--profiles-every 1e10", "key '--profiles-every': expected an integer in [1, ", "found '1e10'"},
+           Bad{"--profiles-every 0", "key '--profiles-every'", "found '0'"},
+           Bad{"--rtol 1", "key '--rtol': expected a relative tolerance in [1e-14, 0.01]", "found '1'"},
+           Bad{"--rtol -1", "key '--rtol': expected a relative tolerance in [1e-14, 0.01]", "found '-1'"},
+           Bad{"--t-end 0", "key '--t-end': expected an end time > 0 (s)", "found '0'"},
+           Bad{"--t-end -1", "key '--t-end': expected an end time > 0 (s)", "found '-1'"},
+       }) {
+    const Run r = Exec(Data("fast50m.yaml") + " " + b.args + " --out " + Scratch("bad_numbers"));
+    INFO(b.args << ": " << r.out);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.out, Catch::Matchers::Contains(b.expected));
+    CHECK_THAT(r.out, Catch::Matchers::Contains(b.found));
+    CHECK_THAT(r.out, !Catch::Matchers::Contains("found none"));
+  }
+}
+
+TEST_CASE("cdpm_dyn: a directory, a device or a binary file as the case is named as such", "[apps]") {
+  const std::string dir = Scratch("dir_case");
+  std::filesystem::create_directories(dir);
+  Run r = Exec(dir);
+  CHECK(r.status == 2);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("found a directory"));
+  r = Exec("/dev/zero");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("found a character device"));
+  std::filesystem::remove_all(dir);
+}

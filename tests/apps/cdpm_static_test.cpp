@@ -62,6 +62,16 @@ TEST_CASE("cdpm_static: bad input exits 2 with a message naming the problem", "[
   r = Exec(Data("does_not_exist.yaml"));
   CHECK(r.status == 2);
   CHECK_THAT(r.out, Catch::Matchers::Contains("does_not_exist.yaml"));
+  // The value that was found is in the message (it said "expected one number in [0, 1]" only).
+  r = Exec(Data("fast50m.yaml") + " --geometric 2");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("key '--geometric': expected one number in [0, 1]"));
+  CHECK_THAT(r.out, Catch::Matchers::Contains("found '2'"));
+  // An endless device is refused before it is read (reading it whole was a bad_alloc).
+  r = Exec("/dev/zero");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.out, Catch::Matchers::Contains("/dev/zero: expected a readable case file"));
+  CHECK_THAT(r.out, Catch::Matchers::Contains("found a character device"));
 }
 
 TEST_CASE("cdpm_static says that its statics ignores a pulley", "[apps]") {

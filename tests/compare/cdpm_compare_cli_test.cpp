@@ -153,9 +153,35 @@ TEST_CASE("cdpm_compare: bad time series and options are named", "[compare]") {
   r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --out " + (dir / "o").string());
   CHECK(r.status == 2);
   CHECK(r.out.find("bad.csv:4") != std::string::npos);
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --candidates '' --out " +
+           (dir / "o").string());
+  CHECK(r.status == 2);
+  CHECK(r.out.find("key '--candidates'") != std::string::npos);
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --threads 4294967297 --out " +
+           (dir / "o").string());
+  CHECK(r.status == 2);
+  CHECK(r.out.find("found '4294967297'") != std::string::npos);
   r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --modes");
   CHECK(r.status == 0);
   CHECK(r.out.find("modes at t = 0 s") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cdpm_compare: a table whose times are 1e-9 s apart is diagnosed, not left running", "[compare]") {
+  // point4_measured.csv with its times scaled by 1e-7 (0.01 s -> 1e-9 s): the input
+  // cross-correlation asked for 0.5 s / 1e-9 s = 5e8 lags and ran on for more than 600 s; the
+  // lags are now bounded by the record (500 samples), so it is a second's work.
+  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_fine_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  CsvTable m = ReadCsv(Data("compare/point4_measured.csv"));
+  m.values.col(0) *= 1e-7;
+  const std::string fine = (dir / "fine.csv").string();
+  WriteCsvAtomically(fine, m.columns, m.values);
+  const Run r = Exec("timeout 120 " + Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + fine +
+                     " --no-modes --candidates sensor_bias --out " + (dir / "o").string());
+  INFO(r.out);
+  CHECK(r.status == 0);
+  CHECK(std::filesystem::exists(dir / "o" / "report.json"));
   std::filesystem::remove_all(dir);
 }
 

@@ -89,7 +89,7 @@ TEST_CASE("ReadLengthTable rejects tables that break formats.md section 3", "[io
   };
   require_error("t,L1\n0,1\n1,1\n", ":1: expected the header t,L1,L2");
   require_error("t,L2,L1\n0,1,1\n1,1,1\n", ":1: expected the header t,L1,L2");
-  require_error("t,L1,L2\n0,1,1\n", ": expected at least 2 rows");
+  require_error("t,L1,L2\n0,1,1\n", ":1: expected at least 2 rows");
   require_error("t,L1,L2\n0,1,1\n1,1,\n", ":3: key 'L2': expected a value");
   require_error("t,L1,L2\n0,1,1\n1,0,1\n", ":3: key 'L1': expected a positive length");
   require_error("t,L1,L2\n0,1,1\n1,1,1\n1,1,1\n", ":4: key 't': expected strictly increasing");

@@ -138,9 +138,9 @@ TEST_CASE("Validate rejects non-physical parameters, naming the key", "[model]")
     c.cable_types[0].rho = -0.1;
     REQUIRE_INVALID(c, "cable_types.steel.rho");
   }
-  SECTION("rho = 0 is a massless cable, allowed") {
+  SECTION("rho = 0: a massless cable has no dynamics (it passed and then failed in KINSOL)") {
     c.cable_types[0].rho = 0.0;
-    CHECK_NOTHROW(cdpm::Validate(c));
+    REQUIRE_INVALID(c, "cable_types.steel.rho");
   }
   SECTION("mass <= 0") {
     c.end_effector.mass = 0.0;

@@ -148,4 +148,33 @@ TEST_CASE("cdpm_workspace: bad input exits 2 naming the problem", "[workspace]")
   CHECK_FALSE(fs::exists(dir.path / "o" / "summary.json"));
 }
 
+TEST_CASE("cdpm_workspace: sizes and counts are parsed in full and bounded", "[workspace]") {
+  const cdpm::testing::TempDir dir("cdpm_workspace_limits");
+  const std::string out = " --out " + (dir.path / "o").string();
+  struct Bad {
+    const char* args;
+    const char* expected;
+    const char* found;
+  };
+  // Each of these was accepted: samples to 2^63 - 1, a 1e5 x 1e5 sweep, threads wrapping to 1,
+  // an empty model list falling back to the case's model.
+  for (const Bad& b : {
+           Bad{"--samples 9223372036854775807", "key '--samples': expected an integer in [1, 100000000]",
+               "found '9223372036854775807'"},
+           Bad{"--sweep diameter=500:700:100000", "key '--sweep': expected an integer in [2, 10000]", "found '100000'"},
+           Bad{"--sweep mass=1:2:10000 --sweep cable_diameter=0.03:0.04:10000",
+               "key '--sweep': expected at most 10000 designs", "found 10000 x 10000"},
+           Bad{"--threads 4294967297", "key '--threads': expected an integer in [1, 4096]", "found '4294967297'"},
+           Bad{"--cable-model ''", "key '--cable-model': expected a comma-separated list of straight", "found ''"},
+           Bad{"--cable-model straight,", "key '--cable-model'", "found 'straight,'"},
+       }) {
+    const Run r = Workspace(Data("fast4.yaml") + " " + b.args + out);
+    INFO(b.args << ": " << r.out);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.out, Contains(b.expected));
+    CHECK_THAT(r.out, Contains(b.found));
+  }
+  CHECK_FALSE(fs::exists(dir.path / "o" / "summary.json"));
+}
+
 #endif  // CDPM_WORKSPACE_EXE

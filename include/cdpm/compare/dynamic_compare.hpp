@@ -26,6 +26,7 @@
 #include "cdpm/compare/diagnosis.hpp"
 #include "cdpm/dynamics/modal.hpp"
 #include "cdpm/dynamics/simulation.hpp"
+#include "cdpm/io/csv.hpp"
 #include "cdpm/model/case.hpp"
 
 namespace cdpm {
@@ -40,7 +41,11 @@ struct DynamicTable {
 /// Reads a measured time series. Columns of cdpm_dyn's own trajectory output that are not
 /// measurements (x_static.., vib_trans, vib_rot, L1..Ln, slack_elements) are ignored, so a
 /// simulated run can be fed back. @throws cdpm::Error naming the file, line and column.
+/// Bounded by limits::kMaxDynamicTableSamples rows and limits::kMaxCompareOutputSamples model
+/// outputs (last time / median spacing).
 DynamicTable ReadDynamicTable(const std::string& path, const Case& c);
+/// The same from a table already read (the messages name csv.path).
+DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c);
 
 /// The case with its commanded lengths frozen (see above). @throws cdpm::Error as Simulate.
 Case FreezeCommandedLengths(const Case& c);

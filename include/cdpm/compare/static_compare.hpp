@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include "cdpm/compare/diagnosis.hpp"
+#include "cdpm/io/csv.hpp"
 #include "cdpm/model/case.hpp"
 
 namespace cdpm {
@@ -29,7 +30,10 @@ struct StaticTable {
 };
 
 /// @throws cdpm::Error naming the file, line and column (unknown column, missing pose column).
+/// At most limits::kMaxStaticTableRows rows.
 StaticTable ReadStaticTable(const std::string& path, const Case& c);
+/// The same from a table already read (the messages name csv.path).
+StaticTable StaticTableFromCsv(const CsvTable& csv, const Case& c);
 
 /// The model's value of every channel at every row; NaN where the pose has no equilibrium.
 Eigen::MatrixXd PredictStatic(const Case& c, const StaticTable& t);

@@ -28,11 +28,13 @@ struct CsvTable {
 /// Parse CSV text. Cells are trimmed of blanks; lines may end in CRLF; blank lines after the
 /// last row are ignored (a blank line inside the table is a row of empty cells).
 /// @throws cdpm::Error naming path_for_messages, the 1-based line and the column for an empty
-///   file, an empty or duplicate column name, a row with the wrong number of cells, or a cell
-///   that is not a finite number.
+///   file, an empty or duplicate column name, a row with the wrong number of cells, a cell
+///   that is not a finite number, a NUL byte, or a table beyond the limits of
+///   cdpm/core/limits.hpp (text, rows, columns, cells: checked before the table is allocated).
 CsvTable ParseCsv(const std::string& text, const std::string& path_for_messages);
 
-/// Read a CSV file (see ParseCsv). @throws cdpm::Error also when the file cannot be read.
+/// Read a CSV file (see ParseCsv). @throws cdpm::Error also when the file cannot be read, is not
+/// a regular file or a pipe, or is larger than limits::kMaxCsvFileBytes.
 CsvTable ReadCsv(const std::string& path);
 
 /// Read a cable length table (formats.md section 3): header exactly `t,L1,...,Ln` with
@@ -40,6 +42,10 @@ CsvTable ReadCsv(const std::string& path);
 /// finite and positive. Lj is the unstretched free length of cable j in case-file order.
 /// @throws cdpm::Error naming the file, the line and the column of the first problem.
 LengthTable ReadLengthTable(const std::string& path, int num_cables);
+
+/// The length table in `csv` (ReadLengthTable without the file: the checks and messages are the
+/// same, naming csv.path).
+LengthTable LengthTableFromCsv(const CsvTable& csv, int num_cables);
 
 /// Write a table with full double precision (%.17g; NaN as an empty cell) so that ReadCsv
 /// gives back the same numbers (infinities are written as inf, which ReadCsv rejects). The file appears complete or not at all: it is written to
