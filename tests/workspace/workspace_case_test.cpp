@@ -139,7 +139,7 @@ TEST_CASE("workspace keys: bad input names the file, the line and the key", "[wo
   }
   SECTION("a range with one step") {
     const std::string t = Replace(kBase, "steps: 5", "steps: 1");
-    RequireError(t, "workspace.sweep.diameter.steps", LineOf(t, "steps"), "[2, 100000]");
+    RequireError(t, "workspace.sweep.diameter.steps", LineOf(t, "steps"), "[2, 10000]");
   }
   SECTION("a range without its end") {
     const std::string t = Replace(kBase, "to: 640, ", "");
