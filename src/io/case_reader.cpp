@@ -17,6 +17,8 @@
 #include <vector>
 
 #include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 #include <yaml-cpp/yaml.h>
 
 #include "../model/case_validation.hpp"
@@ -110,6 +112,72 @@ std::optional<WorkspaceRegion::Type> RegionTypeFromString(const std::string& s) 
   return std::nullopt;
 }
 
+/// The documents of a YAML stream, counted without YAML::LoadAll: yaml-cpp 0.7's LoadAll never
+/// returns on a stream where a document starts with a token no node can start with (",",
+/// "- 1\n,"): the parser then yields an empty document at the same place again and again
+/// (jbeder/yaml-cpp#1040, fixed upstream by PR #1319 after 0.7). Found by fuzzing.
+struct DocumentScan {
+  int documents = 0;
+  int second_document_line = 0;  ///< 1-based
+  int stuck_line = 0;            ///< > 0: the parser made no progress at this line
+};
+
+class DocumentCounter : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    ++documents;
+    if (documents == 2) second_line = mark.line + 1;
+    depth_ = 0;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override {
+    if (depth_ > 0) return;
+    root_null = true;
+    null_pos = mark.pos;
+    null_line = mark.line + 1;
+  }
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    ++depth_;
+  }
+  void OnSequenceEnd() override { --depth_; }
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    ++depth_;
+  }
+  void OnMapEnd() override { --depth_; }
+
+  int documents = 0, second_line = 0;
+  bool root_null = false;
+  int null_pos = -1, null_line = 0;
+
+ private:
+  int depth_ = 0;
+};
+
+DocumentScan ScanDocuments(const std::string& text) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  DocumentCounter counter;
+  DocumentScan scan;
+  int last_null_pos = -2;
+  while (true) {
+    counter.root_null = false;
+    if (!parser.HandleNextDocument(counter)) break;
+    if (counter.root_null) {
+      // An empty document where the previous one was: no progress, it would go on for ever.
+      if (counter.null_pos == last_null_pos) {
+        scan.stuck_line = counter.null_line;
+        break;
+      }
+      last_null_pos = counter.null_pos;
+    }
+  }
+  scan.documents = counter.documents;
+  scan.second_document_line = counter.second_line;
+  return scan;
+}
+
 /// Reads one case. Keeps the line of every key it visits so that the errors Validate raises
 /// after parsing can point at the offending line too.
 class Parser {
@@ -123,9 +191,18 @@ class Parser {
                   internal::FormatBytes(text.size()));
     }
     internal::RejectNulBytes(text, file_, "a YAML case file");
-    std::vector<YAML::Node> documents;
+    YAML::Node root;
+    int documents = 0;
+    int second_document_line = 0;
     try {
-      documents = YAML::LoadAll(text);
+      const DocumentScan scan = ScanDocuments(text);
+      if (scan.stuck_line > 0) {
+        throw Error(file_, scan.stuck_line, "", "valid YAML",
+                    "a token that starts no YAML node (a stray ',' or the like)");
+      }
+      documents = scan.documents;
+      second_document_line = scan.second_document_line;
+      if (documents > 0) root = YAML::Load(text);
     } catch (const YAML::DeepRecursion& e) {
       // yaml-cpp's own word for it is "bad file".
       throw Error(file_, e.mark.line >= 0 ? e.mark.line + 1 : 0, "",
@@ -134,14 +211,13 @@ class Parser {
     } catch (const YAML::Exception& e) {
       throw Error(file_, e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "valid YAML", e.msg);
     }
-    if (documents.size() > 1) {
-      throw Error(file_, LineOfNode(documents[1], 0), "", "one YAML document (one case per file)",
-                  std::to_string(documents.size()) + " documents");
+    if (documents > 1) {
+      throw Error(file_, second_document_line, "", "one YAML document (one case per file)",
+                  std::to_string(documents) + " documents");
     }
-    const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
     const Field top_field{root, "", 1};
     const char* kCase = "a case: a YAML map starting with format: cdpm-case/1";
-    if (documents.empty()) Fail(top_field, kCase, "an empty file");
+    if (documents == 0) Fail(top_field, kCase, "an empty file");
     if (!root.IsMap()) Fail(top_field, kCase);
     const Entries top = ReadMap(top_field,
                                 {"format", "name", "source", "gravity", "end_effector",

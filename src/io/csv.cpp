@@ -191,7 +191,7 @@ LengthTable LengthTableFromCsv(const CsvTable& csv, int num_cables) {
   }
   if (csv.values.rows() < 2) {
     throw Error(path, 1, "", "at least 2 rows of samples after the header",
-                std::to_string(csv.values.rows()) + " rows");
+                std::to_string(csv.values.rows()) + (csv.values.rows() == 1 ? " row" : " rows"));
   }
   for (Eigen::Index r = 0; r < csv.values.rows(); ++r) {
     for (Eigen::Index col = 0; col < csv.values.cols(); ++col) {

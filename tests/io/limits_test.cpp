@@ -185,6 +185,17 @@ TEST_CASE("case files: size cap, no directories or devices, no NUL bytes, nestin
   CHECK_THAT(message, !Contains("bad file"));
   // An empty file.
   CHECK_THAT(ErrorOf(""), Contains("found an empty file"));
+  CHECK_THAT(ErrorOf("# only a comment\n"), Contains("found an empty file"));
+  // A stray comma where a document starts: yaml-cpp 0.7's LoadAll looped for ever on it (found by
+  // tests/fuzz/fuzz_case: a case file whose "gravity" key had become ",\xffavity").
+  for (const char* text : {",\n", "---\n,\n", "# c\n  ,\n", "- 1\n,\n", ",\xff" "avity: [0, 0, -9.8]\n"}) {
+    INFO(text);
+    message = ErrorOf(text);
+    CHECK_THAT(message, Contains("expected valid YAML"));
+    CHECK_THAT(message, Contains("found a token that starts no YAML node"));
+  }
+  // Two documents are still named as such, with the line of the second.
+  CHECK_THAT(ErrorOf(kCase + "---\nname: x\n"), Contains("c.yaml:17: expected one YAML document"));
 }
 
 TEST_CASE("CSV tables: size limits before allocation, NUL bytes, whole-column errors with a line", "[io]") {
@@ -228,7 +239,7 @@ TEST_CASE("CSV tables: size limits before allocation, NUL bytes, whole-column er
     message = e.what();
   }
   CHECK_THAT(message, Contains("one.csv:1:"));
-  CHECK_THAT(message, Contains("found 1 rows"));
+  CHECK_THAT(message, Contains("found 1 row"));
 }
 
 TEST_CASE("measurement tables: whole-column errors name the line, sizes are bounded", "[io]") {

@@ -70,7 +70,8 @@ inline constexpr long kMaxCompareOutputSamples = 1000000;
 /// K^2 / 2 complex products per channel (~15 s per channel at the limit).
 inline constexpr long kMaxDynamicTableSamples = 100000;
 /// Rows of a static measurement table: every model evaluation of the diagnosis solves the
-/// statics of every row (~0.3 ms each, ~200 evaluations: 10 minutes at the limit).
+/// statics of every row (measured: 2.8 s for 200 rows of data/compare/point4.yaml with its 7
+/// candidates, so 2-3 minutes at the limit).
 inline constexpr long kMaxStaticTableRows = 10000;
 
 }  // namespace cdpm::limits
