@@ -186,7 +186,10 @@ Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, d
     double s2 = 0.0;
     int n = 0;
     for (size_t i = 2; i < v.size(); ++i, ++n) s2 += std::pow(v[i] - 2.0 * v[i - 1] + v[i - 2], 2);
-    if (n == 0) throw Error(t.path, 0, t.channels[k], "three or more values to estimate its noise (or --noise)", std::to_string(v.size()));
+    // A whole-column problem: named at the header line, where the column is, with the rows.
+    if (n == 0)
+      throw Error(t.path, 1, t.channels[k], "three or more values to estimate its noise (or --noise col=sigma)",
+                  std::to_string(v.size()) + " in lines 2-" + std::to_string(t.values.rows() + 1));
     sigma(static_cast<Eigen::Index>(k)) = std::sqrt(s2 / n / 6.0);
   }
   return sigma;

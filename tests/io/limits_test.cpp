@@ -281,6 +281,16 @@ TEST_CASE("measurement tables: whole-column errors name the line, sizes are boun
   message = error_of(fine, true);
   CHECK_THAT(message, Contains("key 't'"));
   CHECK_THAT(message, Contains("at most 1000000 model output samples"));
+  // A static channel with too few values for its noise estimate: at the header line.
+  try {
+    const cdpm::StaticTable st = cdpm::StaticTableFromCsv(cdpm::ParseCsv("x,y,z,T1\n0,0.5,0,1\n0,0.6,0,\n", "s.csv"), c);
+    cdpm::ChannelNoise(st, {});
+    message.clear();
+  } catch (const cdpm::Error& e) {
+    message = e.what();
+  }
+  CHECK_THAT(message, Contains("s.csv:1: key 'T1'"));
+  CHECK_THAT(message, Contains("found 1 in lines 2-3"));
   // A static table with more rows than the limit.
   std::string rows = "x,y,z,T1\n";
   for (long k = 0; k <= cdpm::limits::kMaxStaticTableRows; ++k) rows += "0,0.5,0,1\n";
