@@ -18,11 +18,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/core/limits.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/atomic_file.hpp"
@@ -48,11 +50,6 @@ std::string Usage() {
   return u;
 }
 
-double Number(const std::string& opt, const std::string& v) {
-  const std::optional<double> x = cdpm::ParseFiniteNumber(v);
-  if (!x) throw cdpm::Error("", 0, opt, "a number", "'" + v + "'");
-  return *x;
-}
 
 // The files cdpm_dyn writes into its output directory (and removes at the start of a run).
 const std::vector<std::string> kOutputs = {"trajectory.csv", "summary.json", "profiles.csv", "failed.json"};
@@ -67,6 +64,7 @@ int main(int argc, char** argv) {
   std::optional<double> t_end, rtol;
   std::optional<std::string> integrator;
   int nodes = 0, profiles_every = 0;
+  std::string nodes_text;
   std::optional<Scheme> scheme;
   InstallSignalCleanup();
   std::vector<RemoveOnSignal> unfinished;  // this run's outputs until summary.json is written
@@ -78,17 +76,18 @@ int main(int argc, char** argv) {
         return argv[++i];
       };
       if (a == "--out") out_dir = next();
-      else if (a == "--t-end") t_end = Number(a, next());
-      else if (a == "--rtol") rtol = Number(a, next());
-      else if (a == "--integrator") integrator = next();
+      else if (a == "--t-end") t_end = NumberOption(a, next(), "an end time > 0 (s)", [](double t) { return t > 0.0; });
+      else if (a == "--rtol") {
+        rtol = NumberOption(a, next(), "a relative tolerance in " + RangeText(limits::kMinRtol, limits::kMaxRtol),
+                            [](double r) { return r >= limits::kMinRtol && r <= limits::kMaxRtol; });
+      } else if (a == "--integrator") integrator = next();
       else if (a == "--nodes") {
-        const double v = Number(a, next());
-        if (v < 3 || v != std::floor(v)) throw Error("", 0, a, "a whole number >= 3", std::to_string(v));
-        nodes = static_cast<int>(v);
+        nodes = static_cast<int>(IntegerOption(a, next(), limits::kMinNodes, limits::kMaxNodesPerCable,
+                                               " (nodes per cable, both ends included)"));
+        nodes_text = argv[i];
       } else if (a == "--profiles-every") {
-        const double v = Number(a, next());
-        if (v < 1 || v != std::floor(v)) throw Error("", 0, a, "a whole number >= 1", std::to_string(v));
-        profiles_every = static_cast<int>(v);
+        profiles_every = static_cast<int>(IntegerOption(a, next(), 1, std::numeric_limits<int>::max(),
+                                                        " (every k-th output sample)"));
       } else if (a == "--scheme") {
         const std::string v = next();
         scheme = SchemeFromString(v);
@@ -113,6 +112,13 @@ int main(int argc, char** argv) {
     PrepareOutputDirectory(out_dir, "a writable output directory (--out)");
     RemoveStaleOutputs(out_dir, kOutputs);
     const Case c = LoadCase(case_path);
+    if (nodes > 0 && static_cast<long long>(nodes) * c.num_cables() > limits::kMaxTotalNodes) {
+      throw Error("", 0, "--nodes",
+                  "at most " + std::to_string(limits::kMaxTotalNodes) + " nodes over all cables (" +
+                      std::to_string(limits::kMaxTotalNodes / c.num_cables()) + " per cable for the " +
+                      std::to_string(c.num_cables()) + " cables of " + case_path + ")",
+                  "'" + nodes_text + "'");
+    }
     SimulationSettings s = SimulationSettingsFromCase(c);
     if (t_end) s.t_end = *t_end;
     if (rtol) s.rtol = *rtol;
@@ -125,7 +131,10 @@ int main(int argc, char** argv) {
     s.model.nodes = nodes;
     s.model.scheme = scheme;
     s.profile_every = profiles_every;
-    if (!(s.t_end > 0.0)) throw Error(case_path, 0, "simulation.t_end", "a positive end time (or --t-end)", "none");
+    if (!(s.t_end > 0.0)) {
+      throw Error(case_path, 0, "simulation.t_end", "an end time > 0 (s) in the case or from --t-end",
+                  "no simulation section and no --t-end");
+    }
     const bool tty = isatty(STDERR_FILENO);
     if (tty) {
       s.progress = [&](double t) {
