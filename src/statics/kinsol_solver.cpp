@@ -148,7 +148,15 @@ KinsolSolver::KinsolSolver(int n, int bandwidth) : impl_(std::make_unique<Impl>(
   im.f0.resize(n);
   im.f_pert.resize(n);
   im.fx.resize(n);
-  im.Jx.resize(n, n);
+  // The user Jacobian's scratch: dense solvers only (a band solver takes none). An n x n
+  // matrix here made every banded cable solve quadratic in memory (65 GB per cable at 30000 nodes).
+  if (!im.band) im.Jx.resize(n, n);
+}
+
+long KinsolSolver::matrix_entries() const {
+  const Impl& im = *impl_;
+  // SUNBandMatrix stores (mu + ml + ml + 1) entries per column: the LU fill included.
+  return im.band ? static_cast<long>(im.n) * (3 * im.bandwidth + 1) : 2L * im.n * im.n;
 }
 
 KinsolSolver::~KinsolSolver() {

@@ -33,6 +33,10 @@ class KinsolSolver {
   KinsolSolver(const KinsolSolver&) = delete;
   KinsolSolver& operator=(const KinsolSolver&) = delete;
 
+  /// Entries (doubles) of the linear-solver storage: n (3 bw + 1) for a band, 2 n^2 dense
+  /// (the SUNDIALS matrix and the user Jacobian's scratch).
+  long matrix_entries() const;
+
   /// Solves f(x) = 0 from x (updated in place) to max-norm(f) <= fnorm_tol.
   KinsolOutcome Solve(Eigen::VectorXd& x, const Residual& f, const Jacobian& J, double fnorm_tol,
                       double step_tol, long max_iterations, double max_newton_step = 0.0);
