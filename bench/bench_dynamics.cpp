@@ -30,12 +30,12 @@ cdpm::CableSystem MakeSystem(int nodes, cdpm::Scheme scheme) {
 
 void BM_Rhs(benchmark::State& st, cdpm::Scheme scheme) {
   const cdpm::CableSystem sys = MakeSystem(static_cast<int>(st.range(0)), scheme);
-  bool ok = false;
-  std::string msg;
-  const Eigen::VectorXd y = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose), &ok, &msg);
+  cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
+  const cdpm::EquilibriumResult eq = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
+  const Eigen::VectorXd& y = eq.y;
   Eigen::VectorXd yd(sys.size());
   for (auto _ : st) {
-    sys.EvalRhs(1.0, y, yd);
+    sys.EvalRhs(1.0, y, yd, ws);
     benchmark::DoNotOptimize(yd.data());
   }
   st.counters["ns_per_node"] = benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),
@@ -47,16 +47,16 @@ BENCHMARK_CAPTURE(BM_Rhs, lumped, cdpm::Scheme::kLumped)->Arg(11)->Arg(21)->Arg(
 
 void BM_Jacobian(benchmark::State& st) {
   const cdpm::CableSystem sys = MakeSystem(static_cast<int>(st.range(0)), cdpm::Scheme::kDu2012);
-  bool ok = false;
-  std::string msg;
-  const Eigen::VectorXd y = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose), &ok, &msg);
+  cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
+  const cdpm::EquilibriumResult eq = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
+  const Eigen::VectorXd& y = eq.y;
   cdpm::internal::SparseFdJacobian J(sys.JacobianPattern());
   std::vector<double> values(static_cast<size_t>(J.nnz()));
   Eigen::VectorXd f0(sys.size());
-  sys.EvalRhs(1.0, y, f0);
+  sys.EvalRhs(1.0, y, f0, ws);
   for (auto _ : st) {
     J.Fill(y, f0, [&](const Eigen::Ref<const Eigen::VectorXd>& yy, Eigen::Ref<Eigen::VectorXd> ff) {
-      return sys.EvalRhs(1.0, yy, ff);
+      return sys.EvalRhs(1.0, yy, ff, ws);
     }, values.data());
     benchmark::DoNotOptimize(values.data());
   }
@@ -70,12 +70,12 @@ BENCHMARK(BM_Jacobian)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
 // The analytic Jacobian (Eq. 16 blocks and their tangent, arrow coupling), same states.
 void BM_AnalyticJacobian(benchmark::State& st, cdpm::Scheme scheme) {
   const cdpm::CableSystem sys = MakeSystem(static_cast<int>(st.range(0)), scheme);
-  bool ok = false;
-  std::string msg;
-  const Eigen::VectorXd y = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose), &ok, &msg);
+  cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
+  const cdpm::EquilibriumResult eq = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
+  const Eigen::VectorXd& y = eq.y;
   std::vector<double> values(static_cast<size_t>(sys.JacobianPattern().nonZeros()));
   for (auto _ : st) {
-    sys.EvalJacobian(1.0, y, values.data());
+    sys.EvalJacobian(1.0, y, values.data(), ws);
     benchmark::DoNotOptimize(values.data());
   }
   st.counters["ns_per_node"] = benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),

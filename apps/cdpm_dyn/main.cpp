@@ -110,6 +110,11 @@ int main(int argc, char** argv) {
                      std::string(w - done, ' ').c_str(), t, s.t_end);
       };
     }
+    // Long work outside the integration (equilibrium retries, the static reference): one line
+    // each on stderr, so a slow start is not mistaken for a hang.
+    s.status = [tty](const std::string& what) {
+      std::fprintf(stderr, "%scdpm_dyn: %s\n", tty ? "\r" : "", what.c_str());
+    };
     std::filesystem::create_directories(out_dir);
     const std::filesystem::path dir(out_dir);
     for (const char* f : {"trajectory.csv", "summary.json", "profiles.csv", "failed.json"}) {

@@ -73,10 +73,13 @@ class CscWriter {
 
 }  // namespace
 
-bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) const {
-  if (jac_scratch_.size() != size_) jac_scratch_.resize(size_);  // once
+bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values,
+                               Workspace& ws) const {
   // One pass of the right-hand side with the tangent data kept per cable.
-  if (!EvalRhsImpl(t, y, jac_scratch_, true)) return false;
+  if (!EvalRhsImpl(t, y, ws.state_scratch_, true, ws)) return false;
+  const auto& elements = ws.elements_;
+  const auto& du = ws.du_;
+  const Eigen::VectorXd& m_end = ws.m_end_;
   std::fill_n(values, jac_pattern_.nonZeros(), 0.0);
   CscWriter J(jac_pattern_, values);
 
@@ -90,12 +93,13 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
   // Body rows: d(F)/d(body), d(M_B)/d(body) accumulated over the cables.
   Eigen::Matrix<double, 3, 13> dF_body = Eigen::Matrix<double, 3, 13>::Zero();
   Eigen::Matrix<double, 3, 13> dMB_body = Eigen::Matrix<double, 3, 13>::Zero();
-  const Matrix6d& E = body_.E;  // of the EvalRhsImpl pass above
+  const BodyAccel& body = ws.body_;  // of the EvalRhsImpl pass above
+  const Matrix6d& E = body.E;
 
   for (int j = 0; j < num_cables(); ++j) {
     const CableData& d = cables_[j];
     const int n = d.n;
-    const double l = (L_(j) + pulley_dL_(j)) / n;  // pulley_dL_ is 0 without a pulley
+    const double l = (ws.L_(j) + ws.pulley_dL_(j)) / n;  // pulley_dL_ is 0 without a pulley
     const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
     // Attachment node n as a function of the body state: G_r = dr_n / d body, G_v = dv_n / d body.
     Eigen::Matrix<double, 3, 13> Gr = Eigen::Matrix<double, 3, 13>::Zero(), Gv = Gr;
@@ -106,7 +110,7 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
       Gv.block<3, 4>(0, 6) = DRotDq(q, w_B.cross(d.attach_B));
       Gv.block<3, 3>(0, 10) = -R * Skew(d.attach_B);
     }
-    FillNodes(j, y, pose, BodyTwist(y));  // the node velocities of this cable (drag)
+    FillNodes(j, y, pose, BodyTwist(y), ws);  // the node velocities of this cable (drag)
     const double m = d.rho * l;
     // Adds d(a_i)/d(node jn) given the 3x3 derivatives of a_i with respect to r_jn, v_jn.
     auto add_node = [&](int i, int jn, const Eigen::Matrix3d& A_r, const Eigen::Matrix3d& A_v) {
@@ -128,9 +132,9 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
       Eigen::Matrix3d drag_v = Eigen::Matrix3d::Zero();
       if (d.air > 0.0 && d.cd > 0.0) {
         Eigen::Vector3d tdir = scheme_ == Scheme::kLumped
-                                   ? Eigen::Vector3d((elements_[j][i].u + elements_[j][i + 1].u).normalized())
-                                   : du_[j].rs(i).normalized();
-        const Eigen::Vector3d u = d.wind - V_.col(i);
+                                   ? Eigen::Vector3d((elements[j][i].u + elements[j][i + 1].u).normalized())
+                                   : du[j].rs(i).normalized();
+        const Eigen::Vector3d u = d.wind - ws.V_.col(i);
         const Eigen::Matrix3d P = I3 - tdir * tdir.transpose();
         const Eigen::Vector3d un = P * u;
         const double unn = un.norm();
@@ -140,14 +144,14 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
       if (scheme_ == Scheme::kLumped) {
         // a_i = ((T u)_{i+1} - (T u)_i) / m: segment k's tangent is K_k (d / d(r_k - r_{k-1})).
         Eigen::Matrix3d Kp, Cp, Km, Cm;
-        elements_[j][i + 1].Tangent(p, Kp, Cp);
-        elements_[j][i].Tangent(p, Km, Cm);
+        elements[j][i + 1].Tangent(p, Kp, Cp);
+        elements[j][i].Tangent(p, Km, Cm);
         add_node(i, i - 1, Km / m, Cm / m);
         add_node(i, i, -(Kp + Km) / m, -(Cp + Cm) / m + drag_v);
         add_node(i, i + 1, Kp / m, Cp / m);
       } else {
-        const Du2012Cable<double>& K = du_[j];
-        const double sd = K.sdot(i), sdd = i * Ldd_(j) / n;
+        const Du2012Cable<double>& K = du[j];
+        const double sd = K.sdot(i), sdd = i * ws.Ldd_(j) / n;
         for (int jn = std::max(0, i - 2); jn <= std::min(n, i + 2); ++jn) {
           Eigen::Matrix3d Fr, Fv;
           K.TangentBlock(i, jn, Fr, Fv);
@@ -164,8 +168,8 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
     // The end force on the body, f = -T u of element n (nodes n-1, n), plus the weight of the
     // half segment riding on it (lumped; constant in y).
     Eigen::Matrix3d Kn, Cn;
-    elements_[j][n].Tangent(p, Kn, Cn);
-    const Eigen::Vector3d f = -elements_[j][n].T * elements_[j][n].u + m_end_(j) * g_;
+    elements[j][n].Tangent(p, Kn, Cn);
+    const Eigen::Vector3d f = -elements[j][n].T * elements[j][n].u + m_end(j) * g_;
     // df/dr_{n-1} = K, df/dv_{n-1} = C; df/d body = -K G_r - C G_v. The body's accelerations
     // are E G (SolveBody) with G = [R^T F; M_B - ...] the body-frame generalised force.
     const int col = d.offset + 6 * (n - 2);
@@ -216,12 +220,12 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
     // d G / d body: G = [R^T F - sum m w x (w x d); M_B - w x I w - sum m d x (w x (w x d))].
     Eigen::Matrix<double, 6, 13> dG = Eigen::Matrix<double, 6, 13>::Zero();
     dG.topRows<3>() = R.transpose() * dF_body;
-    dG.block<3, 4>(0, 6) += DRotTDq(q, body_.F_W);
+    dG.block<3, 4>(0, 6) += DRotTDq(q, body.F_W);
     dMB_body.block<3, 4>(0, 6) += DRotTDq(q, m_ext_);
     dG.bottomRows<3>() = dMB_body;
     dG.block<3, 3>(3, 10) += -Skew(w_B) * inertia_ + Skew(inertia_ * w_B);
     for (int j = 0; j < num_cables(); ++j) {
-      const double m = m_end_(j);
+      const double m = m_end(j);
       if (m == 0.0) continue;
       const Eigen::Vector3d& dj = cables_[j].attach_B;
       // v = w x (w x d) = w (w . d) - d |w|^2.
@@ -231,13 +235,13 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
     }
     Eigen::Matrix<double, 6, 13> dA = E * dG;
     // a_W = R a_B: R's own dependence on q.
-    dA.block<3, 4>(0, 6) += DRotDq(q, R.transpose() * body_.acc.head<3>());
+    dA.block<3, 4>(0, 6) += DRotDq(q, R.transpose() * body.acc.head<3>());
     J.Add(b + 3, b, dA.topRows<3>());
     J.Add(b + 10, b, dA.bottomRows<3>());
   }
   for (Eigen::Index k = 0; k < jac_pattern_.nonZeros(); ++k) {
     if (!std::isfinite(values[k])) {
-      failure_ = "non-finite Jacobian";
+      ws.failure_ = "non-finite Jacobian";
       return false;
     }
   }

@@ -93,24 +93,30 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
   }
   body_offset_ = offset;
   size_ = offset + (rigid_ ? 13 : 6);
-  R_.resize(3, max_nodes);
-  V_.resize(3, max_nodes);
-  rp_.resize(3, max_nodes);
-  T_.resize(max_nodes);
-  Td_.resize(max_nodes);
-  L_.resize(c.num_cables());
-  Ld_.resize(c.num_cables());
-  Ldd_.resize(c.num_cables());
-  pulley_dL_.setZero(c.num_cables());
-  pulley_dLd_.setZero(c.num_cables());
-  m_end_.setZero(c.num_cables());
-  for (const CableData& d : cables_) {
-    elements_.emplace_back(static_cast<std::size_t>(d.n + 1));
-    du_.emplace_back();
-    du_.back().Resize(d.n);
-  }
+  max_nodes_ = max_nodes;
   jac_pattern_ = JacobianPattern();
   jac_pattern_.makeCompressed();
+}
+
+CableSystem::Workspace CableSystem::MakeWorkspace() const {
+  Workspace ws;
+  const int nc = num_cables();
+  ws.failure_.reserve(256);
+  ws.R_.setZero(3, max_nodes_);
+  ws.V_.setZero(3, max_nodes_);
+  ws.L_.setZero(nc);
+  ws.Ld_.setZero(nc);
+  ws.Ldd_.setZero(nc);
+  ws.pulley_dL_.setZero(nc);
+  ws.pulley_dLd_.setZero(nc);
+  ws.m_end_.setZero(nc);
+  for (const CableData& d : cables_) {
+    ws.elements_.emplace_back(static_cast<std::size_t>(d.n + 1));
+    ws.du_.emplace_back();
+    ws.du_.back().Resize(d.n);
+  }
+  ws.state_scratch_.setZero(size_);
+  return ws;
 }
 
 Pose CableSystem::BodyPose(const Eigen::Ref<const Eigen::VectorXd>& y) const {
@@ -128,62 +134,68 @@ Vector6d CableSystem::BodyTwist(const Eigen::Ref<const Eigen::VectorXd>& y) cons
 }
 
 void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose,
-                            const Vector6d& twist) const {
+                            const Vector6d& twist, Workspace& ws) const {
   const CableData& d = cables_[j];
-  R_.col(0) = d.anchor;
-  V_.col(0).setZero();
+  Eigen::Matrix3Xd& R = ws.R_;
+  Eigen::Matrix3Xd& V = ws.V_;
+  R.col(0) = d.anchor;
+  V.col(0).setZero();
   for (int i = 1; i < d.n; ++i) {
     const int k = d.offset + 6 * (i - 1);
-    R_.col(i) = y.segment<3>(k);
-    V_.col(i) = y.segment<3>(k + 3);
+    R.col(i) = y.segment<3>(k);
+    V.col(i) = y.segment<3>(k + 3);
   }
   const Eigen::Vector3d arm = pose.R_WB * d.attach_B;
-  R_.col(d.n) = pose.p_W + arm;
-  V_.col(d.n) = twist.head<3>() + twist.tail<3>().cross(arm);
+  R.col(d.n) = pose.p_W + arm;
+  V.col(d.n) = twist.head<3>() + twist.tail<3>().cross(arm);
   if (d.pulley) {
     // The exit point follows node 1; its velocity and the wrap rate by a central difference
     // along node 1's velocity (the geometry is smooth; step 1e-6 m).
     const PulleyGeometry& P = *d.pulley;
-    const Eigen::Vector3d B = R_.col(1), vB = V_.col(1);
+    const Eigen::Vector3d B = R.col(1), vB = V.col(1);
     const PulleyGeometry::Exit ex = P.ExitToward(B);
-    if (!ex.outside && failure_.empty()) {
+    if (!ex.outside && ws.failure_.empty()) {
       // No tangent from inside the wheel: the state is inadmissible, not a pulley geometry.
-      failure_ = "cable " + case_.cables[j].name + ": node 1 is inside its pulley wheel (radius " +
+      ws.failure_ = "cable " + case_.cables[j].name + ": node 1 is inside its pulley wheel (radius " +
                  std::to_string(P.radius()) + " m): use fewer nodes or a smaller radius";
     }
-    R_.col(0) = ex.T;
-    pulley_dL_(j) = P.FreeLengthChange(ex);
+    R.col(0) = ex.T;
+    ws.pulley_dL_(j) = P.FreeLengthChange(ex);
     const double speed = vB.norm();
     if (speed > 0.0) {
       const double h = 1e-6 / speed;  // s
       const PulleyGeometry::Exit ep = P.ExitToward(B + h * vB), em = P.ExitToward(B - h * vB);
-      V_.col(0) = (ep.T - em.T) / (2.0 * h);
-      pulley_dLd_(j) = (P.FreeLengthChange(ep) - P.FreeLengthChange(em)) / (2.0 * h);
+      V.col(0) = (ep.T - em.T) / (2.0 * h);
+      ws.pulley_dLd_(j) = (P.FreeLengthChange(ep) - P.FreeLengthChange(em)) / (2.0 * h);
     } else {
-      pulley_dLd_(j) = 0.0;
+      ws.pulley_dLd_(j) = 0.0;
     }
   }
 }
 
 void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
-                           Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack,
-                           bool tangent) const {
+                           Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack, bool tangent,
+                           const StaticTerms& terms, Workspace& ws) const {
   const CableData& d = cables_[j];
   const int n = d.n;
+  const Eigen::Matrix3Xd& R = ws.R_;
+  const Eigen::Matrix3Xd& V = ws.V_;
+  const double compression = terms.compression;
+  const Eigen::Vector3d g = terms.weight * g_;
   if (d.pulley) {  // the wrapped arc (FillNodes): free length and its rate
-    L += pulley_dL_(j);
-    Ld += pulley_dLd_(j);
+    L += ws.pulley_dL_(j);
+    Ld += ws.pulley_dLd_(j);
   }
   const double l = L / n, ld = Ld / n;
   const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
-  std::vector<TensionElement<double>>& el = elements_[j];
+  std::vector<TensionElement<double>>& el = ws.elements_[j];
   int n_slack = 0;
   double eps_max = 0.0;
   // Tension-only linear element k joining nodes k-1 and k (Du Sec. 4): the first one carries
   // the series compliance.
   auto element = [&](int k) {
     TensionElement<double>& e = el[k];
-    e.Eval(R_.col(k) - R_.col(k - 1), V_.col(k) - V_.col(k - 1), l, ld, p, k == 1 ? d.extra : 0.0, compression_);
+    e.Eval(R.col(k) - R.col(k - 1), V.col(k) - V.col(k - 1), l, ld, p, k == 1 ? d.extra : 0.0, compression);
     eps_max = std::max(eps_max, e.eps);
     if (!e.taut) ++n_slack;
   };
@@ -194,63 +206,67 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   // Lumped: the attachment's half segment rides on the body (its weight here, its inertia in
   // SolveBody).
   const double m_end = end_mass_ ? 0.5 * d.rho * l : 0.0;
-  m_end_(j) = m_end;
-  f_body = -el[n].T * el[n].u + m_end * g_;
+  ws.m_end_(j) = m_end;
+  f_body = -el[n].T * el[n].u + m_end * g;
 
   if (scheme_ == Scheme::kLumped) {
     for (int k = 2; k < n; ++k) element(k);
     const double m = d.rho * l, inv_m = 1.0 / m;
     for (int i = 1; i < n; ++i) {
-      Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g_;
+      Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g;
       if (d.air > 0.0 && d.cd > 0.0) {
         const Eigen::Vector3d t = (el[i].u + el[i + 1].u).normalized();
-        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V_.col(i), t);
+        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), t);
       }
       const int k = d.offset + 6 * (i - 1);
-      ydot.segment<3>(k) = V_.col(i);
+      ydot.segment<3>(k) = V.col(i);
       ydot.segment<3>(k + 3) = F * inv_m;
     }
   } else {
     // Du et al. Eq. 16: m_i a_i = f_i - (c v)_i - (k r)_i with the blocks of the kernel
     // (tension-only, Kelvin-Voigt damping on the strain rate), plus drag and Eq. 8's terms.
-    Du2012Cable<double>& K = du_[j];
-    eps_max = std::max(eps_max, K.Assemble(R_.leftCols(n + 1), V_.leftCols(n + 1), l, ld, p, tangent, compression_));
+    Du2012Cable<double>& K = ws.du_[j];
+    eps_max = std::max(eps_max, K.Assemble(R.leftCols(n + 1), V.leftCols(n + 1), l, ld, p, tangent, compression));
     for (int i = 1; i < n; ++i) {
       const double m = K.m(i);
-      Eigen::Vector3d F = K.InternalForce(i, R_, V_) + m * g_;
+      Eigen::Vector3d F = K.InternalForce(i, R, V) + m * g;
       if (d.air > 0.0 && d.cd > 0.0) {
-        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V_.col(i), K.rs(i).normalized());
+        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), K.rs(i).normalized());
       }
       Eigen::Vector3d a = F / m;
       if (transport_) {  // Eq. 8: r_ss sdot^2 + r_s sddot
         const double sd = K.sdot(i), sdd = i * Ldd / n;
-        a -= (R_.col(i + 1) - 2.0 * R_.col(i) + R_.col(i - 1)) / (l * l) * (sd * sd) + K.rs(i) * sdd;
+        a -= (R.col(i + 1) - 2.0 * R.col(i) + R.col(i - 1)) / (l * l) * (sd * sd) + K.rs(i) * sdd;
       }
       const int k = d.offset + 6 * (i - 1);
-      ydot.segment<3>(k) = V_.col(i);
+      ydot.segment<3>(k) = V.col(i);
       ydot.segment<3>(k + 3) = a;
     }
   }
   if (slack) *slack += n_slack;
-  if (eps_max > kMaxStrain && failure_.empty()) {
-    failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(eps_max) +
+  if (eps_max > kMaxStrain && ws.failure_.empty()) {
+    ws.failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(eps_max) +
                " (limit " + std::to_string(kMaxStrain) + "): the discretised cable has failed" +
                (scheme_ == Scheme::kDu2012 ? " (the du2012 scheme is not robust to slack cables: try scheme lumped)" : "");
   }
 }
 
-bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) const {
-  return EvalRhsImpl(t, y, ydot, false);
+bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
+                          Workspace& ws) const {
+  return EvalRhsImpl(t, y, ydot, false, ws);
 }
 
 bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
-                              bool tangent) const {
-  failure_.clear();
+                              bool tangent, Workspace& ws) const {
+  ws.failure_.clear();
   if (!AllFinite(y)) {
-    failure_ = "non-finite state";
+    ws.failure_ = "non-finite state";
     return false;
   }
-  schedule_.Eval(t, L_, Ld_, Ldd_);
+  const Eigen::VectorXd& L = ws.L_;
+  const Eigen::VectorXd& Ld = ws.Ld_;
+  const Eigen::VectorXd& Ldd = ws.Ldd_;
+  schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
   Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
@@ -259,22 +275,24 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     F += 0.5 * air_density_ * body_cda_.cwiseProduct(u.cwiseAbs().cwiseProduct(u));
   }
   for (int j = 0; j < num_cables(); ++j) {
-    if (!(L_(j) > 0.0)) {
-      if (failure_.empty()) failure_ = "cable " + case_.cables[j].name + " length " + std::to_string(L_(j)) + " m is not positive";
+    if (!(L(j) > 0.0)) {
+      if (ws.failure_.empty()) ws.failure_ = "cable " + case_.cables[j].name + " length " + std::to_string(L(j)) + " m is not positive";
       return false;
     }
-    FillNodes(j, y, pose, twist);
+    FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
-    CableRhs(j, L_(j), Ld_(j), Ldd_(j), ydot, f, nullptr, nullptr, nullptr, tangent);
-    if (!failure_.empty()) return false;
+    CableRhs(j, L(j), Ld(j), Ldd(j), ydot, f, nullptr, nullptr, nullptr, tangent, StaticTerms{}, ws);
+    if (!ws.failure_.empty()) return false;
     F += f;
     M += (pose.R_WB * cables_[j].attach_B).cross(f);
   }
   const int b = body_offset_;
   ydot.segment<3>(b) = twist.head<3>();
   const Eigen::Vector3d w = rigid_ ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
-  body_ = SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero(), tangent);
-  ydot.segment<3>(b + 3) = body_.acc.head<3>();
+  ws.body_ = SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero(),
+                       ws.m_end_, tangent);
+  const BodyAccel& body = ws.body_;
+  ydot.segment<3>(b + 3) = body.acc.head<3>();
   if (rigid_) {
     const Eigen::Quaterniond q = QuatOf(y, b + 6);
     // qdot = q (x) (0, w) / 2, with a gentle pull back to |q| = 1 against drift.
@@ -285,13 +303,14 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     ydot(b + 7) = 0.5 * qd.x() - drift * q.x();
     ydot(b + 8) = 0.5 * qd.y() - drift * q.y();
     ydot(b + 9) = 0.5 * qd.z() - drift * q.z();
-    ydot.segment<3>(b + 10) = body_.acc.tail<3>();  // Euler's equations (with the end masses)
+    ydot.segment<3>(b + 10) = body.acc.tail<3>();  // Euler's equations (with the end masses)
   }
   return AllFinite(ydot);
 }
 
 CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vector3d& w, const Eigen::Vector3d& F_W,
-                                              const Eigen::Vector3d& M_B, bool want_E) const {
+                                              const Eigen::Vector3d& M_B, const Eigen::VectorXd& m_end,
+                                              bool want_E) const {
   BodyAccel out;
   out.F_W = F_W;
   out.acc.setZero();
@@ -299,7 +318,7 @@ CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vec
   const Eigen::Matrix3d& R = pose.R_WB;
   const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
   double mt = mass_;
-  for (int j = 0; j < num_cables(); ++j) mt += m_end_(j);
+  for (int j = 0; j < num_cables(); ++j) mt += m_end(j);
   if (!rigid_) {  // the end masses sit at the point mass
     out.acc.head<3>() = F_W / mt;
     out.E.topLeftCorner<3, 3>() = I3 / mt;
@@ -323,7 +342,7 @@ CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vec
   Eigen::Matrix3d S = Eigen::Matrix3d::Zero(), J = inertia_;
   Eigen::Vector3d G1 = R.transpose() * F_W, G2 = M_B - w.cross(Iw);
   for (int j = 0; j < num_cables(); ++j) {
-    const double m = m_end_(j);
+    const double m = m_end(j);
     if (m == 0.0) continue;
     const Eigen::Vector3d& d = cables_[j].attach_B;
     S += m * cables_[j].skew_B;
@@ -379,39 +398,39 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
 }
 
 void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> T_anchor,
-                              Eigen::Ref<Eigen::VectorXd> T_attach) const {
-  schedule_.Eval(t, L_, Ld_, Ldd_);
+                              Eigen::Ref<Eigen::VectorXd> T_attach, Workspace& ws) const {
+  schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
-  Eigen::VectorXd scratch(size_);
   for (int j = 0; j < num_cables(); ++j) {
-    FillNodes(j, y, pose, twist);
+    FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
-    CableRhs(j, L_(j), Ld_(j), Ldd_(j), scratch, f, &T_anchor(j), &T_attach(j), nullptr);
+    CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, &T_anchor(j), &T_attach(j), nullptr, false,
+             StaticTerms{}, ws);
   }
 }
 
-int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y) const {
-  schedule_.Eval(t, L_, Ld_, Ldd_);
+int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+  schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
-  Eigen::VectorXd scratch(size_);
   int slack = 0;
   for (int j = 0; j < num_cables(); ++j) {
-    FillNodes(j, y, pose, twist);
+    FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
-    CableRhs(j, L_(j), Ld_(j), Ldd_(j), scratch, f, nullptr, nullptr, &slack);
+    CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, nullptr, nullptr, &slack, false, StaticTerms{},
+             ws);
   }
   return slack;
 }
 
-Eigen::Matrix3Xd CableSystem::NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y) const {
-  FillNodes(j, y, BodyPose(y), BodyTwist(y));
-  return R_.leftCols(cables_[j].n + 1);
+Eigen::Matrix3Xd CableSystem::NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+  FillNodes(j, y, BodyPose(y), BodyTwist(y), ws);
+  return ws.R_.leftCols(cables_[j].n + 1);
 }
 
-double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y) const {
-  schedule_.Eval(t, L_, Ld_, Ldd_);
+double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+  schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
   double E = 0.5 * mass_ * twist.head<3>().squaredNorm() - mass_ * g_.dot(pose.p_W);
@@ -419,15 +438,17 @@ double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y)
     const Eigen::Vector3d w = y.segment<3>(body_offset_ + 10);
     E += 0.5 * w.dot(inertia_ * w);
   }
+  const Eigen::Matrix3Xd& R = ws.R_;
+  const Eigen::Matrix3Xd& V = ws.V_;
   for (int j = 0; j < num_cables(); ++j) {
     const CableData& d = cables_[j];
-    FillNodes(j, y, pose, twist);
-    const double l = (L_(j) + (d.pulley ? pulley_dL_(j) : 0.0)) / d.n, m = d.rho * l;
-    for (int i = 1; i < d.n; ++i) E += 0.5 * m * V_.col(i).squaredNorm() - m * g_.dot(R_.col(i));
-    if (end_mass_) E += 0.25 * m * V_.col(d.n).squaredNorm() - 0.5 * m * g_.dot(R_.col(d.n));  // the half segment on the body
+    FillNodes(j, y, pose, twist, ws);
+    const double l = (ws.L_(j) + (d.pulley ? ws.pulley_dL_(j) : 0.0)) / d.n, m = d.rho * l;
+    for (int i = 1; i < d.n; ++i) E += 0.5 * m * V.col(i).squaredNorm() - m * g_.dot(R.col(i));
+    if (end_mass_) E += 0.25 * m * V.col(d.n).squaredNorm() - 0.5 * m * g_.dot(R.col(d.n));  // the half segment on the body
     for (int k = 1; k <= d.n; ++k) {
       const double extra = (k == 1) ? d.extra : 0.0;
-      const double s = (R_.col(k) - R_.col(k - 1)).norm() - l;
+      const double s = (R.col(k) - R.col(k - 1)).norm() - l;
       if (s > 0.0) E += 0.5 * d.EA * s * s / (l + extra);
     }
   }

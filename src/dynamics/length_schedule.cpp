@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "cdpm/core/error.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
@@ -94,7 +95,7 @@ Eigen::VectorXd InitialLengths(const Case& c, CableModel model) {
   return L;
 }
 
-LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, double path_dt) {
+LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, double path_dt, double t_end) {
   const int n = c.num_cables();
   std::optional<LengthSchedule> sched;
   switch (c.drive.kind) {
@@ -104,13 +105,31 @@ LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, doub
     case Drive::Kind::kPosePath: {
       const auto& wp = c.drive.pose_path.waypoints;
       const double t0 = wp.front().first, t1 = wp.back().first;
-      const int K = std::max(2, static_cast<int>(std::ceil((t1 - t0) / path_dt)) + 1);
+      // Knots t0 + k h over the whole path (h as for the whole path, so a run that ends early
+      // sees the same lengths), computed only up to three knots past t_end: the Hermite slopes
+      // of the last interval used need their neighbours (one more for the rounding of the
+      // interval's index). Counted in double before any allocation (a
+      // waypoint at 1e7 s asked for 5e8 samples).
+      const double K_full = std::max(2.0, std::ceil((t1 - t0) / path_dt) + 1.0);
+      const double h = (t1 - t0) / (K_full - 1.0);
+      const double K_need =
+          t_end < t1 && h > 0.0 ? std::clamp(std::floor((t_end - t0) / h) + 4.0, 2.0, K_full) : K_full;
+      if (!(K_need <= static_cast<double>(kMaxPathSamples))) {
+        char found[160];
+        std::snprintf(found, sizeof found, "%.3g samples (every %.3g s from %.6g s to %.6g s)", K_need, path_dt, t0,
+                      std::min(t1, t_end));
+        throw Error(c.path, 0, "drive.pose_path",
+                    "a path needing at most " + std::to_string(kMaxPathSamples) + " inverse-statics samples up to the end of the run",
+                    found);
+      }
+      const int K = std::max(2, static_cast<int>(K_need));
+      const bool whole = K == static_cast<int>(K_full);
       Eigen::VectorXd t(K);
       Eigen::MatrixXd L(K, n);
       const StaticSettings s = StaticSettingsFromCase(c, c.drive.pose_path.statics);
       size_t seg = 0;
       for (int k = 0; k < K; ++k) {
-        t(k) = (k == K - 1) ? t1 : t0 + k * (t1 - t0) / (K - 1);
+        t(k) = (whole && k == K - 1) ? t1 : t0 + k * (t1 - t0) / (K_full - 1.0);
         while (seg + 2 < wp.size() && t(k) > wp[seg + 1].first) ++seg;
         const double a = std::clamp((t(k) - wp[seg].first) / (wp[seg + 1].first - wp[seg].first), 0.0, 1.0);
         const Vector6d q = (1.0 - a) * wp[seg].second + a * wp[seg + 1].second;  // straight line (Du Sec. 5.2)

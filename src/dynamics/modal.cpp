@@ -14,11 +14,15 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
   ModalAnalysis m;
   m.t = t;
   const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
-  const CableSystem sys(c, MakeLengthSchedule(c, L0), opt);
+  const CableSystem sys(c, MakeLengthSchedule(c, L0, kPathSampling, t), opt);
   const Pose guess = c.dof() == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
-  bool ok = false;
-  Eigen::VectorXd y = sys.SolveEquilibrium(t, guess, &ok, &m.message);
-  if (!ok) return m;
+  const EquilibriumResult eq = sys.SolveEquilibrium(t, guess);
+  if (!eq.ok()) {
+    m.message = eq.message;
+    return m;
+  }
+  const Eigen::VectorXd& y = eq.y;
+  CableSystem::Workspace ws = sys.MakeWorkspace();
   const int n = sys.size();
   m.states = n;
   m.pose = sys.BodyPose(y).ToVector().head(c.dof());
@@ -30,12 +34,12 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
   for (int j = 0; j < n; ++j) {
     const double h = 1e-7 * std::max(1.0, std::abs(y(j)));
     yp(j) = y(j) + h;
-    const bool a = sys.EvalRhs(t, yp, fp);
+    const bool a = sys.EvalRhs(t, yp, fp, ws);
     yp(j) = y(j) - h;
-    const bool b = sys.EvalRhs(t, yp, fm);
+    const bool b = sys.EvalRhs(t, yp, fm, ws);
     yp(j) = y(j);
     if (!a || !b) {
-      m.message = "the right-hand side failed near the equilibrium: " + sys.last_failure();
+      m.message = "the right-hand side failed near the equilibrium: " + ws.failure();
       return m;
     }
     A.col(j) = (fp - fm) / (2.0 * h);

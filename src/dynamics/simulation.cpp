@@ -2,8 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
+#include <cstdio>
+#include <ctime>
 
 #include "cdpm/core/error.hpp"
 
@@ -84,11 +85,9 @@ void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end,
   }
 }
 
-}  // namespace
+// Steps of Simulate.
 
-Trajectory Simulate(const Case& c, const SimulationSettings& s) {
-  if (!(s.t_end > 0.0)) throw Error(c.path, 0, "simulation.t_end", "a positive end time (s)", std::to_string(s.t_end));
-  if (!(s.output_dt > 0.0)) throw Error(c.path, 0, "simulation.output_dt", "a positive output step (s)", std::to_string(s.output_dt));
+IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings& s) {
   IntegratorOptions io;
   if (s.integrator == "auto") {
     io.kind = AutoIntegrator();
@@ -101,17 +100,49 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
   io.rtol = s.rtol;
   io.atol = s.atol;
   if (io.kind == IntegratorKind::kRk4) io.max_step = s.rk4_step > 0.0 ? s.rk4_step : s.output_dt / 20.0;
+  return io;
+}
 
-  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
-  CableSystem sys(c, MakeLengthSchedule(c, L0), s.model);
-  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, sys, io.max_step, s.t_end, s.output_dt);
-  const int dof = c.dof(), n = c.num_cables();
+// Output times 0, dt, 2 dt, ..., t_end (t_end always included). The count is checked in
+// double before anything is allocated: t_end / output_dt overflowed a long and left the list
+// empty (output_dt 1e-300, t_end 1e300), or asked for billions of samples (output_dt 1e-9).
+std::vector<double> OutputTimes(const Case& c, const SimulationSettings& s) {
+  const double count = std::floor(s.t_end / s.output_dt + 1e-9) + 1.0;
+  if (!(count <= static_cast<double>(kMaxOutputSamples))) {
+    char found[160];
+    std::snprintf(found, sizeof found, "t_end = %.6g s and output_dt = %.6g s, i.e. %.3g samples", s.t_end, s.output_dt,
+                  count);
+    throw Error(c.path, 0, "simulation.output_dt",
+                "at most " + std::to_string(kMaxOutputSamples) + " output samples (t_end / output_dt; a larger output_dt or a shorter t_end)",
+                found);
+  }
+  const long K = static_cast<long>(count) - 1;
+  std::vector<double> times;
+  times.reserve(static_cast<size_t>(K) + 2);
+  for (long k = 0; k <= K; ++k) times.push_back(std::min(static_cast<double>(k) * s.output_dt, s.t_end));
+  if (times.back() < s.t_end - 1e-12) times.push_back(s.t_end);
+  return times;
+}
+
+// The state at t = 0: the static equilibrium of the discretised system (from the case's pose,
+// robustly started), then the optional pose offset and velocity. `y_static` is the equilibrium.
+// Returns false with `why` when the equilibrium solver fails: a solver failure, not bad input.
+bool SolveInitialState(const Case& c, const CableSystem& sys, const SimulationSettings& s, Eigen::VectorXd& y0,
+                  Eigen::VectorXd& y_static, std::string& why) {
+  const int dof = c.dof();
   const Pose guess = dof == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
-  bool ok = false;
-  std::string msg;
-  Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, guess, &ok, &msg);
-  if (!ok) throw Error(c.path, 0, "initial_state", "a static equilibrium at t = 0", msg);
-  const Eigen::VectorXd y_static0 = y0;
+  EquilibriumOptions eo = s.equilibrium;
+  if (!eo.progress) eo.progress = s.status;
+  const EquilibriumResult eq = sys.SolveEquilibrium(0.0, guess, eo);
+  if (eq.status == EquilibriumStatus::kInadmissible) {
+    throw Error(c.path, 0, "initial_state", "a static equilibrium at t = 0", eq.message);
+  }
+  if (!eq.ok()) {
+    why = "the static equilibrium at t = 0 failed: " + eq.message;
+    return false;
+  }
+  y0 = eq.y;
+  y_static = eq.y;
   if (c.initial_state.pose_offset.squaredNorm() > 0.0 || c.initial_state.velocity.squaredNorm() > 0.0) {
     Vector6d off = c.initial_state.pose_offset, vel = c.initial_state.velocity;
     if (dof == 3) {
@@ -129,68 +160,95 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     }
     sys.ApplyInitialOffset(y0, twist_off, vel);
   }
+  return true;
+}
 
-  std::vector<double> times;
-  const long K = static_cast<long>(std::floor(s.t_end / s.output_dt + 1e-9));
-  for (long k = 0; k <= K; ++k) times.push_back(std::min(k * s.output_dt, s.t_end));
-  if (times.back() < s.t_end - 1e-12) times.push_back(s.t_end);
-
-  Trajectory tr;
-  tr.integrator = ToString(io.kind);
-  tr.nodes = sys.nodes(0);
-  std::vector<Eigen::VectorXd> rows;
-  Eigen::VectorXd TA(n), TB(n);
-  std::vector<Eigen::VectorXd> ta, tb, lens;
-  long sample = 0;
-  auto out = [&](double t, const Eigen::VectorXd& y) -> bool {
-    tr.t.push_back(t);
-    rows.push_back(PoseRow(sys.BodyPose(y), dof, rows.empty() ? nullptr : &rows.back()));
-    sys.EndTensions(t, y, TA, TB);
-    ta.push_back(TA);
-    tb.push_back(TB);
-    lens.push_back(sys.schedule().At(t));
-    tr.slack.push_back(sys.SlackElements(t, y));
-    if (s.profile_every > 0 && sample % s.profile_every == 0) {
-      tr.profile_t.push_back(t);
+// Collects the output samples into the trajectory's tables (sized for every requested time up
+// front; the rows past a failure are dropped by Finish).
+class SampleRecorder {
+ public:
+  SampleRecorder(const Case& c, const CableSystem& sys, const SimulationSettings& s, size_t samples, Trajectory& tr)
+      : sys_(sys), s_(s), tr_(tr), ws_(sys.MakeWorkspace()), dof_(c.dof()), n_(c.num_cables()),
+        TA_(n_), TB_(n_), L_(n_), Ld_(n_), Ldd_(n_) {
+    const auto K = static_cast<Eigen::Index>(samples);
+    tr.t.reserve(samples);
+    tr.slack.reserve(samples);
+    tr.pose.resize(K, dof_);
+    tr.T_anchor.resize(K, n_);
+    tr.T_attach.resize(K, n_);
+    tr.lengths.resize(K, n_);
+  }
+  bool operator()(double t, const Eigen::VectorXd& y) {
+    const auto k = static_cast<Eigen::Index>(tr_.t.size());
+    tr_.t.push_back(t);
+    prev_ = PoseRow(sys_.BodyPose(y), dof_, k > 0 ? &prev_ : nullptr);
+    tr_.pose.row(k) = prev_.transpose();
+    sys_.EndTensions(t, y, TA_, TB_, ws_);
+    tr_.T_anchor.row(k) = TA_.transpose();
+    tr_.T_attach.row(k) = TB_.transpose();
+    sys_.schedule().Eval(t, L_, Ld_, Ldd_);
+    tr_.lengths.row(k) = L_.transpose();
+    tr_.slack.push_back(sys_.SlackElements(t, y, ws_));
+    if (s_.profile_every > 0 && k % s_.profile_every == 0) {
+      tr_.profile_t.push_back(t);
       std::vector<Eigen::Matrix3Xd> pr;
-      for (int j = 0; j < n; ++j) pr.push_back(sys.NodePositions(j, y));
-      tr.profiles.push_back(std::move(pr));
+      for (int j = 0; j < n_; ++j) pr.push_back(sys_.NodePositions(j, y, ws_));
+      tr_.profiles.push_back(std::move(pr));
     }
-    ++sample;
-    if (s.progress) s.progress(t);
+    if (s_.progress) s_.progress(t);
     return true;
-  };
+  }
+  void Finish() {
+    const auto K = static_cast<Eigen::Index>(tr_.t.size());
+    tr_.pose.conservativeResize(K, dof_);
+    tr_.T_anchor.conservativeResize(K, n_);
+    tr_.T_attach.conservativeResize(K, n_);
+    tr_.lengths.conservativeResize(K, n_);
+  }
+
+ private:
+  const CableSystem& sys_;
+  const SimulationSettings& s_;
+  Trajectory& tr_;
+  CableSystem::Workspace ws_;
+  int dof_, n_;
+  Eigen::VectorXd TA_, TB_, L_, Ld_, Ldd_, prev_;
+};
+
+// The integration from y0 over the output times, recorded into tr.
+void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOptions io, const Eigen::VectorXd& y0,
+               const std::vector<double>& times, SampleRecorder& record, Trajectory& tr) {
+  CableSystem::Workspace rhs_ws = sys.MakeWorkspace(), jac_ws = sys.MakeWorkspace();
   auto rhs = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
-    return sys.EvalRhs(t, y, yd);
+    return sys.EvalRhs(t, y, yd, rhs_ws);
   };
   const Eigen::SparseMatrix<double> pattern = sys.JacobianPattern();
   if (!s.fd_jacobian) {
-    io.jacobian = [&sys](double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) {
-      return sys.EvalJacobian(t, y, values);
+    io.jacobian = [&sys, &jac_ws](double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) {
+      return sys.EvalJacobian(t, y, values, jac_ws);
     };
   }
   if (s.tune_integrator) s.tune_integrator(io);
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
-  tr.outcome = Integrate(rhs, 0.0, y0, times, out, io, &pattern);
+  tr.outcome = cdpm::Integrate(rhs, 0.0, y0, times, [&](double t, const Eigen::VectorXd& y) { return record(t, y); },
+                               io, &pattern);
   tr.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!tr.outcome.ok() && !sys.last_failure().empty()) tr.outcome.message += "; the model said: " + sys.last_failure();
-
-  const Eigen::Index Kr = static_cast<Eigen::Index>(tr.t.size());
-  tr.pose.resize(Kr, dof);
-  tr.T_anchor.resize(Kr, n);
-  tr.T_attach.resize(Kr, n);
-  tr.lengths.resize(Kr, n);
-  for (Eigen::Index k = 0; k < Kr; ++k) {
-    tr.pose.row(k) = rows[k].transpose();
-    tr.T_anchor.row(k) = ta[k].transpose();
-    tr.T_attach.row(k) = tb[k].transpose();
-    tr.lengths.row(k) = lens[k].transpose();
+  if (!tr.outcome.ok()) {
+    const std::string& why = !rhs_ws.failure().empty() ? rhs_ws.failure() : jac_ws.failure();
+    if (!why.empty()) tr.outcome.message += "; the model said: " + why;
   }
+}
 
-  // Static reference: the discretised system's equilibrium with the lengths at t, solved on a
-  // coarse grid (warm-started) and interpolated linearly; a constant schedule needs one solve.
+// Static reference: the discretised system's equilibrium with the lengths at t, solved on a
+// coarse grid (warm-started; at most kMaxReferenceSolves + 1 solves, the grid widened for
+// long runs) and interpolated linearly; a constant schedule needs one solve. Each solve is
+// bounded (EquilibriumOptions); a failed one is counted, not fatal.
+void AddStaticReference(const Case& c, const CableSystem& sys, const SimulationSettings& s,
+                        const Eigen::VectorXd& y_static0, Trajectory& tr) {
+  const int dof = c.dof();
+  const Eigen::Index Kr = static_cast<Eigen::Index>(tr.t.size());
   tr.static_pose.resize(Kr, dof);
   tr.vib_trans.resize(Kr);
   tr.vib_rot.resize(Kr);
@@ -203,23 +261,44 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     std::vector<Pose> ps;
     Eigen::VectorXd near = y_static0, prev_ys;
     bool have_prev = false;
-    const double dt = constant ? t_last + 1.0 : s.static_reference_dt;
-    for (double t = 0.0;; t += dt) {
-      const double tt = std::min(t, t_last);
-      bool sok = false;
-      const Eigen::VectorXd ys = sys.Equilibrate(tt, near, &sok, &msg);
-      if (sok) {
+    const double dt = constant ? t_last + 1.0 : std::max(s.static_reference_dt, t_last / kMaxReferenceSolves);
+    const long solves = constant ? 1 : static_cast<long>(std::ceil(t_last / dt)) + 1;
+    // Each solve gets a tenth of the t = 0 budget (a converging one needs ~200 cable solves on
+    // FAST 50 m), and the reference is abandoned after kMaxReferenceFailures failed solves: a
+    // path where the solver fails costs seconds, not hours (issue 11: a 20 s FAST 50 m run was
+    // seen inside this loop after 10 minutes; uncapped, one failing solve could take its outer
+    // Newton's 100 iterations, each with 200-iteration cold restarts of every cable).
+    EquilibriumOptions eo = s.equilibrium;
+    eo.max_cable_solves = std::max(1L, eo.max_cable_solves / 10);
+    eo.progress = nullptr;
+    auto last_note = std::chrono::steady_clock::now();
+    for (long k = 0;; ++k) {
+      const double tt = std::min(static_cast<double>(k) * dt, t_last);
+      const EquilibriumResult eq = sys.Equilibrate(tt, near, eo);
+      if (eq.ok()) {
         // Warm start of the next solve: linear extrapolation from the last two (the static
         // pose moves smoothly with the lengths; the quaternion is renormalised by BodyPose).
-        near = have_prev ? Eigen::VectorXd(2.0 * ys - prev_ys) : ys;
-        prev_ys = ys;
+        near = have_prev ? Eigen::VectorXd(2.0 * eq.y - prev_ys) : eq.y;
+        prev_ys = eq.y;
         have_prev = true;
         ts.push_back(tt);
-        ps.push_back(sys.BodyPose(ys));
+        ps.push_back(sys.BodyPose(eq.y));
       } else {
         // Not fatal: the dynamic result stands; the reference is interpolated over the gap.
+        // The next solve starts from the last good one, not from the failed iterate.
         ++tr.static_reference_failures;
-        tr.static_reference_message = "at t = " + std::to_string(tt) + " s: " + msg;
+        tr.static_reference_message = "at t = " + std::to_string(tt) + " s: " + eq.message;
+        if (have_prev) near = prev_ys;
+        if (tr.static_reference_failures >= kMaxReferenceFailures) {
+          tr.static_reference_message += " (the static reference was abandoned after " +
+                                         std::to_string(kMaxReferenceFailures) + " failed solves)";
+          break;
+        }
+      }
+      if (s.status && std::chrono::steady_clock::now() - last_note > std::chrono::seconds(2)) {
+        last_note = std::chrono::steady_clock::now();
+        s.status("static reference: t = " + std::to_string(tt) + " s, solve " + std::to_string(k + 1) + " of " +
+                 std::to_string(solves) + ", " + std::to_string(tr.static_reference_failures) + " failed");
       }
       if (tt >= t_last) break;
     }
@@ -248,6 +327,38 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     tr.vib_trans.setConstant(NAN);
     tr.vib_rot.setConstant(NAN);
   }
+}
+
+}  // namespace
+
+Trajectory Simulate(const Case& c, const SimulationSettings& s) {
+  if (!(s.t_end > 0.0)) throw Error(c.path, 0, "simulation.t_end", "a positive end time (s)", std::to_string(s.t_end));
+  if (!(s.output_dt > 0.0)) throw Error(c.path, 0, "simulation.output_dt", "a positive output step (s)", std::to_string(s.output_dt));
+  const IntegratorOptions io = MakeIntegratorOptions(c, s);
+  const std::vector<double> times = OutputTimes(c, s);
+
+  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+  const CableSystem sys(c, MakeLengthSchedule(c, L0, kPathSampling, s.t_end), s.model);
+  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, sys, io.max_step, s.t_end, s.output_dt);
+
+  Trajectory tr;
+  tr.integrator = ToString(io.kind);
+  tr.nodes = sys.nodes(0);
+  Eigen::VectorXd y0, y_static0;
+  std::string why;
+  if (!SolveInitialState(c, sys, s, y0, y_static0, why)) {
+    // A solver failure, not bad input: reported like a failed integration at t = 0.
+    tr.outcome.status = IntegratorStatus::kFailed;
+    tr.outcome.t_reached = 0.0;
+    tr.outcome.message = why;
+    SampleRecorder(c, sys, s, 0, tr).Finish();
+    AddStaticReference(c, sys, s, y0, tr);
+    return tr;
+  }
+  SampleRecorder record(c, sys, s, times.size(), tr);
+  Integrate(sys, s, io, y0, times, record, tr);
+  record.Finish();
+  AddStaticReference(c, sys, s, y_static0, tr);
   return tr;
 }
 

@@ -1,5 +1,5 @@
 // Hot loops do not allocate: the cable solve, a workspace pose (every cable model) and the
-// dynamic right-hand side are run with every global operator new of this test program
+// dynamic evaluations are run with every global operator new of this test program
 // counting. Replacing operator new catches what EIGEN_RUNTIME_NO_MALLOC cannot (std::vector,
 // std::string, std::function, code compiled without the macro), and needs no special build.
 // Under AddressSanitizer the replacement fights ASan's own operator new (allocations made by
@@ -7,9 +7,11 @@
 // the file is empty there; the Release run of the suite covers it.
 #if !defined(__SANITIZE_ADDRESS__)
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -112,7 +114,9 @@ TEST_CASE("a workspace pose does not allocate, for every cable model", "[core]")
   }
 }
 
-TEST_CASE("the dynamic right-hand side does not allocate, both schemes", "[core]") {
+TEST_CASE("the dynamic evaluations do not allocate, both schemes", "[core]") {
+  // Right-hand side, Jacobian, end tensions, slack count and energy, each with the caller's
+  // workspace (the model holds no scratch space).
   cdpm::Case c = cdpm::LoadCase(Data("fast50m.yaml"));
   for (const cdpm::Scheme scheme : {cdpm::Scheme::kDu2012, cdpm::Scheme::kLumped}) {
     INFO(cdpm::ToString(scheme));
@@ -120,18 +124,28 @@ TEST_CASE("the dynamic right-hand side does not allocate, both schemes", "[core]
     o.scheme = scheme;
     const cdpm::CableSystem sys(
         c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
-    bool ok = false;
-    std::string message;
-    const Eigen::VectorXd y = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose), &ok, &message);
-    INFO(message);
-    REQUIRE(ok);
-    Eigen::VectorXd ydot(y.size());
-    REQUIRE(sys.EvalRhs(0.0, y, ydot));
+    cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
+    const cdpm::EquilibriumResult eq = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose));
+    INFO(eq.message);
+    REQUIRE(eq.ok());
+    const Eigen::VectorXd& y = eq.y;
+    Eigen::VectorXd ydot(y.size()), TA(sys.num_cables()), TB(sys.num_cables());
+    std::vector<double> values(static_cast<std::size_t>(sys.JacobianPattern().nonZeros()));
+    REQUIRE(sys.EvalRhs(0.0, y, ydot, ws));
+    REQUIRE(sys.EvalJacobian(0.0, y, values.data(), ws));
     bool all = true;
+    double sum = 0.0;
     const long n = Allocations([&] {
-      for (int k = 0; k < 50; ++k) all = sys.EvalRhs(0.01 * k, y, ydot) && all;
+      for (int k = 0; k < 50; ++k) {
+        const double t = 0.01 * k;
+        all = sys.EvalRhs(t, y, ydot, ws) && all;
+        all = sys.EvalJacobian(t, y, values.data(), ws) && all;
+        sys.EndTensions(t, y, TA, TB, ws);
+        sum += TA.sum() + TB.sum() + sys.SlackElements(t, y, ws) + sys.Energy(t, y, ws);
+      }
     });
     CHECK(all);
+    CHECK(std::isfinite(sum));
     CHECK(n == 0);
   }
 }

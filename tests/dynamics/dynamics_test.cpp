@@ -13,6 +13,7 @@
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 #include "cdpm/statics/stiffness.hpp"
+#include "dynamics/equilibrium_support.hpp"
 
 using namespace cdpm;
 
@@ -51,9 +52,10 @@ Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, d
   opt.rtol = rtol;
   opt.atol = atol;
   const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
+  CableSystem::Workspace ws = sys.MakeWorkspace();
   r.outcome = cdpm::Integrate(
       [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
-        return sys.EvalRhs(t, y, yd);
+        return sys.EvalRhs(t, y, yd, ws);
       },
       0.0, y0, times,
       [&](double t, const Eigen::VectorXd& y) {
@@ -86,7 +88,7 @@ TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]")
     const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
     bool ok = false;
     std::string msg;
-    const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+    const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
     INFO(msg);
     REQUIRE(ok);
     const Run r = Integrate(sys, y0, 10.0, 0.5, IntegratorKind::kCvodeBdf, 1e-6, 1e-9);
@@ -109,14 +111,15 @@ TEST_CASE("the discrete equilibrium is found at fine discretisations too (FAST 5
       o.scheme = scheme;
       o.nodes = nodes;
       const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+      CableSystem::Workspace ws = sys.MakeWorkspace();
       bool ok = false;
       std::string msg;
-      const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+      const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
       INFO(ToString(scheme) << ", " << nodes << " nodes: " << msg);
       REQUIRE(ok);
       // At rest there: the body's acceleration is a tiny fraction of g.
       Eigen::VectorXd yd(sys.size());
-      REQUIRE(sys.EvalRhs(0.0, y0, yd));
+      REQUIRE(sys.EvalRhs(0.0, y0, yd, ws));
       CHECK(yd.segment<3>(sys.body_offset() + 3).norm() < 1e-6 * 9.8);
     }
   }
@@ -220,7 +223,7 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
   const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
   bool ok = false;
   std::string msg;
-  Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003}), &ok, &msg);
+  Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
   REQUIRE(ok);
   const double z_eq = sys.BodyPose(y0).p_W.z();
   Vector6d off = Vector6d::Zero();
@@ -249,23 +252,24 @@ TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped 
   DynamicOptions o;
   o.scheme = Scheme::kLumped;
   const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+  CableSystem::Workspace ws = sys.MakeWorkspace();
   bool ok = false;
   std::string msg;
-  Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>()), &ok, &msg);
+  Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>())), &ok, &msg);
   REQUIRE(ok);
-  const double E_eq = sys.Energy(0.0, y0);
+  const double E_eq = sys.Energy(0.0, y0, ws);
   // Released from the equilibrium under a sideways force: a smooth start (every cable on its
   // own equilibrium shape), so the run resolves the motion rather than node-scale waves.
   Case pushed = c;
   pushed.effects.external_wrench = {true, Eigen::Vector3d(1.0, 0.5, 0.0), Eigen::Vector3d::Zero()};
   const CableSystem sys_pushed(pushed, MakeLengthSchedule(pushed, InitialLengths(c, CableModel::kCatenary)), o);
-  y0 = sys_pushed.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>()), &ok, &msg);
+  y0 = cdpm::test::SolvedState(sys_pushed.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>())), &ok, &msg);
   REQUIRE(ok);
-  const double E0 = sys.Energy(0.0, y0);
+  const double E0 = sys.Energy(0.0, y0, ws);
   const Run r = Integrate(sys, y0, 20.0, 0.05, IntegratorKind::kArkodeErk, 1e-8, 1e-11);
   REQUIRE(r.outcome.ok());
   double worst = 0.0;
-  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k]) - E0));
+  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k], ws) - E0));
   INFO("energy put in by the offset " << E0 - E_eq << " J, worst change " << worst << " J; total " << E0 << " J");
   CHECK(worst < 1e-3 * std::abs(E0));
   CHECK(worst < 1e-3 * (E0 - E_eq));  // stricter: 0.1 % of the vibration energy itself
@@ -283,7 +287,7 @@ TEST_CASE("energy is conserved with a turning rigid body whose lumped end masses
   const CableSystem light(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
   bool ok = false;
   std::string msg;
-  Eigen::VectorXd y0 = light.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+  Eigen::VectorXd y0 = cdpm::test::SolvedState(light.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
   INFO(msg);
   REQUIRE(ok);
   Case heavy = c;
@@ -291,18 +295,19 @@ TEST_CASE("energy is conserved with a turning rigid body whose lumped end masses
   heavy.end_effector.mass /= 100.0;
   heavy.end_effector.inertia_B /= 100.0;
   const CableSystem sys(heavy, MakeLengthSchedule(heavy, InitialLengths(c, CableModel::kCatenary)), o);
+  CableSystem::Workspace ws = sys.MakeWorkspace();
   // Spin the body (the nodes follow by i/n of the attachment velocity) and let it go.
   Vector6d twist = Vector6d::Zero();
   twist.tail<3>() = Eigen::Vector3d(0.3, -0.2, 0.5);
   sys.ApplyInitialOffset(y0, Vector6d::Zero(), twist);
-  const double E0 = sys.Energy(0.0, y0);
+  const double E0 = sys.Energy(0.0, y0, ws);
   const Eigen::Vector3d w = y0.segment<3>(sys.body_offset() + 10);
   const double E_kin_body = 0.5 * w.dot(heavy.end_effector.inertia_B * w);
   const Run r = Integrate(sys, y0, 1.0, 0.01, IntegratorKind::kArkodeErk, 1e-12, 1e-15);
   INFO(r.outcome.message);
   REQUIRE(r.outcome.ok());
   double worst = 0.0;
-  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k]) - E0));
+  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k], ws) - E0));
   INFO("worst energy change " << worst << " J; the body's own rotational energy at t = 0 " << E_kin_body << " J");
   CHECK(worst < 1e-7 * E_kin_body);  // integration error: 1.9e-9 J at rtol 1e-12, 3.7e-7 at 1e-10
 }
@@ -315,12 +320,12 @@ TEST_CASE("external_wrench: the static offset matches the statics stiffness with
   const CableSystem sys0(c, MakeLengthSchedule(c, L0));
   bool ok = false;
   std::string msg;
-  const Eigen::VectorXd y_a = sys0.SolveEquilibrium(0.0, q1, &ok, &msg);
+  const Eigen::VectorXd y_a = cdpm::test::SolvedState(sys0.SolveEquilibrium(0.0, q1), &ok, &msg);
   REQUIRE(ok);
   Case cw = c;
   cw.effects.external_wrench = {true, Eigen::Vector3d(20.0, -10.0, 5.0), Eigen::Vector3d(0.0, 0.0, 2.0)};
   const CableSystem sys1(cw, MakeLengthSchedule(cw, L0));
-  const Eigen::VectorXd y_b = sys1.SolveEquilibrium(0.0, q1, &ok, &msg);
+  const Eigen::VectorXd y_b = cdpm::test::SolvedState(sys1.SolveEquilibrium(0.0, q1), &ok, &msg);
   REQUIRE(ok);
   Vector6d d;
   d.head<3>() = sys1.BodyPose(y_b).p_W - sys0.BodyPose(y_a).p_W;
@@ -374,13 +379,14 @@ TEST_CASE("aero_drag: a steady wind holds a hanging mass at the drag angle", "[d
   c.effects.cable.aero_drag.wind = Eigen::Vector3d(wind, 0.0, 0.0);
   c.effects.cable.aero_drag.body_cda = Eigen::Vector3d(cda, cda, cda);
   const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, 10.0)));
+  CableSystem::Workspace ws = sys.MakeWorkspace();
   bool ok = false;
   std::string msg;
   const double F = 0.5 * rho_air * cda * wind * wind;
   // The equilibrium solver is a Newton method: it is given a guess near the answer.
   const double th = std::atan(F / (M * g));
   const Eigen::VectorXd y =
-      sys.SolveEquilibrium(0.0, Pose::FromPosition({10.003 * std::sin(th), 0, -10.003 * std::cos(th)}), &ok, &msg);
+      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({10.003 * std::sin(th), 0, -10.003 * std::cos(th)})), &ok, &msg);
   INFO(msg);
   REQUIRE(ok);
   const Eigen::Vector3d p = sys.BodyPose(y).p_W;
@@ -390,9 +396,9 @@ TEST_CASE("aero_drag: a steady wind holds a hanging mass at the drag angle", "[d
   CHECK(std::abs(p.x() / -p.z() / tan_expected - 1.0) < 0.01);
   // Relative wind, not absolute: a body moving with the wind feels no drag.
   Eigen::VectorXd ymove = y, yd(sys.size()), yd_rest(sys.size());
-  sys.EvalRhs(0.0, y, yd_rest);
+  sys.EvalRhs(0.0, y, yd_rest, ws);
   ymove.segment<3>(sys.body_offset() + 3) = Eigen::Vector3d(wind, 0.0, 0.0);
-  sys.EvalRhs(0.0, ymove, yd);
+  sys.EvalRhs(0.0, ymove, yd, ws);
   // The lumped scheme's half segment at the attachment (rho l / 2) moves with the body.
   const double M_moving = M + 0.5 * 0.01 * 10.0 / 20.0;
   CHECK(yd(sys.body_offset() + 3) - yd_rest(sys.body_offset() + 3) == Approx(-F / M_moving).epsilon(1e-6));
@@ -407,7 +413,7 @@ TEST_CASE("extra_length: the axial frequency follows the series compliance EA / 
     const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
     bool ok = false;
     std::string msg;
-    Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003}), &ok, &msg);
+    Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
     REQUIRE(ok);
     const double z_eq = sys.BodyPose(y0).p_W.z();
     // Static: the free span gains l T / EA of length (the statics' extra_length rule).
@@ -436,7 +442,7 @@ TEST_CASE("transport_terms: no effect at fixed lengths, an effect while reeling"
     const CableSystem sys(k, MakeLengthSchedule(k, L0));
     bool ok = false;
     std::string msg;
-    Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(k.end_effector.pose), &ok, &msg);
+    Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(k.end_effector.pose)), &ok, &msg);
     REQUIRE(ok);
     Vector6d off = Vector6d::Zero();
     off(0) = 0.005;  // moving, so that the fixed-length run has dynamics to leave unchanged

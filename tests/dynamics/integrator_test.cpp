@@ -15,6 +15,7 @@
 #include "cdpm/dynamics/integrator.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
+#include "dynamics/equilibrium_support.hpp"
 // Test hook: the Jacobian builder is private to src/ (it is plain Eigen, no SUNDIALS).
 #include "../../src/dynamics/sparse_fd_jacobian.hpp"
 
@@ -670,19 +671,20 @@ TEST_CASE("the coupled system's RHS and analytic Jacobian do not allocate", "[dy
     o.nodes = 9;
     o.scheme = scheme;
     const cdpm::CableSystem sys(c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
+    cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
     bool ok = false;
     std::string msg;
-    VectorXd y = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose), &ok, &msg);
+    VectorXd y = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose)), &ok, &msg);
     REQUIRE(ok);
     for (int j = 0; j < sys.num_cables(); ++j) y(sys.node_offset(j) + 3) = 0.01;  // moving nodes
     VectorXd f(sys.size());
     std::vector<double> values(static_cast<size_t>(sys.JacobianPattern().nonZeros()));
-    REQUIRE(sys.EvalRhs(0.5, y, f));
-    REQUIRE(sys.EvalJacobian(0.5, y, values.data()));
+    REQUIRE(sys.EvalRhs(0.5, y, f, ws));
+    REQUIRE(sys.EvalJacobian(0.5, y, values.data(), ws));
     const long before = g_mallocs.load();
     for (int k = 0; k < 10; ++k) {
-      REQUIRE(sys.EvalRhs(0.5 + 0.01 * k, y, f));
-      REQUIRE(sys.EvalJacobian(0.5 + 0.01 * k, y, values.data()));
+      REQUIRE(sys.EvalRhs(0.5 + 0.01 * k, y, f, ws));
+      REQUIRE(sys.EvalJacobian(0.5 + 0.01 * k, y, values.data(), ws));
     }
     CHECK(g_mallocs.load() - before == 0);
   }

@@ -13,6 +13,7 @@
 #include "cdpm/dynamics/cable_system.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
+#include "dynamics/equilibrium_support.hpp"
 
 using namespace cdpm;
 
@@ -22,16 +23,17 @@ std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + 
 
 // Largest entry difference per row, relative to the row's largest FD entry.
 double WorstRowError(const CableSystem& sys, double t, const Eigen::VectorXd& y) {
+  CableSystem::Workspace ws = sys.MakeWorkspace();
   const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
   internal::SparseFdJacobian fd(P);
   REQUIRE(fd.nnz() == P.nonZeros());  // the pattern has the diagonal: same CSC structure
   std::vector<double> v_fd(static_cast<size_t>(fd.nnz())), v_an(static_cast<size_t>(fd.nnz()));
   Eigen::VectorXd f0(sys.size());
-  REQUIRE(sys.EvalRhs(t, y, f0));
+  REQUIRE(sys.EvalRhs(t, y, f0, ws));
   REQUIRE(fd.Fill(y, f0, [&](const Eigen::Ref<const Eigen::VectorXd>& yy, Eigen::Ref<Eigen::VectorXd> ff) {
-    return sys.EvalRhs(t, yy, ff);
+    return sys.EvalRhs(t, yy, ff, ws);
   }, v_fd.data()));
-  REQUIRE(sys.EvalJacobian(t, y, v_an.data()));
+  REQUIRE(sys.EvalJacobian(t, y, v_an.data(), ws));
   const Eigen::SparseMatrix<double> Jfd = fd.ToSparse(v_fd.data()), Jan = fd.ToSparse(v_an.data());
   const Eigen::MatrixXd D = Eigen::MatrixXd(Jan - Jfd), F = Eigen::MatrixXd(Jfd);  // small test sizes
   double worst = 0.0;
@@ -96,7 +98,7 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (FAST 50 m, both s
       Vector6d q1, q2;  // the case's waypoints: q(3 s) = q1 + 0.3 (q2 - q1)
       q1 << 1.0, 1.0, 15.0, 0.0816, -0.0813, 3.108;
       q2 << 2.0, 2.0, 16.0, 0.176, -0.174, 3.120;
-      const Eigen::VectorXd y0 = sys.SolveEquilibrium(3.0, Pose::FromVector(q1 + 0.3 * (q2 - q1)), &ok, &msg);
+      const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(3.0, Pose::FromVector(q1 + 0.3 * (q2 - q1))), &ok, &msg);
       INFO(msg);
       REQUIRE(ok);
       for (unsigned seed : {1u, 2u}) {
@@ -124,7 +126,7 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (point mass on one
       const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
       bool ok = false;
       std::string msg;
-      const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromPosition({0.0, 0.0, -10.003}), &ok, &msg);
+      const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0.0, 0.0, -10.003})), &ok, &msg);
       INFO(msg);
       REQUIRE(ok);
       CHECK(WorstRowError(sys, 0.0, Perturbed(sys, y0, 3u)) < 1e-5);
@@ -202,7 +204,7 @@ TEST_CASE("analytic Jacobian equals the finite-difference one where the lumped e
   const CableSystem sys_heavy(heavy, MakeLengthSchedule(heavy, InitialLengths(c, CableModel::kCatenary)), o);
   bool ok = false;
   std::string msg;
-  const Eigen::VectorXd y0 = sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose), &ok, &msg);
+  const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
   INFO(msg);
   REQUIRE(ok);
   Eigen::VectorXd y = Perturbed(sys, y0, 3u);

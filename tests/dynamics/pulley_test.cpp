@@ -49,11 +49,12 @@ struct Residual {
 };
 Residual AtRest(const Case& c, const Eigen::Vector3d& T_exit, const Eigen::Vector3d& B, double tension) {
   const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, 10.0)));
+  CableSystem::Workspace ws = sys.MakeWorkspace();
   Eigen::VectorXd y = Eigen::VectorXd::Zero(sys.size()), f(sys.size());
   const int n = sys.nodes(0) - 1;
   for (int i = 1; i < n; ++i) y.segment<3>(sys.node_offset(0) + 6 * (i - 1)) = T_exit + (B - T_exit) * i / n;
   y.segment<3>(sys.body_offset()) = B;
-  REQUIRE(sys.EvalRhs(0.0, y, f));
+  REQUIRE(sys.EvalRhs(0.0, y, f, ws));
   Residual r;
   const double scale = tension / (c.type_of(0).rho * 10.0 / n);
   for (int i = 1; i < n; ++i) r.node = std::max(r.node, f.segment<3>(sys.node_offset(0) + 6 * (i - 1) + 3).norm() / scale);
@@ -121,7 +122,9 @@ TEST_CASE("pulley: the exit point is the anchor at the reference, and radius 0 i
   const Case with = HangingOverPulley("{radius: 0.0, axis: [0, 0, 1]}", F, Scheme::kDu2012);
   const Case without = HangingOverPulley("", F, Scheme::kDu2012);
   const CableSystem a(with, MakeLengthSchedule(with, Eigen::VectorXd::Constant(1, 10.0)));
+  CableSystem::Workspace ws_a = a.MakeWorkspace();
   const CableSystem b(without, MakeLengthSchedule(without, Eigen::VectorXd::Constant(1, 10.0)));
+  CableSystem::Workspace ws_b = b.MakeWorkspace();
   Eigen::VectorXd y = Eigen::VectorXd::Zero(b.size());
   const int n = b.nodes(0) - 1;
   const Eigen::Vector3d B = without.end_effector.pose.head<3>();
@@ -129,8 +132,8 @@ TEST_CASE("pulley: the exit point is the anchor at the reference, and radius 0 i
   y.segment<3>(b.body_offset()) = 1.0005 * B;
   y += 1e-3 * Eigen::VectorXd::LinSpaced(y.size(), -1.0, 1.0);
   Eigen::VectorXd fa(a.size()), fb(b.size());
-  REQUIRE(a.EvalRhs(0.3, y, fa));
-  REQUIRE(b.EvalRhs(0.3, y, fb));
+  REQUIRE(a.EvalRhs(0.3, y, fa, ws_a));
+  REQUIRE(b.EvalRhs(0.3, y, fb, ws_b));
   CHECK((fa - fb).cwiseAbs().maxCoeff() == 0.0);
 }
 

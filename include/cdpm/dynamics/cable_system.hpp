@@ -34,6 +34,7 @@
 /// order; then the body: [p (3), v (3)] and for a rigid body [q (w, x, y, z), omega_B (3)].
 /// The Jacobian is block-tridiagonal per cable plus the arrow coupling through the body.
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,10 +55,95 @@ struct DynamicOptions {
   std::optional<Scheme> scheme;      ///< override discretization.scheme
 };
 
+/// Settings of the static equilibrium of the discretised system (CableSystem::Equilibrate).
+/// Every nested solve is bounded by these caps; none of them loops without limit.
+struct EquilibriumOptions {
+  /// Compressive stiffness of a slack element as a fraction of EA: keeps the Newton matrices
+  /// regular when an element of a start guess is slack; no effect at an equilibrium with every
+  /// element in tension. 0 gives the tension-only model of the dynamics.
+  double compression = 1e-6;
+  long max_outer_iterations = 100;   ///< Newton iterations of the body's wrench balance
+  long max_inner_iterations = 200;   ///< Newton iterations of one cable's node solve (cold start)
+  /// Cap on the cable node solves of one call (each one a banded Newton solve of one cable).
+  long max_cable_solves = 20000;
+  /// Weight continuation (SolveEquilibrium only): when the direct solve fails, the weight of
+  /// the cables and of the body is raised from this fraction to 1 in geometric steps.
+  double continuation_start = 1e-3;
+  int continuation_steps = 8;
+  /// Called now and then during long work (a continuation step, a failed attempt); may be empty.
+  std::function<void(const std::string& what)> progress;
+};
+
+enum class EquilibriumStatus {
+  kOk,
+  kNoConvergence,   ///< the wrench balance did not converge within its iterations
+  kCableFailure,    ///< a cable's node solve failed (the message names the cable)
+  kBudgetExceeded,  ///< max_cable_solves reached
+  kInadmissible,    ///< the lengths or the start state are not admissible (non-positive length)
+};
+const char* ToString(EquilibriumStatus s);
+
+struct EquilibriumStats {
+  long outer_iterations = 0;       ///< Newton iterations of the wrench balance (all attempts)
+  long cable_solves = 0;           ///< banded node solves of single cables
+  long inner_iterations = 0;       ///< their Newton iterations
+  int continuation_steps = 0;      ///< weight steps taken (0: the direct solve worked)
+  /// Largest linear-solver matrix created (entries, i.e. doubles): banded per cable, so O(nodes).
+  long matrix_entries = 0;
+};
+
+struct EquilibriumResult {
+  EquilibriumStatus status = EquilibriumStatus::kNoConvergence;
+  std::string message;             ///< the cause, when not ok
+  Eigen::VectorXd y;               ///< the state (zero velocities); the last iterate when not ok
+  double wrench_residual = 0.0;    ///< max |wrench| / (m g) at y (NaN if it could not be evaluated)
+  EquilibriumStats stats;
+  bool ok() const { return status == EquilibriumStatus::kOk; }
+};
+
+/// The immutable model of the coupled system. Every evaluation takes a caller-owned
+/// Workspace (MakeWorkspace()): the model holds no scratch space, so one CableSystem can be
+/// evaluated from several threads at once, each with its own workspace.
 class CableSystem {
+ private:
+  struct BodyAccel {
+    Vector6d acc = Vector6d::Zero();  // [a_W (world linear acceleration); omega_B' (body frame)]
+    Matrix6d E = Matrix6d::Zero();    // d acc / d G: blockdiag(R, I) M6^-1, G the body-frame generalised force
+    Eigen::Vector3d F_W = Eigen::Vector3d::Zero();  // total world force on the body
+  };
+
  public:
+  /// Working storage of the evaluations (preallocated by MakeWorkspace(); no evaluation
+  /// allocates). One per thread; it also carries the tangent data of the last evaluation
+  /// from EvalRhs's pass inside EvalJacobian, and the cause of the last failure.
+  class Workspace {
+   public:
+    /// Why the last evaluation returned false (empty if it did not).
+    const std::string& failure() const { return failure_; }
+
+   private:
+    friend class CableSystem;
+    std::string failure_;
+    Eigen::Matrix3Xd R_, V_;          // node positions and velocities of the cable at hand
+    Eigen::VectorXd L_, Ld_, Ldd_;    // schedule at t
+    // Pulley: change of the free length from the wrap (m) and its rate (m/s), per cable, set by
+    // FillNodes (the exit node follows node 1) and added by CableRhs.
+    Eigen::VectorXd pulley_dL_, pulley_dLd_;
+    // Per cable: the Eq. 16 kernel (du2012) and the tension-only elements 1..n (element k joins
+    // nodes k-1 and k; du2012 uses the first and the last), kept for the Jacobian.
+    std::vector<Du2012Cable<double>> du_;
+    std::vector<std::vector<TensionElement<double>>> elements_;
+    // Lumped scheme: the attachment's half-segment mass per cable (kg), set by CableRhs.
+    Eigen::VectorXd m_end_;
+    BodyAccel body_;                  // of the last EvalRhs (EvalJacobian uses it)
+    Eigen::VectorXd state_scratch_;   // size(): EndTensions, SlackElements, EvalJacobian's RHS pass
+  };
+
   /// @throws cdpm::Error for cases the dynamics cannot run (naming the key).
   CableSystem(const Case& c, LengthSchedule schedule, const DynamicOptions& opt = {});
+
+  /// Working storage sized for this model (allocates; do it once per thread).
+  Workspace MakeWorkspace() const;
 
   int size() const { return size_; }
   int num_cables() const { return static_cast<int>(cables_.size()); }
@@ -69,12 +155,10 @@ class CableSystem {
   const LengthSchedule& schedule() const { return schedule_; }
   const Case& case_data() const { return case_; }
 
-  /// y' = f(t, y); returns false for a non-finite or inadmissible state. Allocation-free
-  /// (uses preallocated scratch: not thread-safe on one object).
-  bool EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) const;
-
-  /// Why the last EvalRhs returned false (empty if it did not).
-  const std::string& last_failure() const { return failure_; }
+  /// y' = f(t, y); returns false for a non-finite or inadmissible state (ws.failure() says
+  /// why). Allocation-free; thread-safe with one workspace per thread.
+  bool EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
+               Workspace& ws) const;
 
   /// Structural nonzeros of df/dy (contains the diagonal).
   Eigen::SparseMatrix<double> JacobianPattern() const;
@@ -86,31 +170,32 @@ class CableSystem {
   /// differentiated with respect to the node velocity only (its dependence on the cable
   /// direction is left out: a Newton-matrix approximation). Returns false for a non-finite or
   /// inadmissible state, like EvalRhs.
-  bool EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) const;
+  bool EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values, Workspace& ws) const;
 
   Pose BodyPose(const Eigen::Ref<const Eigen::VectorXd>& y) const;
   /// [v; omega] in world axes.
   Vector6d BodyTwist(const Eigen::Ref<const Eigen::VectorXd>& y) const;
   /// Tension at the anchor (first element) and at the attachment (last element, Du's p_j).
+  /// Allocation-free.
   void EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> T_anchor,
-                   Eigen::Ref<Eigen::VectorXd> T_attach) const;
-  /// Number of elements in tension-only slack (zero tension) at this state.
-  int SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y) const;
+                   Eigen::Ref<Eigen::VectorXd> T_attach, Workspace& ws) const;
+  /// Number of elements in tension-only slack (zero tension) at this state. Allocation-free.
+  int SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
   /// All node positions of cable j (3 x nodes), ends included.
-  Eigen::Matrix3Xd NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y) const;
+  Eigen::Matrix3Xd NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
   /// Kinetic + elastic + gravitational energy (J) of the lumped model (exact invariant of the
   /// lumped scheme at fixed lengths without damping; an approximate one for du2012).
-  double Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y) const;
+  double Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
 
   /// Static equilibrium of the discretised system with the lengths at time t: cable nodes and
-  /// body pose, from `guess` (nodes start on their elastic catenaries). Nested solves with
-  /// KINSOL: per cable a banded system for its nodes, outside the body's wrench balance.
-  /// @return the state (zero velocities); `ok` false with `message` on failure.
-  Eigen::VectorXd SolveEquilibrium(double t, const Pose& guess, bool* ok, std::string* message) const;
-  /// The same from a nearby state `y` (warm start: its nodes and body pose).
-  Eigen::VectorXd Equilibrate(double t, Eigen::VectorXd y, bool* ok, std::string* message) const;
-  /// The body pose of the static equilibrium at time t from a nearby state (warm start).
-  Pose StaticPose(double t, const Eigen::VectorXd& near, bool* ok) const;
+  /// body pose. The start is robust: the body from straight-cable forward statics about
+  /// `guess`, the nodes on their elastic catenaries; if that fails, the case's guess itself,
+  /// then continuation in the weight (opt.continuation_*). Thread-safe (own storage).
+  EquilibriumResult SolveEquilibrium(double t, const Pose& guess, const EquilibriumOptions& opt = {}) const;
+  /// The same from a nearby state `y` (warm start: its nodes and body pose), without the
+  /// forward-statics start or the continuation. Nested solves: per cable a banded Newton
+  /// solve (KINSOL, band matrix, never dense) for its nodes, outside the body's wrench balance.
+  EquilibriumResult Equilibrate(double t, const Eigen::VectorXd& y, const EquilibriumOptions& opt = {}) const;
 
   /// Moves the body by a world twist offset [dp; dtheta] and gives it a twist [v; omega]
   /// (world), shifting each cable's nodes by i/n of the attachment's displacement/velocity
@@ -128,55 +213,46 @@ class CableSystem {
     Eigen::Matrix3d skew_B = Eigen::Matrix3d::Zero(), skew2_B = Eigen::Matrix3d::Zero();  // [d x], [d x]^2
     std::optional<PulleyGeometry> pulley;  // radius > 0 only
   };
-  void FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose, const Vector6d& twist) const;
+  // Terms the static solves change (explicit, never stored in the model): the compressive
+  // regularisation of slack elements and a scale of the weight (continuation).
+  struct StaticTerms {
+    double compression = 0.0;
+    double weight = 1.0;
+  };
+  void FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose, const Vector6d& twist,
+                 Workspace& ws) const;
   // Node accelerations of cable j into ydot, force of the cable on the body into f_body.
-  void CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
-                Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack,
-                bool tangent = false) const;
+  void CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot, Eigen::Vector3d& f_body,
+                double* T_anchor, double* T_attach, int* slack, bool tangent, const StaticTerms& terms,
+                Workspace& ws) const;
   bool EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
-                   bool tangent) const;
+                   bool tangent, Workspace& ws) const;
+  // Solves the body's Newton-Euler equations with the end masses m_end (per cable); F_W and
+  // M_B (body frame, about the origin) are the applied force and moment. E is filled only with
+  // want_E (the Jacobian needs it, the RHS does not).
+  BodyAccel SolveBody(const Pose& pose, const Eigen::Vector3d& w_B, const Eigen::Vector3d& F_W,
+                      const Eigen::Vector3d& M_B, const Eigen::VectorXd& m_end, bool want_E) const;
+  // The equilibrium from state y with the given weight scale (one nested solve).
+  EquilibriumResult EquilibrateScaled(double t, const Eigen::VectorXd& y, const EquilibriumOptions& opt,
+                                      double weight, EquilibriumStats& stats) const;
+  // y with the body at `pose`, zero velocities and the nodes on their elastic catenaries.
+  Eigen::VectorXd StartState(double t, const Pose& pose, Workspace& ws) const;
+  // The body pose on straight elastic cables near `guess` (minimum of their potential energy).
+  Pose StraightCablePose(double t, const Pose& guess, Workspace& ws) const;
 
   Case case_;
   LengthSchedule schedule_;
   std::vector<CableData> cables_;
   Scheme scheme_ = Scheme::kDu2012;
   bool rigid_ = true, transport_ = false;
+  bool end_mass_ = false;  // lumped: the attachment's half segment rides on the body
   double mass_ = 0;
   Eigen::Matrix3d inertia_ = Eigen::Matrix3d::Identity(), inertia_inv_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d g_ = Eigen::Vector3d::Zero(), f_ext_ = Eigen::Vector3d::Zero(), m_ext_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d body_cda_ = Eigen::Vector3d::Zero(), wind_ = Eigen::Vector3d::Zero();
   double air_density_ = 0;
-  int size_ = 0, body_offset_ = 0;
-  // Scratch (preallocated at construction).
-  mutable std::string failure_;
-  mutable double compression_ = 0.0;  // compressive stiffness factor (equilibrium solves only)
-  mutable Eigen::Matrix3Xd R_, V_;
-  mutable Eigen::VectorXd T_, Td_, L_, Ld_, Ldd_;
-  // Pulley: change of the free length from the wrap (m) and its rate (m/s), per cable, set by
-  // FillNodes (the exit node follows node 1) and added by CableRhs.
-  mutable Eigen::VectorXd pulley_dL_, pulley_dLd_;
-  mutable Eigen::Matrix3Xd rp_;
-  // Per cable: the Eq. 16 kernel (du2012) and the tension-only elements 1..n (element k joins
-  // nodes k-1 and k; du2012 uses the first and the last), kept for the Jacobian.
-  mutable std::vector<Du2012Cable<double>> du_;
-  mutable std::vector<std::vector<TensionElement<double>>> elements_;
-  // Lumped scheme: the attachment's half-segment mass per cable (kg), set by CableRhs, and the
-  // body's accelerations from the coupled mass matrix it creates.
-  bool end_mass_ = false;
-  mutable Eigen::VectorXd m_end_;
-  struct BodyAccel {
-    Vector6d acc;        // [a_W (world linear acceleration); omega_B' (body frame)]
-    Matrix6d E;          // d acc / d G: blockdiag(R, I) M6^-1, G the body-frame generalised force
-    Eigen::Vector3d F_W;  // total world force on the body (cables incl. end weights, gravity, drag, external)
-  };
-  // Solves the body's Newton-Euler equations with the end masses; F_W and M_B (body frame,
-  // about the origin) are the applied force and moment. E is filled only with want_E (the
-  // Jacobian needs it, the RHS does not).
-  BodyAccel SolveBody(const Pose& pose, const Eigen::Vector3d& w_B, const Eigen::Vector3d& F_W,
-                      const Eigen::Vector3d& M_B, bool want_E) const;
-  mutable BodyAccel body_;  // of the last EvalRhs (EvalJacobian uses it)
+  int size_ = 0, body_offset_ = 0, max_nodes_ = 0;
   Eigen::SparseMatrix<double> jac_pattern_;  // compressed JacobianPattern()
-  mutable Eigen::VectorXd jac_scratch_;
 };
 
 }  // namespace cdpm

@@ -5,6 +5,7 @@
 /// turned into lengths by inverse statics, or an analytic sine; plus the `length_offset`
 /// effect (homing error: true length = commanded + offset).
 
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -31,6 +32,7 @@ class LengthSchedule {
             Eigen::Ref<Eigen::VectorXd> Ldd) const;
   Eigen::VectorXd At(double t) const;
   double t_first() const { return t_(0); }
+  int num_knots() const { return static_cast<int>(t_.size()); }
   double t_last() const { return t_(t_.size() - 1); }
 
  private:
@@ -40,11 +42,19 @@ class LengthSchedule {
   Eigen::VectorXd offset_;
 };
 
+/// Sampling step of a pose path (s).
+constexpr double kPathSampling = 0.02;
+/// Largest number of pose-path samples (inverse statics solves) of one schedule.
+constexpr long kMaxPathSamples = 1'000'000;
+
 /// The schedule a case asks for. `L0` are the lengths at t = 0 when the drive does not give
 /// them (no drive, sine); a pose path is sampled every `path_dt` seconds through inverse
-/// statics with its `statics` cable model. @throws cdpm::Error if inverse statics fails on
-/// the path (naming the time and the message).
-LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, double path_dt = 0.02);
+/// statics with its `statics` cable model, up to `t_end` (the end of the run: the samples past
+/// it are not computed, except the two the interpolation there needs; the lengths are held
+/// after the last sample). @throws cdpm::Error if inverse statics fails on the path (naming the
+/// time and the message) or the path needs more than kMaxPathSamples samples up to t_end.
+LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, double path_dt = kPathSampling,
+                                  double t_end = std::numeric_limits<double>::infinity());
 
 /// The unstretched lengths at the case pose by inverse statics with the given model (used
 /// when `cables[j].length` is not given). @throws cdpm::Error when infeasible.

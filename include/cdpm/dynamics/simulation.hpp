@@ -16,6 +16,17 @@
 
 namespace cdpm {
 
+/// Largest number of output samples of a run (t_end / output_dt + 1, t_end included): each one
+/// takes about 0.5 kB in memory and as much in trajectory.csv for a six-cable rigid body.
+/// Checked before anything is allocated (a cdpm::Error naming simulation.output_dt).
+constexpr long kMaxOutputSamples = 1'000'000;
+/// Largest number of static-reference solves of a run (plus the one at t_end): a longer run
+/// samples the reference more coarsely than static_reference_dt.
+constexpr long kMaxReferenceSolves = 10'000;
+/// The static reference is abandoned (and interpolated from the solves before) after this
+/// many failed solves; each solve may use a tenth of SimulationSettings::equilibrium's budget.
+constexpr int kMaxReferenceFailures = 10;
+
 struct SimulationSettings {
   double t_end = 0.0;               ///< s (> 0)
   double output_dt = 0.01;          ///< s
@@ -30,11 +41,16 @@ struct SimulationSettings {
   /// setup frequencies or the KLU ordering of IntegratorOptions); may be empty.
   std::function<void(IntegratorOptions&)> tune_integrator;
   DynamicOptions model;
+  /// Caps and settings of the equilibrium solves (the t = 0 state and the static reference).
+  EquilibriumOptions equilibrium;
   bool static_reference = true;     ///< compute the static pose along the path
   double static_reference_dt = 0.1; ///< s, sampling of the static reference (interpolated)
   int profile_every = 0;            ///< > 0: keep every k-th output's node positions
   /// Called after each output sample with the time (progress display); may be empty.
   std::function<void(double t)> progress;
+  /// Called during long work outside the integration (equilibrium retries and continuation,
+  /// the static reference every few seconds) with a one-line description; may be empty.
+  std::function<void(const std::string& what)> status;
 };
 
 /// Settings from the case's `simulation` section (t_end, output_dt, integrator, rtol, atol).
@@ -61,8 +77,10 @@ struct Trajectory {
   int nodes = 0;                 ///< nodes of cable 1
 };
 
-/// Runs the case. @throws cdpm::Error for bad input (settings, drive, infeasible start).
-/// Solver trouble is not thrown: it is in `outcome`, and the samples stop at t_reached.
+/// Runs the case. @throws cdpm::Error for bad input (settings, drive, more than
+/// kMaxOutputSamples samples, lengths not admissible at t = 0). Solver trouble is not thrown:
+/// it is in `outcome`, and the samples stop at t_reached; a t = 0 equilibrium the solver cannot
+/// find is such a failure (t_reached 0, no samples, the cause in outcome.message).
 Trajectory Simulate(const Case& c, const SimulationSettings& s);
 
 /// Column names of the trajectory table (formats.md section 4 names first).
