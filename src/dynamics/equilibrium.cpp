@@ -8,6 +8,7 @@
 // potential energy (global for a point mass: the energy is convex), then, if the discretised
 // solve fails from there and from the case's pose, continuation in the weight.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -197,6 +198,7 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
     }
   };
   // Outer: the body's wrench balance with every cable in its own equilibrium.
+  auto last_note = std::chrono::steady_clock::now();
   auto wrench = [&](const Eigen::VectorXd& x, Eigen::VectorXd& f) -> bool {
     const Pose p = pose_of(x);
     set_pose(p);
@@ -213,6 +215,11 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
     const double scale = mass_ * g;
     f.head<3>() = F / scale;
     if (rigid_) f.tail<3>() = M / scale;
+    if (opt.progress && std::chrono::steady_clock::now() - last_note > std::chrono::seconds(2)) {
+      last_note = std::chrono::steady_clock::now();  // long work (thousands of nodes): say so
+      opt.progress("static equilibrium: " + std::to_string(stats.cable_solves) + " cable node solves, wrench residual " +
+                   Sci(f.cwiseAbs().maxCoeff()) + " of the weight");
+    }
     return f.allFinite();
   };
   internal::KinsolSolver outer(nb);
