@@ -383,11 +383,14 @@ EquilibriumResult CableSystem::SolveEquilibrium(double t, const Pose& guess, con
   if (r.ok() || r.status == EquilibriumStatus::kInadmissible || r.status == EquilibriumStatus::kBudgetExceeded) {
     return finish(r);
   }
-  std::string first = r.message;
+  const std::string first = r.message;
   // 2. From the case's pose itself (the straight-cable pose can be far from a sagging one).
-  if (opt.progress) opt.progress("static equilibrium: retrying from the case's pose (" + first + ")");
-  r = EquilibrateScaled(t, StartState(t, guess, ws), opt, 1.0, stats);
-  if (r.ok() || r.status == EquilibriumStatus::kBudgetExceeded) return finish(r);
+  const bool moved = (straight.p_W - guess.p_W).norm() > 0.0 || (straight.R_WB - guess.R_WB).norm() > 0.0;
+  if (moved) {
+    if (opt.progress) opt.progress("static equilibrium: retrying from the case's pose (" + first + ")");
+    r = EquilibrateScaled(t, StartState(t, guess, ws), opt, 1.0, stats);
+    if (r.ok() || r.status == EquilibriumStatus::kBudgetExceeded) return finish(r);
+  }
   // 3. Continuation in the weight: from nearly weightless (straight, nearly taut cables) to the
   // full weight in geometric steps, each from the last solution.
   const int K = std::max(1, opt.continuation_steps);
