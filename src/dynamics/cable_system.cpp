@@ -113,7 +113,7 @@ CableSystem::Workspace CableSystem::MakeWorkspace() const {
   for (const CableData& d : cables_) {
     ws.elements_.emplace_back(static_cast<std::size_t>(d.n + 1));
     ws.du_.emplace_back();
-    ws.du_.back().Resize(d.n);
+    if (scheme_ == Scheme::kDu2012) ws.du_.back().Resize(d.n);  // the lumped scheme never uses the kernel
   }
   ws.state_scratch_.setZero(size_);
   return ws;
