@@ -143,6 +143,11 @@ int main(int argc, char** argv) {
                      std::string(w - done, ' ').c_str(), t, s.t_end);
       };
     }
+    // Long work outside the integration (equilibrium retries, the static reference): one line
+    // each on stderr, so a slow start is not mistaken for a hang.
+    s.status = [tty](const std::string& what) {
+      std::fprintf(stderr, "%scdpm_dyn: %s\n", tty ? "\r" : "", what.c_str());
+    };
     const std::filesystem::path dir(out_dir);
     for (const char* f : {"trajectory.csv", "profiles.csv", "summary.json"}) unfinished.emplace_back((dir / f).string());
     const Trajectory tr = Simulate(c, s);
@@ -152,6 +157,7 @@ int main(int argc, char** argv) {
     if (!tr.outcome.ok()) {
       JsonWriter w;
       w.BeginObject().Key("case").Value(case_path).Key("status").Value("failed");
+      w.Key("reason").Value(ToString(tr.outcome.reason));
       w.Key("t_reached").Value(tr.outcome.t_reached).Key("message").Value(tr.outcome.message);
       w.Key("integrator").Value(tr.integrator).EndObject();
       WriteAtomically(dir / "failed.json", w.str() + "\n");

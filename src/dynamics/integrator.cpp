@@ -116,6 +116,8 @@ const char* ToString(IntegrationReason r) {
       return "non_finite";
     case IntegrationReason::kSolverFailure:
       return "solver_failure";
+    case IntegrationReason::kInitialStateFailure:
+      return "initial_state_failure";
   }
   return "unknown";
 }

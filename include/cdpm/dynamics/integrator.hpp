@@ -102,6 +102,7 @@ enum class IntegrationReason {
   kRhsFailure,            ///< the right-hand side (or Jacobian) kept returning false
   kNonFinite,             ///< a non-finite state or derivative that smaller steps did not cure
   kSolverFailure,         ///< any other solver error (the message has the SUNDIALS flag)
+  kInitialStateFailure,   ///< no integration: the initial state (t = 0 equilibrium) was not found
 };
 const char* ToString(IntegrationReason r);
 
