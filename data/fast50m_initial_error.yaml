@@ -60,7 +60,7 @@ cables:                                  # anchors: Table 3 rows 1..6 in order;
 discretization:
   nodes: 21                              # Sec. 5.2
   scheme: lumped                         # the 2 cm start error slackens cables 4-6 at t = 0:
-                                         # the du2012 scheme does not survive slack; see README
+                                         # the du2012 scheme does not survive slack; see docs/models.md
 
 effects:
   cable_sag: {weight_factor: 1.0}        # elastic-catenary statics (cases.md section 2)

@@ -48,7 +48,7 @@ discretization:
   nodes: 11                              # default; both cables override it
   scheme: lumped                         # the cables go slack during the drive (whipping), which
                                          # the du2012 scheme does not survive (strain > 10 % at
-                                         # t = 0.33 s, reported as a failure); see README
+                                         # t = 0.33 s, reported as a failure); see docs/models.md
 
 effects: {}                              # the paper's model: no pulley, no damping
 

@@ -58,7 +58,7 @@ TEST_CASE("criteria: Yao's prototype on its axis, by hand (Eqs. 12-14, 18-20)", 
     CHECK(r.stiffness == Approx(std::min(2.0 * k * ux * ux, 4.0 * k * uz * uz)).epsilon(1e-9));
   }
   // Table IV's vertical stiffness at z = 180 m (2.5134e5 N/m, elastic term): the direction
-  // criterion along z gives K_zz here. The README's 0.25 % reproduction is with L_f = chord
+  // criterion along z gives K_zz here. The 0.25 % reproduction of docs/papers.md is with L_f = chord
   // for the massless cable; the tension makes L_f shorter by tau / EA (0.04 %).
   cdpm::Case cz = c;
   cz.workspace.criteria.stiffness_direction = Eigen::Vector3d::UnitZ();
@@ -182,7 +182,7 @@ TEST_CASE("criteria: existence of a tension distribution with one redundant cabl
 TEST_CASE("parabolic: Yao's algorithm against an independent solution on the axis", "[workspace]") {
   // On the axis all four cables are alike: sigma = g (m0 + 4 rho l) / (4 uz) (Eqs. 13-14), H
   // from sigma^2 = H^2 + (q X / 2 - H Z / X)^2 (Eqs. 7-8) solved here by bisection, q = rho g l
-  // / X (Eq. 2), f = q X^2 / (8 H) (Eq. 4), l = c + 8 f^2 X^2 / (3 c^3) (Eq. 6, README form).
+  // / X (Eq. 2), f = q X^2 / (8 H) (Eq. 4), l = c + 8 f^2 X^2 / (3 c^3) (Eq. 6, the form of docs/models.md).
   const cdpm::Case c = Fast4();
   const double g = 9.8, m0 = 30000.0, rho = 7.716, X = 300.0, Z = 85.0, chord = std::hypot(X, Z);
   double l = chord, sigma = 0.0;

@@ -16,7 +16,7 @@
 //    and every pose meets eta <= 3 at every height.
 // The samples: 512 Halton points of the focal surface (the same max eta as 1024 of them, within
 // 0.003 of 20 000 random samples' on this case; 256 would miss the worst pose by 0.06). The `heavy` variant (ctest -L heavy) uses 100 000 random samples and
-// 5 m steps over D = 540..660 m: the README's numbers.
+// 5 m steps over D = 540..660 m: docs/papers.md's numbers.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -129,7 +129,7 @@ TEST_CASE("Yao Table VI: max eta 3.0-3.1 for cable diameters 32-48 mm", "[worksp
   const Sweep yao = Run("cable_diameter", d, {WorkspaceModel::kStraight, WorkspaceModel::kParabolic}, 512,
                         cdpm::SamplingMethod::kHalton);
   // The catenary's 48 mm design is left out: at the rim its sag-consistent distribution is next
-  // to a fold (a few poses in 1e5 have none, eta climbs steeply to them; README), so its max
+  // to a fold (a few poses in 1e5 have none, eta climbs steeply to them; docs/papers.md), so its max
   // eta depends on how close a sample comes to the fold (3.10 with 1024 Halton samples, 3.35
   // with 1e5 random ones).
   const Sweep cat = Run("cable_diameter", {d.begin(), d.end() - 1}, {WorkspaceModel::kCatenary}, 512,
@@ -148,7 +148,7 @@ TEST_CASE("Yao Table VI: max eta 3.0-3.1 for cable diameters 32-48 mm", "[worksp
   for (std::size_t k = 1; k < cat.stats[0].size(); ++k) CHECK(cat.stats[0][k].max_eta > cat.stats[0][k - 1].max_eta);
 }
 
-TEST_CASE("Yao reproduction, 100 000 random samples per design (the README's numbers)", "[.heavy]") {
+TEST_CASE("Yao reproduction, 100 000 random samples per design (docs/papers.md's numbers)", "[.heavy]") {
   std::vector<double> D;
   for (double d = 540.0; d <= 660.0; d += 5.0) D.push_back(d);
   const Sweep s = Run("diameter", D, kAll, 100000, cdpm::SamplingMethod::kRandom);

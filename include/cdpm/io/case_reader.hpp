@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Reading case files (formats.md sections 1 and 2; README "Formats").
+/// Reading case files (formats.md sections 1 and 2; docs/formats.md).
 ///
 /// The reader is strict: an unknown key anywhere, a value of the wrong type or size, a
 /// non-finite number or a missing required key is an error, and so is everything

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The case: the immutable description of one manipulator and what to do with it,
-/// as read from a case file (../shared/spec/formats.md section 1; README "Formats").
+/// as read from a case file (../shared/spec/formats.md section 1; docs/formats.md).
 /// Plain data, SI units, world frame z up unless `gravity` says otherwise. The reader
 /// (cdpm/io/case_reader.hpp) validates every field; code that builds a Case by hand
 /// can call Validate(case) for the same checks.

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Design studies: the designs a workspace study evaluates, from the case's workspace.layout and
-/// workspace.sweep (cdpm/model/case.hpp TowerLayout, SweepAxis; README "cdpm_workspace").
+/// workspace.sweep (cdpm/model/case.hpp TowerLayout, SweepAxis; docs/tools.md "cdpm_workspace").
 ///
 /// A study evaluates, for every model of workspace.cable_model, first the case as written
 /// (the nominal design, the one of the per-pose CSV), then every point of the sweep grid (the

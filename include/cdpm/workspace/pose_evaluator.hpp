@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The workspace criteria at one pose (cdpm_workspace; README "cdpm_workspace"), for four
+/// The workspace criteria at one pose (cdpm_workspace; docs/tools.md "cdpm_workspace"), for four
 /// static models:
 ///  - straight: Yao et al. Eqs. 12-14 with massless straight cables and F of Eq. 13, i.e. the
 ///    whole weight of every cable (rho g times its chord) added to the load at the

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// cdpm_workspace's outputs (README "cdpm_workspace"): the per-pose CSV of every nominal
+/// cdpm_workspace's outputs (docs/tools.md "cdpm_workspace"): the per-pose CSV of every nominal
 /// design (poses_<model>.csv), the per-design CSV (designs.csv), summary.json and the plain
 /// summary on stdout. Every file appears complete or not at all (cdpm/io/atomic_file.hpp);
 /// write errors throw cdpm::Error with category kIo.
