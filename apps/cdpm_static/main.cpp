@@ -104,9 +104,19 @@ int main(int argc, char** argv) {
     }
     const Pose pose = c.dof() == 6 ? Pose::FromVector(q) : Pose::FromPosition(q.head<3>());
     const StaticsResult r = SolveInverseStatics(c, s, pose);
-    const bool feasible = r.ok();
+    bool feasible = r.ok();
+    std::string status = ToString(r.status), message = r.message;
     Stiffness K;
-    if (feasible) K = CalcStiffness(c, pose, r.cables, {elastic, geometric.value_or(s.geometric_factor)});
+    if (feasible) {
+      K = CalcStiffness(c, pose, r.cables, {elastic, geometric.value_or(s.geometric_factor)});
+      // Never "feasible" beside a non-finite number (JSON would print null): a solver failure.
+      if (!K.K.allFinite() || !K.eigenvalues.allFinite() || !K.K_elastic.allFinite() ||
+          !K.K_geometric.allFinite()) {
+        feasible = false;
+        status = ToString(StaticsStatus::kNoConvergence);
+        message = "the stiffness is not finite (overflow: EA beyond what double precision represents)";
+      }
+    }
 
     if (json) {
       JsonWriter w;
@@ -115,9 +125,9 @@ int main(int argc, char** argv) {
       w.Key("cable_model").Value(ToString(s.cable_model));
       w.Key("pose").Value(Eigen::VectorXd(q.head(c.dof())));
       w.Key("feasible").Value(feasible);
-      w.Key("status").Value(ToString(r.status));
+      w.Key("status").Value(status);
       if (!feasible) {
-        w.Key("message").Value(r.message);
+        w.Key("message").Value(message);
         w.Key("slack").BeginArray();
         for (int j : r.slack) w.Value(c.cables[j].name);
         w.EndArray();
@@ -170,7 +180,7 @@ int main(int argc, char** argv) {
       std::printf("feasible: %s\n", feasible ? "yes" : "no");
     }
     if (!feasible) {
-      std::fprintf(stderr, "cdpm_static: %s: %s\n", case_path.c_str(), r.message.c_str());
+      std::fprintf(stderr, "cdpm_static: %s: %s\n", case_path.c_str(), message.c_str());
       return 1;
     }
     return 0;

@@ -6,6 +6,7 @@
 #include "cdpm/model/case.hpp"
 #include "cdpm/cables/cable_span.hpp"
 #include "cdpm/cables/discretised_cable.hpp"
+#include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/statics/static_model.hpp"
 #include "cdpm/statics/tension_distribution.hpp"
 #include "cdpm/statics/inverse_statics.hpp"

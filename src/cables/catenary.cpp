@@ -211,23 +211,22 @@ CableSolution internal::PrepareSpan(const CableSpan& sp) {
   return sol;
 }
 
-CableSolution internal::SolveStraightElastic(const CableSpan& sp, CableSolution sol) {
-  const double c = sol.chord, L = sp.L, l = sp.extra_length, EA = sp.EA;
+namespace {
+
+// The straight elastic cable carrying tension T with commanded length L (both already
+// consistent): forces, tangent stiffness and length sensitivity. Everything is written with the
+// strain eps = T / EA, never with EA times a length difference, so that it holds up to the rigid
+// limit EA -> inf (EA up to the largest double) without overflow or cancellation.
+CableSolution FillStraight(const CableSpan& sp, CableSolution sol, double T, double L) {
+  const double c = sol.chord, l = sp.extra_length, EA = sp.EA, eps = T / EA;
   const Eigen::Vector3d u = (sp.p_B - sp.p_A) / c;  // from A toward B
   sol.iterations = 0;
   sol.sag = 0.0;
-  if (c <= L) {
-    sol.status = CableStatus::kSlack;
-    sol.L_free = L;
-    sol.stretched_length = c;
-    return sol;
-  }
-  // T L_f = EA (c - L_f), L_f = L + l T / EA  =>  (l/EA) T^2 + (L + l) T - EA (c - L) = 0.
-  const double T = 2.0 * EA * (c - L) / ((L + l) + std::sqrt((L + l) * (L + l) + 4.0 * l * (c - L)));
-  const double denom = L + l + 2.0 * l * T / EA;
+  // L_f = L + l eps; d/dc of T L_f = EA (c - L_f): k_axial = dT/dc = EA / (L + l + 2 l eps).
+  const double denom = L + l + 2.0 * l * eps;
   const double k_axial = EA / denom;
-  const double dT_dL = -(EA + T) / denom;
-  sol.L_free = L + l * T / EA;
+  const double dT_dL = -(1.0 + eps) * (EA / denom);
+  sol.L_free = L + l * eps;
   sol.stretched_length = c;
   sol.tension_A = sol.tension_B = T;
   sol.H = T * sol.X / c;
@@ -239,6 +238,44 @@ CableSolution internal::SolveStraightElastic(const CableSpan& sp, CableSolution 
   sol.df_B_dL = -dT_dL * u;
   sol.status = CableStatus::kOk;
   return sol;
+}
+
+}  // namespace
+
+CableSolution internal::SolveStraightElastic(const CableSpan& sp, CableSolution sol) {
+  const double c = sol.chord, L = sp.L, l = sp.extra_length, EA = sp.EA;
+  if (c <= L) {
+    sol.iterations = 0;
+    sol.sag = 0.0;
+    sol.status = CableStatus::kSlack;
+    sol.L_free = L;
+    sol.stretched_length = c;
+    return sol;
+  }
+  // T L_f = EA (c - L_f), L_f = L + l T / EA  =>  (l/EA) T^2 + (L + l) T - EA (c - L) = 0,
+  // solved for the strain T / EA (EA times it last: no overflow for the stiffest cables).
+  const double eps = 2.0 * (c - L) / ((L + l) + std::sqrt((L + l) * (L + l) + 4.0 * l * (c - L)));
+  return FillStraight(sp, sol, EA * eps, L);
+}
+
+double StraightLengthAtTension(double chord, double T, double EA, double extra_length) {
+  const double eps = T / EA;
+  return chord / (1.0 + eps) - extra_length * eps;
+}
+
+CableSolution SolveStraightAtTension(const CableSpan& span, double T) {
+  CableSolution sol = internal::PrepareSpan(span);
+  if (sol.status != CableStatus::kOk) return sol;
+  if (!(T > 0.0) || !std::isfinite(T)) {
+    sol.status = CableStatus::kInvalidInput;
+    return sol;
+  }
+  const double L = StraightLengthAtTension(sol.chord, T, span.EA, span.extra_length);
+  if (!(L > 0.0)) {
+    sol.status = CableStatus::kOutOfRange;  // the extra-length feed would need a negative length
+    return sol;
+  }
+  return FillStraight(span, sol, T, L);
 }
 
 CableSolution SolveCatenary(const CableSpan& sp, const CatenaryGuess& guess) {

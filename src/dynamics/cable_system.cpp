@@ -5,15 +5,13 @@
 
 #include "cdpm/cables/cable_span.hpp"
 #include "cdpm/cables/discretised_cable.hpp"
+#include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/core/finite.hpp"
 #include "cdpm/statics/static_model.hpp"
 
 namespace cdpm {
 namespace {
-
-// No cable material survives this strain: beyond it the discretisation, not the cable, failed.
-constexpr double kMaxStrain = 0.1;
 
 Eigen::Quaterniond QuatOf(const Eigen::Ref<const Eigen::VectorXd>& y, int k) {
   return Eigen::Quaterniond(y(k), y(k + 1), y(k + 2), y(k + 3));
@@ -232,9 +230,10 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
     }
   }
   if (slack) *slack += n_slack;
-  if (eps_max > kMaxStrain && failure_.empty()) {
+  // The strain criterion shared with the statics and the workspace (cables/strain_limit.hpp).
+  if (StrainExceeds(eps_max, case_.type_of(j)) && failure_.empty()) {
     failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(eps_max) +
-               " (limit " + std::to_string(kMaxStrain) + "): the discretised cable has failed" +
+               " (limit " + std::to_string(StrainLimit(case_.type_of(j))) + "): the discretised cable has failed" +
                (scheme_ == Scheme::kDu2012 ? " (the du2012 scheme is not robust to slack cables: try scheme lumped)" : "");
   }
 }

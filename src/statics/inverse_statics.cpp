@@ -5,6 +5,7 @@
 
 #include <Eigen/QR>
 
+#include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/statics/stiffness.hpp"
 #include "kinsol_solver.hpp"
 
@@ -16,6 +17,7 @@ const char* ToString(StaticsStatus s) {
     case StaticsStatus::kInfeasible: return "infeasible";
     case StaticsStatus::kNoConvergence: return "no convergence";
     case StaticsStatus::kCableFailure: return "cable model failure";
+    case StaticsStatus::kOverStrained: return "over strained";
   }
   return "?";
 }
@@ -38,8 +40,51 @@ std::string Sci(double v) {
   return buf;
 }
 
-double StraightLength(double chord, double tau, double EA, double extra) {
-  return chord * EA / (EA + tau) - extra * tau / EA;
+// The strain criterion (cables/strain_limit.hpp) on the solved cables: the largest tension of a
+// cable is at one of its ends.
+std::vector<int> OverStrained(const Case& c, const std::vector<CableSolution>& cables, std::string& detail) {
+  std::vector<int> over;
+  for (int j = 0; j < c.num_cables(); ++j) {
+    const CableType& t = c.type_of(j);
+    const double eps = StrainAt(std::max(cables[j].tension_A, cables[j].tension_B), t.EA);
+    if (!StrainExceeds(eps, t)) continue;
+    over.push_back(j);
+    detail += (detail.empty() ? "" : ", ") + std::string("cable ") + c.cables[j].name + " strain " + Sci(eps) +
+              " > limit " + Sci(StrainLimit(t)) +
+              (t.breaking_load ? " (breaking_load / EA)" : " (default elastic limit, no breaking_load)");
+  }
+  return over;
+}
+
+// Whether every number a caller prints is finite (an overflow must not pass as an answer).
+bool FiniteResult(const StaticsResult& r) {
+  if (!r.lengths.allFinite()) return false;
+  for (const CableSolution& cs : r.cables) {
+    if (!std::isfinite(cs.chord) || !std::isfinite(cs.sag) || !std::isfinite(cs.tension_A) ||
+        !std::isfinite(cs.tension_B) || !cs.f_B.allFinite() || !cs.K_B.allFinite()) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// The common end of both models: non-finite numbers are a solver failure, over-strained
+// cables make the pose infeasible.
+void Conclude(const Case& c, StaticsResult& res) {
+  if (!FiniteResult(res)) {
+    res.status = StaticsStatus::kNoConvergence;
+    res.message = "inverse statics gave a non-finite length, tension or stiffness (overflow: EA or the load "
+                  "beyond what double precision represents)";
+    return;
+  }
+  std::string detail;
+  const std::vector<int> over = OverStrained(c, res.cables, detail);
+  if (!over.empty()) {
+    res.status = StaticsStatus::kOverStrained;
+    res.message = "cable(s) " + CableList(c, over) + " over-strained: " + detail;
+    return;
+  }
+  res.status = StaticsStatus::kOk;
 }
 
 }  // namespace
@@ -71,7 +116,7 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
     const CableSpan sp = MakeSpan(c, s, pose, j, 1.0);
     const double chord = (sp.p_B - sp.p_A).norm();
     const double tau = td.tensions(j);
-    double L = StraightLength(chord, tau, sp.EA, sp.extra_length);
+    double L = StraightLengthAtTension(chord, tau, sp.EA, sp.extra_length);
     if (s.cable_model != CableModel::kStraight && sp.w > 0.0) {
       // Small-sag arc excess of a parabola, w^2 X^2 c / (24 tau^2): a close first guess.
       const double X = (sp.p_B - sp.p_A - (sp.p_B - sp.p_A).dot(sp.up) * sp.up).norm();
@@ -79,12 +124,24 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
     }
     res.lengths(j) = L;
   }
-  CableWrench cw = CalcCableWrench(c, s, pose, res.lengths);
   if (s.cable_model == CableModel::kStraight) {
-    res.cables = cw.cables;
-    res.status = StaticsStatus::kOk;
+    // The cables from their tensions, not from the lengths just computed: T = EA (c - L) / L
+    // would lose every digit of T once T / EA nears the rounding level (EA 1e17 N for 30 N:
+    // tensions off by 20 %; from 1e18 N all zero).
+    res.cables.resize(n);
+    for (int j = 0; j < n; ++j) {
+      res.cables[j] = SolveStraightAtTension(MakeSpan(c, s, pose, j, res.lengths(j)), td.tensions(j));
+      if (!res.cables[j].ok()) {
+        res.status = StaticsStatus::kCableFailure;
+        res.message = "cable " + c.cables[j].name + ": straight cable at tension " + Sci(td.tensions(j)) +
+                      " N: " + ToString(res.cables[j].status);
+        return res;
+      }
+    }
+    Conclude(c, res);
     return res;
   }
+  CableWrench cw = CalcCableWrench(c, s, pose, res.lengths);
 
   // 2. Sagging cables: solve for the lengths (KINSOL).
   const double scale = std::max(load.head(dof).norm(), 1e-300);
@@ -172,6 +229,23 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
     res.message = "inverse statics with " + std::string(ToString(s.cable_model)) +
                   " cables did not converge (" + out.message + ", scaled residual " + Sci(fmax) +
                   "): no equilibrium with sagging cables near the straight-cable solution";
+    // The unknowns are the lengths: a nearly taut, very stiff cable changes its force by
+    // |dF/dL| ulp(L) between neighbouring doubles, which may exceed the tolerance. Say so.
+    double worst = 0.0;
+    int worst_j = -1;
+    for (int j = 0; j < n && have; ++j) {
+      const double ulp = std::nextafter(x(j), INFINITY) - x(j);
+      const double step = last.cables[j].df_B_dL.norm() * ulp / scale;
+      if (step > worst) {
+        worst = step;
+        worst_j = j;
+      }
+    }
+    if (worst > 1e-9) {
+      res.message += "; cable " + c.cables[worst_j].name + " is too stiff for its sag to be solved through its "
+                     "length (one rounding step of the length changes the force by " + Sci(worst) +
+                     " of the load): use straight cables";
+    }
     return res;
   }
   const Eigen::VectorXd L = x.head(n);
@@ -194,7 +268,7 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
     res.message = "cable(s) " + CableList(c, res.slack) + " below the minimum tension";
     return res;
   }
-  res.status = StaticsStatus::kOk;
+  Conclude(c, res);
   return res;
 }
 

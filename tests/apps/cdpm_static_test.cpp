@@ -77,3 +77,57 @@ TEST_CASE("cdpm_static says that its statics ignores a pulley", "[apps]") {
   const Run plain = Exec(Data("fast50m.yaml"));
   CHECK_THAT(plain.out, !Catch::Matchers::Contains("pulley"));
 }
+
+TEST_CASE("cdpm_static: very stiff cables give the rigid tensions; never feasible beside a non-finite number",
+          "[apps]") {
+  const std::string dir = std::string(CDPM_BINARY_DIR) + "/cdpm_static_stiff";
+  REQUIRE(std::system(("mkdir -p " + dir).c_str()) == 0);
+  // data/compare/point4.yaml (10 kg on four 3.6 m cables, EA 5e3 N) with EA replaced; the drive
+  // table is copied beside it.
+  auto with_ea = [&](const std::string& ea) {
+    const std::string path = dir + "/point4_" + ea + ".yaml";
+    const std::string cmd = "sed 's/EA: 5.0e3/EA: " + ea + "/' " + Data("compare/point4.yaml") + " > " + path +
+                            " && cp " + Data("compare/point4_lengths.csv") + " " + dir + "/";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    return path;
+  };
+  for (const std::string ea : {"1e17", "1e18", "1e308"}) {
+    for (const std::string model : {"straight", "catenary"}) {
+      const Run r = Exec(with_ea(ea) + " --cable-model " + model + " --json");
+      INFO("EA " << ea << " " << model << "\n" << r.out);
+      CHECK(r.status == 0);
+      CHECK_THAT(r.out, Catch::Matchers::Contains("\"feasible\":true"));
+      CHECK_THAT(r.out, !Catch::Matchers::Contains("null"));
+      // The rigid straight tensions 31.97 / 30.69 / 26.98 / 28.20 N (before: 37.5 / 24.8 / 36.4 /
+      // 24.4 N at 1e17, zero from 1e18); the catenary's attachment tensions 32.80 / 31.44 / 27.46 /
+      // 28.77 N.
+      CHECK_THAT(r.out, Catch::Matchers::Contains(model == "straight" ? "\"tension_attachment\":31.96950514"
+                                                                      : "\"tension_attachment\":32.7951"));
+    }
+  }
+  // EA at the top of the double range: the stiffness overflows, which is a solver failure.
+  const Run inf = Exec(with_ea("1.79e308") + " --cable-model straight --json");
+  INFO(inf.out);
+  CHECK(inf.status == 1);
+  CHECK_THAT(inf.out, Catch::Matchers::Contains("\"feasible\":false"));
+  CHECK_THAT(inf.out, Catch::Matchers::Contains("not finite"));
+}
+
+TEST_CASE("cdpm_static: a cable strained beyond its limit is infeasible (exit 1), as cdpm_dyn refuses it",
+          "[apps]") {
+  const std::string dir = std::string(CDPM_BINARY_DIR) + "/cdpm_static_strain";
+  REQUIRE(std::system(("mkdir -p " + dir).c_str()) == 0);
+  const std::string path = dir + "/soft.yaml";
+  REQUIRE(std::system(("sed 's/EA: 5.0e3/EA: 1/' " + Data("compare/point4.yaml") + " > " + path + " && cp " +
+                       Data("compare/point4_lengths.csv") + " " + dir + "/")
+                          .c_str()) == 0);
+  for (const std::string model : {"straight", "catenary"}) {
+    const Run r = Exec(path + " --cable-model " + model);
+    INFO(r.out);
+    CHECK(r.status == 1);
+    CHECK_THAT(r.out, Catch::Matchers::Contains("feasible: no"));
+  }
+  const Run r = Exec(path + " --json");
+  CHECK_THAT(r.out, Catch::Matchers::Contains("\"status\":\"over strained\""));
+  CHECK_THAT(r.out, Catch::Matchers::Contains("strain 32 > limit 0.1"));
+}

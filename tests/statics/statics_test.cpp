@@ -2,9 +2,11 @@
 // round trips pose -> lengths -> pose, stiffness against finite differences.
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
+#include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 #include "cdpm/statics/stiffness.hpp"
@@ -240,4 +242,114 @@ TEST_CASE("static effects vary continuously: cable_sag weight factor and extra l
   CHECK(k1 / k0 == Approx((EA / (r1.lengths(0) + 100.0 + 200.0 * T / EA)) / (EA / r0.cables[0].L_free)).epsilon(1e-9));
   CHECK(k1 < 0.8 * k0);
   CHECK(Lf > r1.lengths(0));
+}
+
+namespace {
+
+// The point4 rig (10 kg on four 3.6 m cables) with every cable's EA replaced.
+Case Point4WithEA(double EA) {
+  Case c = LoadCase(Data("compare/point4.yaml"));
+  for (CableType& t : c.cable_types) t.EA = EA;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("very stiff straight cables: the tensions are the rigid distribution up to EA 1e308", "[statics]") {
+  // Rigid limit, independently: the tension distribution of the structure matrix itself
+  // (31.97 / 30.69 / 26.98 / 28.20 N). Before the fix EA 1e17 gave 37.5 / 24.8 / 36.4 / 24.4 N,
+  // EA >= 1e18 zero tensions and a zero stiffness, 1e308 infinite lengths and a NaN stiffness.
+  const Case c0 = Point4WithEA(5e3);
+  const Pose pose = Pose::FromPosition(c0.end_effector.pose.head<3>());
+  const Eigen::MatrixXd A = StructureMatrix(c0, pose);
+  const Eigen::VectorXd F = -c0.end_effector.mass * c0.gravity;
+  const Eigen::VectorXd tau = DistributeTensions(A, F, DistributionMethod::kAuto).tensions;
+  REQUIRE(tau(0) == Approx(31.97).epsilon(1e-3));
+  REQUIRE(tau(3) == Approx(28.20).epsilon(1e-3));
+  for (const double EA : {1e8, 1e12, 1e16, 1e17, 1e18, 1e30, 1e300, 1e308}) {
+    const Case c = Point4WithEA(EA);
+    const StaticSettings s = StaticSettingsFromCase(c, CableModel::kStraight);
+    const StaticsResult r = SolveInverseStatics(c, s, pose);
+    INFO("EA " << EA << ": " << r.message);
+    REQUIRE(r.ok());
+    const Stiffness K = CalcStiffness(c, pose, r.cables, {true, 0.0});
+    for (int j = 0; j < 4; ++j) {
+      const double chord = (c.cables[j].anchor_W - pose.p_W).norm();
+      CHECK(r.cables[j].tension_B == Approx(tau(j)).epsilon(1e-13));
+      // L = chord / (1 + tau / EA): shorter than the chord by the strain, to rounding.
+      const double strain = tau(j) / EA;
+      CHECK(std::abs((chord - r.lengths(j)) - chord * strain / (1.0 + strain)) <= 4e-16 * chord);
+    }
+    // The stiffness grows like EA: K / EA converges to sum u u^T / L.
+    REQUIRE(K.K.allFinite());
+    CHECK(K.eigenvalues(0) > 0.0);
+    Eigen::Matrix3d K_rigid = Eigen::Matrix3d::Zero();
+    for (int j = 0; j < 4; ++j) {
+      const Eigen::Vector3d u = A.col(j);
+      K_rigid += u * u.transpose() / r.lengths(j);
+    }
+    CHECK((K.K / EA - K_rigid).norm() < 1e-6 * K_rigid.norm());
+  }
+}
+
+TEST_CASE("very stiff catenaries converge to the inextensible catenary as EA -> 1e300", "[statics]") {
+  const Pose pose = Pose::FromPosition(Point4WithEA(5e3).end_effector.pose.head<3>());
+  std::vector<StaticsResult> results;
+  const std::vector<double> EAs = {1e6, 1e9, 1e12, 1e17, 1e18, 1e300, 1e308};
+  for (const double EA : EAs) {
+    const Case c = Point4WithEA(EA);
+    const StaticsResult r = SolveInverseStatics(c, StaticSettingsFromCase(c, CableModel::kCatenary), pose);
+    INFO("EA " << EA << ": " << r.message);
+    REQUIRE(r.ok());
+    REQUIRE(r.lengths.allFinite());
+    results.push_back(r);
+  }
+  // The EA = 1e300 answer is the inextensible catenary (Irvine Eqs. 2.24-2.25 without the
+  // elastic terms): X = H / w (asinh(V_B / H) - asinh(V_A / H)), Z = (T_B - T_A) / w, V_B - V_A = w L.
+  const Case c = Point4WithEA(1e300);
+  const double w = c.cable_types[0].rho * c.gravity.norm();
+  const StaticsResult& rigid = results[5];
+  for (int j = 0; j < 4; ++j) {
+    const CableSolution& cs = rigid.cables[j];
+    const double X = cs.H / w * (std::asinh(cs.V_B / cs.H) - std::asinh(cs.V_A / cs.H));
+    CHECK(X == Approx(cs.X).epsilon(1e-11));
+    CHECK((cs.tension_B - cs.tension_A) / w == Approx(cs.Z).epsilon(1e-11));
+    CHECK(cs.V_B - cs.V_A == Approx(w * rigid.lengths(j)).epsilon(1e-11));
+  }
+  // Each stiffer cable is closer to that limit, the difference shrinking like the strain T / EA.
+  for (size_t k = 0; k < EAs.size(); ++k) {
+    for (int j = 0; j < 4; ++j) {
+      const double T = rigid.cables[j].tension_B;
+      const double diff = std::abs(results[k].cables[j].tension_B - T) / T;
+      INFO("EA " << EAs[k] << " cable " << j << ": relative difference " << diff << ", strain " << T / EAs[k]);
+      CHECK(diff <= 10.0 * T / EAs[k] + 1e-10);  // 1e-10: the inverse statics tolerance (1e-11 of the load)
+    }
+  }
+}
+
+TEST_CASE("one strain criterion: breaking_load / EA, else the default limit; over-strained is infeasible",
+          "[statics]") {
+  Case c = Point4WithEA(5e3);
+  CHECK(StrainLimit(c.cable_types[0]) == kDefaultStrainLimit);
+  c.cable_types[0].breaking_load = 30.0;
+  CHECK(StrainLimit(c.cable_types[0]) == Approx(30.0 / 5e3));
+  const Pose pose = Pose::FromPosition(c.end_effector.pose.head<3>());
+  for (const CableModel m : {CableModel::kStraight, CableModel::kCatenary}) {
+    INFO(ToString(m));
+    // Breaking load 30 N: c1 (32.0 N) and c2 (30.7 N straight, 31.4 N catenary at the attachment)
+    // break; c3 and c4 carry < 30 N at the attachment but the catenary's anchor ends carry more.
+    StaticsResult r = SolveInverseStatics(c, StaticSettingsFromCase(c, m), pose);
+    CHECK(r.status == StaticsStatus::kOverStrained);
+    CHECK_FALSE(r.ok());
+    CHECK_THAT(r.message, Catch::Matchers::Contains("c1") && Catch::Matchers::Contains("breaking_load"));
+    c.cable_types[0].breaking_load = 40.0;
+    r = SolveInverseStatics(c, StaticSettingsFromCase(c, m), pose);
+    CHECK(r.ok());
+    c.cable_types[0].breaking_load = 30.0;
+  }
+  // No breaking load: the default limit. EA 10 N under 10 kg is a strain of ~3, not a solution.
+  const Case soft = Point4WithEA(10.0);
+  const StaticsResult r = SolveInverseStatics(soft, StaticSettingsFromCase(soft, CableModel::kStraight), pose);
+  CHECK(r.status == StaticsStatus::kOverStrained);
+  CHECK_THAT(r.message, Catch::Matchers::Contains("default elastic limit"));
 }

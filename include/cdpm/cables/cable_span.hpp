@@ -79,6 +79,19 @@ CableSolution SolveCatenary(const CableSpan& span, const CatenaryGuess& guess = 
 /// balance); the result carries the direction, chord and L = chord, force zero.
 CableSolution SolveStraight(const CableSpan& span, bool rigid = false);
 
+/// Straight elastic massless cable between the span's ends carrying tension `T` (N, > 0): the
+/// inverse of SolveStraight for the length, exact up to the rigid limit. `span.L` is ignored;
+/// the commanded length that gives T is StraightLengthAtTension (L_free minus the extra-length
+/// feed). kInvalidInput for T <= 0 or non-finite, kOutOfRange when that length would be <= 0.
+/// Use it when the tension is known (inverse statics of straight cables): recomputing T from a
+/// length loses every digit once T / EA is near the rounding level (EA >~ 1e17 N for 30 N).
+CableSolution SolveStraightAtTension(const CableSpan& span, double T);
+
+/// m, commanded unstretched length of a straight elastic cable of chord `chord` (m) at tension
+/// T (N): chord / (1 + T / EA) - extra_length T / EA (written with the strain T / EA: no
+/// overflow or cancellation for any EA).
+double StraightLengthAtTension(double chord, double T, double EA, double extra_length = 0.0);
+
 /// Parabolic sag (Yao et al. Eqs. 1-8): the cable length from the binomial expansion Eq. 6,
 /// the tension from Eqs. 4, 7 and 8, with elastic stretch L_free (1 + T_mean / EA).
 /// Valid for moderately inclined, small-sag spans: kOutOfRange when |Z| >= X.

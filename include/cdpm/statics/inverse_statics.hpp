@@ -21,6 +21,7 @@ enum class StaticsStatus {
   kInfeasible,     ///< no equilibrium with every cable in tension (see `slack`)
   kNoConvergence,  ///< the nonlinear solver failed (see `message`)
   kCableFailure,   ///< a cable model could not be solved at some iterate
+  kOverStrained,   ///< a cable's strain exceeds its limit (cables/strain_limit.hpp): no solution
 };
 const char* ToString(StaticsStatus s);
 
@@ -46,7 +47,9 @@ struct StaticsResult {
 /// L = chord / (1 + tau / EA) (minus the extra-length feed). Sagging cables: Newton (KINSOL)
 /// on the lengths so that the cable end forces balance the load; with redundant cables the
 /// attachment tensions are the least 2-norm solution for their own directions (Yao Eq. 14 made
-/// self-consistent with the sag). Infeasible poses are a result: status kInfeasible, `slack`.
+/// self-consistent with the sag). Infeasible poses are a result: status kInfeasible, `slack`;
+/// a cable strained beyond StrainLimit is kOverStrained; a non-finite length, tension or
+/// cable stiffness (overflow) is kNoConvergence, never kOk.
 StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const Pose& pose,
                                   const InverseStaticsOptions& opt = {});
 
