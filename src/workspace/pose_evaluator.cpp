@@ -13,6 +13,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
+#include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/statics/tension_distribution.hpp"
 #include "small_linear.hpp"
@@ -60,6 +61,7 @@ const char* ToString(PoseStatus s) {
     case PoseStatus::kOutOfRange: return "out_of_range";
     case PoseStatus::kNoSolution: return "no_solution";
     case PoseStatus::kSolverFailure: return "solver_failure";
+    case PoseStatus::kOverStrained: return "over_strained";
   }
   return "unknown";
 }
@@ -123,7 +125,7 @@ struct PoseEvaluator::Data {
   bool orientation_fixed = true;
   Eigen::Matrix3d R_fixed = Eigen::Matrix3d::Identity();
   std::array<Eigen::Vector3d, kMaxWorkspaceCables> anchor{}, attachment_B{}, r_fixed{};
-  std::array<double, kMaxWorkspaceCables> EA{}, rho{}, extra{}, cap{};
+  std::array<double, kMaxWorkspaceCables> EA{}, rho{}, extra{}, cap{}, strain_limit{};
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();   // m/s^2
   double g = 0.0;
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
@@ -201,6 +203,16 @@ void Finish(const Data& d, const double* tau, const double* peak, PoseResult& ou
   if (!d.k_min || out.stiffness >= *d.k_min) passed |= kPassStiffness;
   out.passed = passed;
   out.pass = passed == (kPassMinTension | kPassTensionRatio | kPassMaxTension | kPassStiffness) ? 1 : 0;
+  // The strain criterion of every tool: a cable beyond its limit is not a solution.
+  for (int j = 0; j < n; ++j) {
+    if (peak[j] > 0.0 && !(StrainAt(peak[j], d.EA[j]) <= d.strain_limit[j])) {
+      out.status = PoseStatus::kOverStrained;
+      out.feasible = 0;
+      out.passed = 0;
+      out.pass = 0;
+      break;
+    }
+  }
 }
 
 void Unsolved(const Data& d, PoseStatus status, PoseResult& out) {
@@ -438,6 +450,7 @@ struct Kernel {
       case StaticsStatus::kInfeasible: return Unsolved(d, PoseStatus::kNoSolution, out);
       case StaticsStatus::kNoConvergence:
       case StaticsStatus::kCableFailure: return Unsolved(d, PoseStatus::kSolverFailure, out);
+      case StaticsStatus::kOverStrained: return Unsolved(d, PoseStatus::kOverStrained, out);
     }
     VecN tau(n), peak(n);
     MatA AB(D, n);
@@ -514,6 +527,7 @@ PoseEvaluator::PoseEvaluator(const Case& c, WorkspaceModel model, bool stiffness
     if (cr.max_tension) cap = std::min(cap, *cr.max_tension);
     if (cr.safety_factor && t.breaking_load) cap = std::min(cap, *t.breaking_load / *cr.safety_factor);
     d->cap[j] = cap;
+    d->strain_limit[j] = StrainLimit(t);
   }
   d->gravity = c.gravity;
   d->g = c.gravity.norm();

@@ -146,7 +146,7 @@ void WriteDesignsCsv(const std::string& path, const StudyResult& r) {
   std::string s = "design,model,nominal";
   for (const std::string& p : r.plan.parameters) s += "," + p;
   s += ",samples,feasible_fraction,criteria_fraction,max_eta,max_tension,min_tension,min_stiffness,criteria_radius";
-  for (int k = 0; k < 5; ++k) s += std::string(",") + ToString(static_cast<PoseStatus>(k));
+  for (int k = 0; k < kNumPoseStatus; ++k) s += std::string(",") + ToString(static_cast<PoseStatus>(k));
   for (const char* name : kCriterionNames) s += std::string(",pass_") + name + "_fraction";
   s += '\n';
   for (std::size_t k = 0; k < r.designs.size(); ++k) {
@@ -167,7 +167,7 @@ void WriteDesignsCsv(const std::string& path, const StudyResult& r) {
       s += ',';
       AppendNumber(s, v);
     }
-    for (int c = 0; c < 5; ++c) {
+    for (int c = 0; c < kNumPoseStatus; ++c) {
       s += ',';
       AppendInt(s, st.status_count[c]);
     }
@@ -207,7 +207,7 @@ void StatsJson(JsonWriter& j, const Case& c, const StudyPlan& plan, const Design
   j.Key("min_stiffness").Value(s.min_stiffness_index >= 0 ? s.min_stiffness : NAN);
   j.Key("criteria_radius").Value(CriteriaRadius(c, s));
   j.Key("status_counts").BeginObject();
-  for (int k = 0; k < 5; ++k) j.Key(ToString(static_cast<PoseStatus>(k))).Value(static_cast<double>(s.status_count[k]));
+  for (int k = 0; k < kNumPoseStatus; ++k) j.Key(ToString(static_cast<PoseStatus>(k))).Value(static_cast<double>(s.status_count[k]));
   j.EndObject();
   j.Key("pass_fractions").BeginObject();
   for (int k = 0; k < 4; ++k) j.Key(kCriterionNames[k]).Value(Fraction(s.passed[k], s.samples));
@@ -237,7 +237,7 @@ void WriteSummaryJson(const std::string& path, const Case& c, const StudyResult&
   if (cr.stiffness_direction) j.Key("stiffness_direction").Value(Eigen::VectorXd(*cr.stiffness_direction));
   j.EndObject();
   j.Key("status_codes").BeginArray();
-  for (int k = 0; k < 5; ++k) j.Value(ToString(static_cast<PoseStatus>(k)));
+  for (int k = 0; k < kNumPoseStatus; ++k) j.Value(ToString(static_cast<PoseStatus>(k)));
   j.EndArray();
   j.Key("cable_models").BeginArray();
   for (const WorkspaceModel m : r.plan.models) j.Value(ToString(m));

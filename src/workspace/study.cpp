@@ -54,7 +54,7 @@ void DesignStats::Add(const PoseResult& r) {
 
 void DesignStats::Merge(const DesignStats& o) {
   samples += o.samples;
-  for (int k = 0; k < 5; ++k) status_count[k] += o.status_count[k];
+  for (int k = 0; k < kNumPoseStatus; ++k) status_count[k] += o.status_count[k];
   feasible += o.feasible;
   criteria += o.criteria;
   for (int k = 0; k < 4; ++k) passed[k] += o.passed[k];

@@ -313,3 +313,31 @@ TEST_CASE("catenary: heavier cables need more tension; a far pose has no solutio
   CHECK(far.feasible == 0);
   CHECK(far.pass == 0);
 }
+
+TEST_CASE("criteria: a cable strained beyond its limit is over_strained, not a solution", "[workspace]") {
+  // The strain criterion of cdpm_static and cdpm_dyn (cables/strain_limit.hpp): breaking_load / EA
+  // when given (fast4: 1460.8 kN / 2.628e8 N = 0.56 %), else 10 %.
+  const cdpm::Vector6d q = Q(0, 0, 180);
+  for (const WorkspaceModel m :
+       {WorkspaceModel::kStraight, WorkspaceModel::kStraightPayload, WorkspaceModel::kParabolic, WorkspaceModel::kCatenary}) {
+    INFO(cdpm::ToString(m));
+    cdpm::Case c = Fast4();
+    const PoseResult nominal = Eval(c, m, q);
+    REQUIRE(nominal.status == PoseStatus::kOk);
+    CHECK(nominal.tension_peak < *c.cable_types[0].breaking_load);
+    // A breaking load just below the peak tension: that cable breaks.
+    c.cable_types[0].breaking_load = 0.999 * nominal.tension_peak;
+    PoseResult r = Eval(c, m, q);
+    CHECK(r.status == PoseStatus::kOverStrained);
+    CHECK(r.feasible == 0);
+    CHECK(r.pass == 0);
+    // No breaking load and a soft cable: EA 1e5 N under the 30 t feed is a strain of ~1.
+    c.cable_types[0].breaking_load.reset();
+    c.cable_types[0].EA = 1e5;
+    if (m == WorkspaceModel::kCatenary) continue;  // no sag-consistent solution that far stretched
+    r = Eval(c, m, q);
+    CHECK(r.status == PoseStatus::kOverStrained);
+    CHECK(r.feasible == 0);
+  }
+  CHECK(std::string(cdpm::ToString(PoseStatus::kOverStrained)) == "over_strained");
+}

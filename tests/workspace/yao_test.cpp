@@ -39,9 +39,14 @@ struct Sweep {
 };
 
 // Max-eta study of one sweep parameter for the models, `samples` of `sampling`.
+// `breaking_load` false sets the cables' breaking load aside (the strain limit is then the
+// default 10 %, and Yao's max_tension criterion of 1460.8 kN still applies).
 Sweep Run(const std::string& parameter, const std::vector<double>& values, const std::vector<WorkspaceModel>& models,
-          long samples, cdpm::SamplingMethod sampling) {
+          long samples, cdpm::SamplingMethod sampling, bool breaking_load = true) {
   cdpm::Case c = Fast4();
+  if (!breaking_load) {
+    for (cdpm::CableType& t : c.cable_types) t.breaking_load.reset();
+  }
   c.workspace.sweep = {{parameter, values}};
   cdpm::StudyPlan plan = cdpm::MakeStudyPlan(c, models);
   // Only the swept designs (the case as written is one of the values where it matters).
@@ -111,8 +116,19 @@ TEST_CASE("Yao Fig. 6(c): D must exceed about 590 m for eta <= 3", "[workspace]"
 }
 
 TEST_CASE("Yao Fig. 6(a): the tower height barely matters", "[workspace]") {
+  // With the 40 mm cable's breaking load, two of the 512 samples at h = 245 m would break a
+  // straight cable (1.46 MN with Yao's Eq. 13 weight): over_strained, not solutions, and their
+  // eta drops out of max eta. Fig. 6(a) is about eta alone, so the spread is taken with the
+  // breaking load set aside.
+  const Sweep strong = Run("height", {245, 265, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 512,
+                           cdpm::SamplingMethod::kHalton);
+  const int kOver = static_cast<int>(cdpm::PoseStatus::kOverStrained);
+  CHECK(strong.stats[0][0].status_count[kOver] > 0);
+  CHECK(strong.stats[0][0].status_count[kOver] < 5);
+  for (std::size_t k = 1; k < 3; ++k) CHECK(strong.stats[0][k].status_count[kOver] == 0);
+  for (std::size_t k = 0; k < 3; ++k) CHECK(strong.stats[1][k].status_count[kOver] == 0);
   const Sweep s = Run("height", {245, 265, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 512,
-                      cdpm::SamplingMethod::kHalton);
+                      cdpm::SamplingMethod::kHalton, false);
   for (std::size_t m = 0; m < 2; ++m) {
     double lo = INFINITY, hi = -INFINITY;
     for (const cdpm::DesignStats& st : s.stats[m]) {

@@ -61,7 +61,10 @@ enum class PoseStatus : std::uint8_t {
                        ///< a tension below what the cable's own weight needs)
   kNoSolution = 3,     ///< catenary: no sag-consistent least-norm distribution (near slack)
   kSolverFailure = 4,  ///< the numerics failed where a solution was expected
+  kOverStrained = 5,   ///< some cable's peak strain T / EA exceeds its StrainLimit
+                       ///< (cables/strain_limit.hpp): not a solution; tensions kept, not passed
 };
+inline constexpr int kNumPoseStatus = 6;
 const char* ToString(PoseStatus s);
 
 /// Bits of PoseResult::passed.

@@ -23,7 +23,7 @@ namespace cdpm {
 /// Aggregates of one design over its samples. Fractions are of `samples`.
 struct DesignStats {
   std::int64_t samples = 0;
-  std::int64_t status_count[5] = {};    ///< per PoseStatus
+  std::int64_t status_count[kNumPoseStatus] = {};  ///< per PoseStatus
   std::int64_t feasible = 0;            ///< some distribution with every tension > min_tension
   std::int64_t criteria = 0;            ///< every criterion met
   std::int64_t passed[4] = {};          ///< per criterion: min_tension, ratio, max_tension, stiffness
