@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "common/jacobian_check.hpp"
+
 #include "cdpm/cables/cable_span.hpp"
 
 using cdpm::CableModel;
@@ -26,31 +28,33 @@ CableSpan Span(Eigen::Vector3d B, double L, double EA, double w, double extra = 
 
 double RelErr(double a, double b, double scale) { return std::abs(a - b) / scale; }
 
-// -K_B = d f_B / d p_B and df_B/dL by central differences.
+// -K_B = d f_B / d p_B and df_B/dL by central differences (steps 1e-6 L).
 void CheckDerivatives(CableModel model, const CableSpan& s, double tol) {
   const CableSolution sol = cdpm::SolveCable(model, s);
   REQUIRE(sol.status == CableStatus::kOk);
-  const double h = 1e-6 * s.L;
-  Eigen::Matrix3d K_fd;
-  for (int k = 0; k < 3; ++k) {
-    CableSpan sp = s, sm = s;
-    sp.p_B(k) += h;
-    sm.p_B(k) -= h;
-    const CableSolution a = cdpm::SolveCable(model, sp), b = cdpm::SolveCable(model, sm);
+  INFO("model " << cdpm::ToString(model));
+  const cdpm::testing::JacobianCheckOptions opt{.tolerance = tol, .relative_step = 1e-6, .typical_size = s.L};
+  auto f_of_pB = [&](const Eigen::VectorXd& p_B) {
+    CableSpan sp = s;
+    sp.p_B = p_B;
+    const CableSolution a = cdpm::SolveCable(model, sp);
     REQUIRE(a.status == CableStatus::kOk);
-    REQUIRE(b.status == CableStatus::kOk);
-    K_fd.col(k) = -(a.f_B - b.f_B) / (2.0 * h);
-  }
-  const double scale = K_fd.norm();
-  INFO("model " << cdpm::ToString(model) << "\nK analytic\n" << sol.K_B << "\nK fd\n" << K_fd);
-  CHECK((sol.K_B - K_fd).norm() <= tol * scale);
-  CableSpan lp = s, lm = s;
-  lp.L += h;
-  lm.L -= h;
-  const Eigen::Vector3d dfdL_fd =
-      (cdpm::SolveCable(model, lp).f_B - cdpm::SolveCable(model, lm).f_B) / (2.0 * h);
-  INFO("df/dL analytic " << sol.df_B_dL.transpose() << " fd " << dfdL_fd.transpose());
-  CHECK((sol.df_B_dL - dfdL_fd).norm() <= tol * dfdL_fd.norm() + 1e-9 * sol.tension_B / s.L);
+    return Eigen::VectorXd(a.f_B);
+  };
+  const auto K = cdpm::testing::CheckJacobian(f_of_pB, s.p_B, -sol.K_B, opt);
+  INFO(K);
+  CHECK(K.ok);
+  auto f_of_L = [&](const Eigen::VectorXd& L) {
+    CableSpan sp = s;
+    sp.L = L(0);
+    return Eigen::VectorXd(cdpm::SolveCable(model, sp).f_B);
+  };
+  // df/dL: entries below 1e-9 T / L are rounding (the straight cable's are exact zeros).
+  cdpm::testing::JacobianCheckOptions opt_L = opt;
+  opt_L.floor_fraction = std::max(1e-3, 1e-9 * sol.tension_B / s.L / std::max(sol.df_B_dL.cwiseAbs().maxCoeff(), 1e-300));
+  const auto dL = cdpm::testing::CheckJacobian(f_of_L, Eigen::VectorXd::Constant(1, s.L), sol.df_B_dL, opt_L);
+  INFO(dL);
+  CHECK(dL.ok);
 }
 
 }  // namespace

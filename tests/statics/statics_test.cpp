@@ -6,6 +6,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "common/jacobian_check.hpp"
+
 #include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
@@ -156,17 +158,17 @@ TEST_CASE("manipulator stiffness matches finite differences of the cable wrench"
     const StaticsResult inv = SolveInverseStatics(c, s, pose);
     REQUIRE(inv.ok());
     const Stiffness K = CalcStiffness(c, pose, inv.cables, {true, 1.0});
-    Matrix6d K_fd;
-    const double h = 1e-6;
-    for (int k = 0; k < 6; ++k) {
-      Vector6d d = Vector6d::Zero();
-      d(k) = h;
-      const Vector6d wp = CalcCableWrench(c, s, pose.Perturbed(d), inv.lengths).wrench;
-      const Vector6d wm = CalcCableWrench(c, s, pose.Perturbed(-d), inv.lengths).wrench;
-      K_fd.col(k) = -(wp - wm) / (2.0 * h);
-    }
-    INFO("model " << ToString(m) << "\nK\n" << K.K << "\nK_fd\n" << K_fd);
-    CHECK((K.K - K_fd).norm() < 1e-6 * K_fd.norm());
+    // K = -d wrench / d twist, the twist [dp; dtheta] applied by Pose::Perturbed (steps 1e-6).
+    auto wrench = [&](const Eigen::VectorXd& twist) {
+      return Eigen::VectorXd(CalcCableWrench(c, s, pose.Perturbed(twist), inv.lengths).wrench);
+    };
+    // The catenaries converge to 1e-12 of the span, ~1e-5 N of force noise: ~10 N/m in a
+    // difference quotient with 1e-6 steps, so entries below 1e-2 of their row's largest are
+    // checked to 1e-8 of it.
+    const auto check = cdpm::testing::CheckJacobian(wrench, Eigen::VectorXd::Zero(6), -K.K,
+                                                    {.tolerance = 1e-6, .floor_fraction = 1e-2});
+    INFO("model " << ToString(m) << "\n" << check);
+    CHECK(check.ok);
     // At equilibrium the stiffness is symmetric and positive definite.
     CHECK((K.K - K.K.transpose()).norm() < 1e-8 * K.K.norm());
     CHECK(K.eigenvalues(0) > 0.0);
