@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cdpm/cables/drag.hpp"
 #include "cdpm/dynamics/cable_system.hpp"
 
 namespace cdpm {
@@ -130,12 +131,8 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
         Eigen::Vector3d tdir = scheme_ == Scheme::kLumped
                                    ? Eigen::Vector3d((elements_[j][i].u + elements_[j][i + 1].u).normalized())
                                    : du_[j].rs(i).normalized();
-        const Eigen::Vector3d u = d.wind - V_.col(i);
-        const Eigen::Matrix3d P = I3 - tdir * tdir.transpose();
-        const Eigen::Vector3d un = P * u;
-        const double unn = un.norm();
-        const double kd = 0.5 * d.air * d.cd * d.diameter;
-        if (unn > 0.0) drag_v = -kd * (unn * I3 + un * un.transpose() / unn) * P / d.rho;  // per unit mass
+        // u = wind - v: d/dv = -d/du; per unit mass (the drag is per unit length).
+        drag_v = -NormalDragJacobianFlow(d.air, d.cd, d.diameter, d.wind - V_.col(i), tdir) / d.rho;
       }
       if (scheme_ == Scheme::kLumped) {
         // a_i = ((T u)_{i+1} - (T u)_i) / m: segment k's tangent is K_k (d / d(r_k - r_{k-1})).
@@ -196,7 +193,7 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
   J.AddIdentity(b, b + 3, 3, 1.0);  // p' = v
   if (air_density_ > 0.0) {
     const Eigen::Vector3d u = wind_ - y.segment<3>(b + 3);
-    dF_body.block<3, 3>(0, 3) -= (air_density_ * body_cda_.cwiseProduct(u.cwiseAbs())).asDiagonal();
+    dF_body.block<3, 3>(0, 3) -= BodyDragJacobianFlow(air_density_, body_cda_, u);
   }
   if (!rigid_) {
     J.Add(b + 3, b, E.topLeftCorner<3, 3>() * dF_body.leftCols(nb));

@@ -5,6 +5,7 @@
 
 #include "cdpm/cables/cable_span.hpp"
 #include "cdpm/cables/discretised_cable.hpp"
+#include "cdpm/cables/drag.hpp"
 #include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/core/finite.hpp"
@@ -15,12 +16,6 @@ namespace {
 
 Eigen::Quaterniond QuatOf(const Eigen::Ref<const Eigen::VectorXd>& y, int k) {
   return Eigen::Quaterniond(y(k), y(k + 1), y(k + 2), y(k + 3));
-}
-
-// Quadratic drag of a flow u (m/s) on a cylinder normal to its axis t (unit): per unit length.
-Eigen::Vector3d NormalDrag(double rho_air, double cd, double d, const Eigen::Vector3d& u, const Eigen::Vector3d& t) {
-  const Eigen::Vector3d un = u - u.dot(t) * t;
-  return 0.5 * rho_air * cd * d * un.norm() * un;
 }
 
 }  // namespace
@@ -255,7 +250,7 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
   if (air_density_ > 0.0) {
     const Eigen::Vector3d u = wind_ - twist.head<3>();
-    F += 0.5 * air_density_ * body_cda_.cwiseProduct(u.cwiseAbs().cwiseProduct(u));
+    F += BodyDrag(air_density_, body_cda_, u);
   }
   for (int j = 0; j < num_cables(); ++j) {
     if (!(L_(j) > 0.0)) {
