@@ -16,7 +16,8 @@ foreach(module core geometry model cables statics workspace dynamics compare io 
   target_compile_definitions(test_${module} PRIVATE
     CDPM_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
     CDPM_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES LABELS "${module}")
+  # Exit status 77: the test could not run here and says why (CDPM_SKIP): ctest shows "Skipped".
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES LABELS "${module}" SKIP_RETURN_CODE 77)
 endforeach()
 
 if(TARGET test_apps)

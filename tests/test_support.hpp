@@ -8,6 +8,20 @@
 
 namespace cdpm::testing {
 
+/// Exit status of a test program whose tests passed but one was skipped (ctest SKIP_RETURN_CODE).
+inline constexpr int kSkipReturnCode = 77;
+/// Number of skipped tests in this run (tests/catch_main.cpp).
+int& SkippedTests();
+
+/// Skips the current Catch2 test visibly: a warning with the reason, and the program exits with
+/// kSkipReturnCode when everything else passed, so ctest lists the test as skipped.
+#define CDPM_SKIP(reason)                      \
+  do {                                         \
+    WARN("SKIPPED: " << reason);               \
+    ++::cdpm::testing::SkippedTests();         \
+    return;                                    \
+  } while (false)
+
 /// A scratch directory, removed at the end of the test.
 struct TempDir {
   std::filesystem::path path;

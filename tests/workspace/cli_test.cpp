@@ -96,8 +96,7 @@ TEST_CASE("cdpm_workspace: identical files on 1 and 2 MPI ranks", "[workspace]")
   const Run info = Workspace("--build-info");
   REQUIRE(info.status == 0);
   if (info.out.find("mpi: yes") == std::string::npos) {
-    WARN("cdpm_workspace was built without MPI: the 2-rank comparison is skipped");
-    return;
+    CDPM_SKIP("cdpm_workspace was built without MPI (CDPM_WITH_MPI=OFF or no MPI found): the 2-rank comparison");
   }
   const std::size_t at = info.out.find("mpiexec: ");
   REQUIRE(at != std::string::npos);
