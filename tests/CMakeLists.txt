@@ -17,7 +17,10 @@ foreach(module core geometry model cables statics workspace dynamics compare io 
     CDPM_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
     CDPM_BINARY_DIR="${PROJECT_BINARY_DIR}")
   # Exit status 77: the test could not run here and says why (CDPM_SKIP): ctest shows "Skipped".
-  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES LABELS "${module}" SKIP_RETURN_CODE 77)
+  # --warn NoTests: a test name that matches nothing fails instead of passing vacuously (a ';'
+  # in a name splits it into two ctest entries that match no test).
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " EXTRA_ARGS --warn NoTests
+                       PROPERTIES LABELS "${module}" SKIP_RETURN_CODE 77)
 endforeach()
 
 if(TARGET test_apps)

@@ -24,7 +24,7 @@ using cdpm::testing::TempDir;
 
 }  // namespace
 
-TEST_CASE("ParseCsv reads a header and rows; empty cells are missing samples", "[io]") {
+TEST_CASE("ParseCsv reads a header and rows and empty cells are missing samples", "[io]") {
   const cdpm::CsvTable t = cdpm::ParseCsv("t, x ,T1\r\n0,1.5,\r\n0.5, -2e-3 ,+4\r\n\r\n\n", "m.csv");
   CHECK(t.path == "m.csv");
   REQUIRE(t.columns == std::vector<std::string>{"t", "x", "T1"});

@@ -329,7 +329,7 @@ TEST_CASE("very stiff catenaries converge to the inextensible catenary as EA -> 
   }
 }
 
-TEST_CASE("one strain criterion: breaking_load / EA, else the default limit; over-strained is infeasible",
+TEST_CASE("one strain criterion: breaking_load / EA, else the default limit. Over-strained is infeasible",
           "[statics]") {
   Case c = Point4WithEA(5e3);
   CHECK(StrainLimit(c.cable_types[0]) == kDefaultStrainLimit);
