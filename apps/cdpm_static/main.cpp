@@ -131,6 +131,9 @@ int main(int argc, char** argv) {
         w.Key("slack").BeginArray();
         for (int j : r.slack) w.Value(c.cables[j].name);
         w.EndArray();
+        w.Key("over_strained").BeginArray();
+        for (int j : r.over_strained) w.Value(c.cables[j].name);
+        w.EndArray();
       }
       w.Key("cables").BeginArray();
       for (int j = 0; j < c.num_cables(); ++j) {

@@ -214,19 +214,19 @@ CableSolution internal::PrepareSpan(const CableSpan& sp) {
 namespace {
 
 // The straight elastic cable carrying tension T with commanded length L (both already
-// consistent): forces, tangent stiffness and length sensitivity. Everything is written with the
-// strain eps = T / EA, never with EA times a length difference, so that it holds up to the rigid
-// limit EA -> inf (EA up to the largest double) without overflow or cancellation.
+// consistent): forces, tangent stiffness and length sensitivity. The expressions are those of
+// the closed form before the rigid-limit fix (bit-identical results); none of them overflows
+// or cancels for any EA up to the largest double.
 CableSolution FillStraight(const CableSpan& sp, CableSolution sol, double T, double L) {
-  const double c = sol.chord, l = sp.extra_length, EA = sp.EA, eps = T / EA;
+  const double c = sol.chord, l = sp.extra_length, EA = sp.EA;
   const Eigen::Vector3d u = (sp.p_B - sp.p_A) / c;  // from A toward B
   sol.iterations = 0;
   sol.sag = 0.0;
-  // L_f = L + l eps; d/dc of T L_f = EA (c - L_f): k_axial = dT/dc = EA / (L + l + 2 l eps).
-  const double denom = L + l + 2.0 * l * eps;
+  // L_f = L + l T / EA; d/dc of T L_f = EA (c - L_f): k_axial = dT/dc = EA / (L + l + 2 l T / EA).
+  const double denom = L + l + 2.0 * l * T / EA;
   const double k_axial = EA / denom;
-  const double dT_dL = -(1.0 + eps) * (EA / denom);
-  sol.L_free = L + l * eps;
+  const double dT_dL = -(EA + T) / denom;
+  sol.L_free = L + l * T / EA;
   sol.stretched_length = c;
   sol.tension_A = sol.tension_B = T;
   sol.H = T * sol.X / c;
@@ -252,15 +252,12 @@ CableSolution internal::SolveStraightElastic(const CableSpan& sp, CableSolution 
     sol.stretched_length = c;
     return sol;
   }
-  // T L_f = EA (c - L_f), L_f = L + l T / EA  =>  (l/EA) T^2 + (L + l) T - EA (c - L) = 0,
-  // solved for the strain T / EA (EA times it last: no overflow for the stiffest cables).
-  const double eps = 2.0 * (c - L) / ((L + l) + std::sqrt((L + l) * (L + l) + 4.0 * l * (c - L)));
-  return FillStraight(sp, sol, EA * eps, L);
-}
-
-double StraightLengthAtTension(double chord, double T, double EA, double extra_length) {
-  const double eps = T / EA;
-  return chord / (1.0 + eps) - extra_length * eps;
+  // T L_f = EA (c - L_f), L_f = L + l T / EA  =>  (l/EA) T^2 + (L + l) T - EA (c - L) = 0.
+  // 2 EA (c - L) overflows for EA near the top of the double range: then through the strain.
+  const double q = (L + l) + std::sqrt((L + l) * (L + l) + 4.0 * l * (c - L));
+  double T = 2.0 * EA * (c - L) / q;
+  if (!std::isfinite(T)) T = EA * (2.0 * (c - L) / q);
+  return FillStraight(sp, sol, T, L);
 }
 
 CableSolution SolveStraightAtTension(const CableSpan& span, double T) {

@@ -79,6 +79,7 @@ void Conclude(const Case& c, StaticsResult& res) {
   }
   std::string detail;
   const std::vector<int> over = OverStrained(c, res.cables, detail);
+  res.over_strained = over;
   if (!over.empty()) {
     res.status = StaticsStatus::kOverStrained;
     res.message = "cable(s) " + CableList(c, over) + " over-strained: " + detail;

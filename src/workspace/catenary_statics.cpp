@@ -174,7 +174,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     // The arc (chord plus the small-sag excess of a parabola) unstretched by the tension,
     // less the extra-length feed.
     const double arc = c + w_[j] * w_[j] * X * X * c / (24.0 * t * t);
-    const double L = arc * EA_[j] / (EA_[j] + t) - extra_[j] * t / EA_[j];
+    const double L = StraightLengthAtTension(arc, t, EA_[j], extra_[j]);  // no overflow for any EA
     out.lengths(j) = L;
     // Catenary warm start: the chord tension t, less half the weight at each end.
     guess[j] = {t * X / c, t * Z / c - 0.5 * w_[j] * L, X > 0.0};
@@ -375,7 +375,7 @@ void CatenaryInverseStatics::SolveFixed(const Pose& pose, CatenaryStaticsResult&
     Vec x_done(m);
     ws = 0.0;
     for (int j = 0; j < n; ++j) {
-      x(j) = (anchor_W_[j] - B[j]).norm() * EA_[j] / (EA_[j] + tau(j)) - extra_[j] * tau(j) / EA_[j];
+      x(j) = StraightLengthAtTension((anchor_W_[j] - B[j]).norm(), tau(j), EA_[j], extra_[j]);
     }
     guess.fill(CatenaryGuess{});
     converged = start_at() && newton();

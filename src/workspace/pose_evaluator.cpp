@@ -344,7 +344,7 @@ struct Kernel {
         double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0, iso = 0;
         for (int j = 0; j < n; ++j) {
           const double c = g.chord(j), t = tau(j), EA = d.EA[j];
-          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (c * EA / (EA + t) + d.extra[j] * (1.0 + t / EA));
+          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (StraightLengthAtTension(c, t, EA) + d.extra[j] * (1.0 + t / EA));
           const double kg = d.geometric * t / c, a = k_axial - kg;
           const double ux = g.A(0, j), uy = g.A(1, j), uz = g.A(2, j);
           xx += a * ux * ux;
@@ -360,7 +360,7 @@ struct Kernel {
         for (int j = 0; j < n; ++j) {
           const double c = g.chord(j), t = tau(j), EA = d.EA[j];
           // EA / L_f with L_f = c EA / (EA + t) (Yao Eqs. 18-20), the extra length in series.
-          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (c * EA / (EA + t) + d.extra[j] * (1.0 + t / EA));
+          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (StraightLengthAtTension(c, t, EA) + d.extra[j] * (1.0 + t / EA));
           const Eigen::Vector3d u = g.A.col(j).template head<3>();
           const Eigen::Matrix3d uu = u * u.transpose();
           Eigen::Matrix3d K3 = k_axial * uu;

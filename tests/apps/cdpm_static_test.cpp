@@ -78,7 +78,7 @@ TEST_CASE("cdpm_static says that its statics ignores a pulley", "[apps]") {
   CHECK_THAT(plain.out, !Catch::Matchers::Contains("pulley"));
 }
 
-TEST_CASE("cdpm_static: very stiff cables give the rigid tensions; never feasible beside a non-finite number",
+TEST_CASE("cdpm_static: very stiff cables give the rigid tensions and never feasible beside a non-finite number",
           "[apps]") {
   const std::string dir = std::string(CDPM_BINARY_DIR) + "/cdpm_static_stiff";
   REQUIRE(std::system(("mkdir -p " + dir).c_str()) == 0);
@@ -129,5 +129,6 @@ TEST_CASE("cdpm_static: a cable strained beyond its limit is infeasible (exit 1)
   }
   const Run r = Exec(path + " --json");
   CHECK_THAT(r.out, Catch::Matchers::Contains("\"status\":\"over strained\""));
+  CHECK_THAT(r.out, Catch::Matchers::Contains("\"over_strained\":[\"c1\",\"c2\",\"c3\",\"c4\"]"));
   CHECK_THAT(r.out, Catch::Matchers::Contains("strain 32 > limit 0.1"));
 }

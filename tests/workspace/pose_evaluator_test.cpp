@@ -296,7 +296,7 @@ TEST_CASE("catenary: the allocation-free statics agree with SolveInverseStatics 
   }
 }
 
-TEST_CASE("catenary: heavier cables need more tension; a far pose has no solution", "[workspace]") {
+TEST_CASE("catenary: heavier cables need more tension and a far pose has no solution", "[workspace]") {
   cdpm::Case c = Fast4();
   const PoseResult light = Eval(c, WorkspaceModel::kCatenary, Q(0, 0, 180));
   const PoseResult payload = Eval(c, WorkspaceModel::kStraightPayload, Q(0, 0, 180));
@@ -340,4 +340,25 @@ TEST_CASE("criteria: a cable strained beyond its limit is over_strained, not a s
     CHECK(r.feasible == 0);
   }
   CHECK(std::string(cdpm::ToString(PoseStatus::kOverStrained)) == "over_strained");
+}
+
+TEST_CASE("criteria: very stiff cables reach the rigid limit without overflow", "[workspace]") {
+  // fast4 with EA 1e300 N: the straight tensions do not depend on EA; the catenaries are the
+  // inextensible ones, within the strain (4e-4 at 2.628e8 N) of the nominal cables. Before,
+  // the catenary's first lengths chord * EA / (EA + tau) overflowed (a solver failure).
+  const cdpm::Vector6d q = Q(40, -20, 180);
+  for (const WorkspaceModel m : {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}) {
+    INFO(cdpm::ToString(m));
+    cdpm::Case c = Fast4();
+    const PoseResult nominal = Eval(c, m, q);
+    REQUIRE(nominal.status == PoseStatus::kOk);
+    for (cdpm::CableType& t : c.cable_types) t.EA = 1e300;
+    const PoseResult r = Eval(c, m, q);
+    REQUIRE(r.status == PoseStatus::kOk);
+    for (int j = 0; j < 4; ++j) {
+      CHECK(r.tensions[j] == Approx(nominal.tensions[j]).epsilon(m == WorkspaceModel::kStraight ? 1e-12 : 1e-2));
+    }
+    CHECK(std::isfinite(r.stiffness));
+    CHECK(r.stiffness > nominal.stiffness);
+  }
 }

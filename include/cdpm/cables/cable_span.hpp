@@ -5,6 +5,8 @@
 /// elastic catenary (Irvine). All share one problem and one result type so callers can
 /// switch the model (and the comparison issue can vary the weight continuously).
 
+#include <cmath>
+
 #include <Eigen/Core>
 
 #include "cdpm/model/case.hpp"
@@ -88,9 +90,13 @@ CableSolution SolveStraight(const CableSpan& span, bool rigid = false);
 CableSolution SolveStraightAtTension(const CableSpan& span, double T);
 
 /// m, commanded unstretched length of a straight elastic cable of chord `chord` (m) at tension
-/// T (N): chord / (1 + T / EA) - extra_length T / EA (written with the strain T / EA: no
-/// overflow or cancellation for any EA).
-double StraightLengthAtTension(double chord, double T, double EA, double extra_length = 0.0);
+/// T (N): chord EA / (EA + T) - extra_length T / EA, as chord / (1 + T / EA) where chord EA
+/// would overflow (EA near the top of the double range). Nothing cancels for any EA.
+inline double StraightLengthAtTension(double chord, double T, double EA, double extra_length = 0.0) {
+  const double cEA = chord * EA;
+  const double L_f = std::isfinite(cEA) ? cEA / (EA + T) : chord / (1.0 + T / EA);
+  return L_f - extra_length * T / EA;
+}
 
 /// Parabolic sag (Yao et al. Eqs. 1-8): the cable length from the binomial expansion Eq. 6,
 /// the tension from Eqs. 4, 7 and 8, with elastic stretch L_free (1 + T_mean / EA).

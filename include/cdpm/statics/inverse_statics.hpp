@@ -39,6 +39,7 @@ struct StaticsResult {
   std::vector<CableSolution> cables;  ///< each cable at the solution
   Eigen::VectorXd tensions_straight;  ///< N, tension distribution of the straight model
   std::vector<int> slack;             ///< 0-based cables that are slack or below t_min
+  std::vector<int> over_strained;     ///< 0-based cables beyond their StrainLimit (kOverStrained)
   long iterations = 0;
   bool ok() const { return status == StaticsStatus::kOk; }
 };
