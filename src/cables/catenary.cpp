@@ -211,19 +211,18 @@ CableSolution internal::PrepareSpan(const CableSpan& sp) {
   return sol;
 }
 
-CableSolution internal::SolveStraightElastic(const CableSpan& sp, CableSolution sol) {
-  const double c = sol.chord, L = sp.L, l = sp.extra_length, EA = sp.EA;
+namespace {
+
+// The straight elastic cable carrying tension T with commanded length L (both already
+// consistent): forces, tangent stiffness and length sensitivity. The expressions are those of
+// the closed form before the rigid-limit fix (bit-identical results); none of them overflows
+// or cancels for any EA up to the largest double.
+CableSolution FillStraight(const CableSpan& sp, CableSolution sol, double T, double L) {
+  const double c = sol.chord, l = sp.extra_length, EA = sp.EA;
   const Eigen::Vector3d u = (sp.p_B - sp.p_A) / c;  // from A toward B
   sol.iterations = 0;
   sol.sag = 0.0;
-  if (c <= L) {
-    sol.status = CableStatus::kSlack;
-    sol.L_free = L;
-    sol.stretched_length = c;
-    return sol;
-  }
-  // T L_f = EA (c - L_f), L_f = L + l T / EA  =>  (l/EA) T^2 + (L + l) T - EA (c - L) = 0.
-  const double T = 2.0 * EA * (c - L) / ((L + l) + std::sqrt((L + l) * (L + l) + 4.0 * l * (c - L)));
+  // L_f = L + l T / EA; d/dc of T L_f = EA (c - L_f): k_axial = dT/dc = EA / (L + l + 2 l T / EA).
   const double denom = L + l + 2.0 * l * T / EA;
   const double k_axial = EA / denom;
   const double dT_dL = -(EA + T) / denom;
@@ -239,6 +238,41 @@ CableSolution internal::SolveStraightElastic(const CableSpan& sp, CableSolution 
   sol.df_B_dL = -dT_dL * u;
   sol.status = CableStatus::kOk;
   return sol;
+}
+
+}  // namespace
+
+CableSolution internal::SolveStraightElastic(const CableSpan& sp, CableSolution sol) {
+  const double c = sol.chord, L = sp.L, l = sp.extra_length, EA = sp.EA;
+  if (c <= L) {
+    sol.iterations = 0;
+    sol.sag = 0.0;
+    sol.status = CableStatus::kSlack;
+    sol.L_free = L;
+    sol.stretched_length = c;
+    return sol;
+  }
+  // T L_f = EA (c - L_f), L_f = L + l T / EA  =>  (l/EA) T^2 + (L + l) T - EA (c - L) = 0.
+  // 2 EA (c - L) overflows for EA near the top of the double range: then through the strain.
+  const double q = (L + l) + std::sqrt((L + l) * (L + l) + 4.0 * l * (c - L));
+  double T = 2.0 * EA * (c - L) / q;
+  if (!std::isfinite(T)) T = EA * (2.0 * (c - L) / q);
+  return FillStraight(sp, sol, T, L);
+}
+
+CableSolution SolveStraightAtTension(const CableSpan& span, double T) {
+  CableSolution sol = internal::PrepareSpan(span);
+  if (sol.status != CableStatus::kOk) return sol;
+  if (!(T > 0.0) || !std::isfinite(T)) {
+    sol.status = CableStatus::kInvalidInput;
+    return sol;
+  }
+  const double L = StraightLengthAtTension(sol.chord, T, span.EA, span.extra_length);
+  if (!(L > 0.0)) {
+    sol.status = CableStatus::kOutOfRange;  // the extra-length feed would need a negative length
+    return sol;
+  }
+  return FillStraight(span, sol, T, L);
 }
 
 CableSolution SolveCatenary(const CableSpan& sp, const CatenaryGuess& guess) {

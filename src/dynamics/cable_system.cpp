@@ -5,6 +5,8 @@
 
 #include "cdpm/cables/cable_span.hpp"
 #include "cdpm/cables/discretised_cable.hpp"
+#include "cdpm/cables/drag.hpp"
+#include "cdpm/cables/strain_limit.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/core/finite.hpp"
 #include "cdpm/statics/static_model.hpp"
@@ -12,17 +14,8 @@
 namespace cdpm {
 namespace {
 
-// No cable material survives this strain: beyond it the discretisation, not the cable, failed.
-constexpr double kMaxStrain = 0.1;
-
 Eigen::Quaterniond QuatOf(const Eigen::Ref<const Eigen::VectorXd>& y, int k) {
   return Eigen::Quaterniond(y(k), y(k + 1), y(k + 2), y(k + 3));
-}
-
-// Quadratic drag of a flow u (m/s) on a cylinder normal to its axis t (unit): per unit length.
-Eigen::Vector3d NormalDrag(double rho_air, double cd, double d, const Eigen::Vector3d& u, const Eigen::Vector3d& t) {
-  const Eigen::Vector3d un = u - u.dot(t) * t;
-  return 0.5 * rho_air * cd * d * un.norm() * un;
 }
 
 }  // namespace
@@ -244,9 +237,10 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
     }
   }
   if (slack) *slack += n_slack;
-  if (eps_max > kMaxStrain && ws.failure_.empty()) {
+  // The strain criterion shared with the statics and the workspace (cables/strain_limit.hpp).
+  if (StrainExceeds(eps_max, case_.type_of(j)) && ws.failure_.empty()) {
     ws.failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(eps_max) +
-               " (limit " + std::to_string(kMaxStrain) + "): the discretised cable has failed" +
+               " (limit " + std::to_string(StrainLimit(case_.type_of(j))) + "): the discretised cable has failed" +
                (scheme_ == Scheme::kDu2012 ? " (the du2012 scheme is not robust to slack cables: try scheme lumped)" : "");
   }
 }
@@ -272,7 +266,7 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
   if (air_density_ > 0.0) {
     const Eigen::Vector3d u = wind_ - twist.head<3>();
-    F += 0.5 * air_density_ * body_cda_.cwiseProduct(u.cwiseAbs().cwiseProduct(u));
+    F += BodyDrag(air_density_, body_cda_, u);
   }
   for (int j = 0; j < num_cables(); ++j) {
     if (!(L(j) > 0.0)) {

@@ -208,7 +208,7 @@ class CatenaryInverseStatics::Solver {
       // The arc (chord plus the small-sag excess of a parabola) unstretched by the tension,
       // less the extra-length feed.
       const double arc = c + p_.w_[j] * p_.w_[j] * X * X * c / (24.0 * t * t);
-      const double L = arc * p_.EA_[j] / (p_.EA_[j] + t) - p_.extra_[j] * t / p_.EA_[j];
+      const double L = StraightLengthAtTension(arc, t, p_.EA_[j], p_.extra_[j]);  // no overflow for any EA
       out_.lengths(j) = L;
       // Catenary warm start: the chord tension t, less half the weight at each end.
       guess_[j] = {t * X / c, t * Z / c - 0.5 * p_.w_[j] * L, X > 0.0};
@@ -429,8 +429,7 @@ class CatenaryInverseStatics::Solver {
     Vec x_done(m_);
     ws_ = 0.0;
     for (int j = 0; j < n_; ++j) {
-      x_(j) = (p_.anchor_W_[j] - B_[j]).norm() * p_.EA_[j] / (p_.EA_[j] + tau_(j)) -
-              p_.extra_[j] * tau_(j) / p_.EA_[j];
+      x_(j) = StraightLengthAtTension((p_.anchor_W_[j] - B_[j]).norm(), tau_(j), p_.EA_[j], p_.extra_[j]);
     }
     guess_.fill(CatenaryGuess{});
     bool converged = StartAt() && Newton();

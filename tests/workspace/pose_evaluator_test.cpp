@@ -296,7 +296,7 @@ TEST_CASE("catenary: the allocation-free statics agree with SolveInverseStatics 
   }
 }
 
-TEST_CASE("catenary: heavier cables need more tension; a far pose has no solution", "[workspace]") {
+TEST_CASE("catenary: heavier cables need more tension and a far pose has no solution", "[workspace]") {
   cdpm::Case c = Fast4();
   const PoseResult light = Eval(c, WorkspaceModel::kCatenary, Q(0, 0, 180));
   const PoseResult payload = Eval(c, WorkspaceModel::kStraightPayload, Q(0, 0, 180));
@@ -312,4 +312,53 @@ TEST_CASE("catenary: heavier cables need more tension; a far pose has no solutio
   CHECK(far.status == PoseStatus::kNoSolution);
   CHECK(far.feasible == 0);
   CHECK(far.pass == 0);
+}
+
+TEST_CASE("criteria: a cable strained beyond its limit is over_strained, not a solution", "[workspace]") {
+  // The strain criterion of cdpm_static and cdpm_dyn (cables/strain_limit.hpp): breaking_load / EA
+  // when given (fast4: 1460.8 kN / 2.628e8 N = 0.56 %), else 10 %.
+  const cdpm::Vector6d q = Q(0, 0, 180);
+  for (const WorkspaceModel m :
+       {WorkspaceModel::kStraight, WorkspaceModel::kStraightPayload, WorkspaceModel::kParabolic, WorkspaceModel::kCatenary}) {
+    INFO(cdpm::ToString(m));
+    cdpm::Case c = Fast4();
+    const PoseResult nominal = Eval(c, m, q);
+    REQUIRE(nominal.status == PoseStatus::kOk);
+    CHECK(nominal.tension_peak < *c.cable_types[0].breaking_load);
+    // A breaking load just below the peak tension: that cable breaks.
+    c.cable_types[0].breaking_load = 0.999 * nominal.tension_peak;
+    PoseResult r = Eval(c, m, q);
+    CHECK(r.status == PoseStatus::kOverStrained);
+    CHECK(r.feasible == 0);
+    CHECK(r.pass == 0);
+    // No breaking load and a soft cable: EA 1e5 N under the 30 t feed is a strain of ~1.
+    c.cable_types[0].breaking_load.reset();
+    c.cable_types[0].EA = 1e5;
+    if (m == WorkspaceModel::kCatenary) continue;  // no sag-consistent solution that far stretched
+    r = Eval(c, m, q);
+    CHECK(r.status == PoseStatus::kOverStrained);
+    CHECK(r.feasible == 0);
+  }
+  CHECK(std::string(cdpm::ToString(PoseStatus::kOverStrained)) == "over_strained");
+}
+
+TEST_CASE("criteria: very stiff cables reach the rigid limit without overflow", "[workspace]") {
+  // fast4 with EA 1e300 N: the straight tensions do not depend on EA; the catenaries are the
+  // inextensible ones, within the strain (4e-4 at 2.628e8 N) of the nominal cables. Before,
+  // the catenary's first lengths chord * EA / (EA + tau) overflowed (a solver failure).
+  const cdpm::Vector6d q = Q(40, -20, 180);
+  for (const WorkspaceModel m : {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}) {
+    INFO(cdpm::ToString(m));
+    cdpm::Case c = Fast4();
+    const PoseResult nominal = Eval(c, m, q);
+    REQUIRE(nominal.status == PoseStatus::kOk);
+    for (cdpm::CableType& t : c.cable_types) t.EA = 1e300;
+    const PoseResult r = Eval(c, m, q);
+    REQUIRE(r.status == PoseStatus::kOk);
+    for (int j = 0; j < 4; ++j) {
+      CHECK(r.tensions[j] == Approx(nominal.tensions[j]).epsilon(m == WorkspaceModel::kStraight ? 1e-12 : 1e-2));
+    }
+    CHECK(std::isfinite(r.stiffness));
+    CHECK(r.stiffness > nominal.stiffness);
+  }
 }

@@ -5,6 +5,8 @@
 /// elastic catenary (Irvine). All share one problem and one result type so callers can
 /// switch the model (and the comparison issue can vary the weight continuously).
 
+#include <cmath>
+
 #include <Eigen/Core>
 
 #include "cdpm/model/case.hpp"
@@ -78,6 +80,23 @@ CableSolution SolveCatenary(const CableSpan& span, const CatenaryGuess& guess = 
 /// Rigid (`rigid` = true): no tension from geometry (tension comes from the wrench
 /// balance); the result carries the direction, chord and L = chord, force zero.
 CableSolution SolveStraight(const CableSpan& span, bool rigid = false);
+
+/// Straight elastic massless cable between the span's ends carrying tension `T` (N, > 0): the
+/// inverse of SolveStraight for the length, exact up to the rigid limit. `span.L` is ignored;
+/// the commanded length that gives T is StraightLengthAtTension (L_free minus the extra-length
+/// feed). kInvalidInput for T <= 0 or non-finite, kOutOfRange when that length would be <= 0.
+/// Use it when the tension is known (inverse statics of straight cables): recomputing T from a
+/// length loses every digit once T / EA is near the rounding level (EA >~ 1e17 N for 30 N).
+CableSolution SolveStraightAtTension(const CableSpan& span, double T);
+
+/// m, commanded unstretched length of a straight elastic cable of chord `chord` (m) at tension
+/// T (N): chord EA / (EA + T) - extra_length T / EA, as chord / (1 + T / EA) where chord EA
+/// would overflow (EA near the top of the double range). Nothing cancels for any EA.
+inline double StraightLengthAtTension(double chord, double T, double EA, double extra_length = 0.0) {
+  const double cEA = chord * EA;
+  const double L_f = std::isfinite(cEA) ? cEA / (EA + T) : chord / (1.0 + T / EA);
+  return L_f - extra_length * T / EA;
+}
 
 /// Parabolic sag (Yao et al. Eqs. 1-8): the cable length from the binomial expansion Eq. 6,
 /// the tension from Eqs. 4, 7 and 8, with elastic stretch L_free (1 + T_mean / EA).
