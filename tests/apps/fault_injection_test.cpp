@@ -131,7 +131,7 @@ TEST_CASE("cdpm_dyn: a full disk exits 3 and leaves no result, not a 0-byte summ
   CHECK(TmpFiles(disk.dir) == 0);
 }
 
-TEST_CASE("cdpm_dyn: stale results go at the start; SIGTERM mid-run leaves no result and no temporary file", "[apps]") {
+TEST_CASE("cdpm_dyn: stale results go at the start, and SIGTERM mid-run leaves no result and no temporary file", "[apps]") {
   const cdpm::testing::TempDir tmp("fault_dyn_kill");
   const fs::path out = tmp.path / "out";
   fs::create_directories(out);
@@ -277,7 +277,7 @@ TEST_CASE("cdpm_compare: a measured column on a scale of 1e-300 stops with exit 
   CHECK_FALSE(fs::exists(tmp.path / "out" / "report.json"));
 }
 
-TEST_CASE("cdpm_workspace: --out a file exits 2; a full disk exits 3 with no summary.json", "[apps]") {
+TEST_CASE("cdpm_workspace: --out a file exits 2, a full disk exits 3 with no summary.json", "[apps]") {
   const cdpm::testing::TempDir tmp("fault_workspace");
   const std::string file = tmp.Write("a_file", "keep me");
   const std::string args = Data("fast4.yaml") + " --samples 300 --cable-model straight --quiet --threads 1";
