@@ -25,22 +25,24 @@ cdpm::CableSystem MakeSystem(int nodes, cdpm::Scheme scheme) {
   cdpm::DynamicOptions o;
   o.nodes = nodes;
   o.scheme = scheme;
-  return cdpm::CableSystem(c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
+  return cdpm::CableSystem(
+      c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
 }
 
 void BM_Rhs(benchmark::State& st, cdpm::Scheme scheme) {
   const cdpm::CableSystem sys = MakeSystem(static_cast<int>(st.range(0)), scheme);
   cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
-  const cdpm::EquilibriumResult eq = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
+  const cdpm::EquilibriumResult eq =
+      sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
   const Eigen::VectorXd& y = eq.y;
   Eigen::VectorXd yd(sys.size());
   for (auto _ : st) {
     sys.EvalRhs(1.0, y, yd, ws);
     benchmark::DoNotOptimize(yd.data());
   }
-  st.counters["ns_per_node"] = benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),
-                                                  benchmark::Counter::kIsIterationInvariantRate |
-                                                      benchmark::Counter::kInvert);
+  st.counters["ns_per_node"] =
+      benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK_CAPTURE(BM_Rhs, du2012, cdpm::Scheme::kDu2012)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
 BENCHMARK_CAPTURE(BM_Rhs, lumped, cdpm::Scheme::kLumped)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
@@ -48,22 +50,26 @@ BENCHMARK_CAPTURE(BM_Rhs, lumped, cdpm::Scheme::kLumped)->Arg(11)->Arg(21)->Arg(
 void BM_Jacobian(benchmark::State& st) {
   const cdpm::CableSystem sys = MakeSystem(static_cast<int>(st.range(0)), cdpm::Scheme::kDu2012);
   cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
-  const cdpm::EquilibriumResult eq = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
+  const cdpm::EquilibriumResult eq =
+      sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
   const Eigen::VectorXd& y = eq.y;
   cdpm::internal::SparseFdJacobian J(sys.JacobianPattern());
   std::vector<double> values(static_cast<size_t>(J.nnz()));
   Eigen::VectorXd f0(sys.size());
   sys.EvalRhs(1.0, y, f0, ws);
   for (auto _ : st) {
-    J.Fill(y, f0, [&](const Eigen::Ref<const Eigen::VectorXd>& yy, Eigen::Ref<Eigen::VectorXd> ff) {
-      return sys.EvalRhs(1.0, yy, ff, ws);
-    }, values.data());
+    J.Fill(
+        y, f0,
+        [&](const Eigen::Ref<const Eigen::VectorXd>& yy, Eigen::Ref<Eigen::VectorXd> ff) {
+          return sys.EvalRhs(1.0, yy, ff, ws);
+        },
+        values.data());
     benchmark::DoNotOptimize(values.data());
   }
   st.counters["colours"] = J.num_colours();
-  st.counters["ns_per_node"] = benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),
-                                                  benchmark::Counter::kIsIterationInvariantRate |
-                                                      benchmark::Counter::kInvert);
+  st.counters["ns_per_node"] =
+      benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Jacobian)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
 
@@ -71,19 +77,30 @@ BENCHMARK(BM_Jacobian)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
 void BM_AnalyticJacobian(benchmark::State& st, cdpm::Scheme scheme) {
   const cdpm::CableSystem sys = MakeSystem(static_cast<int>(st.range(0)), scheme);
   cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
-  const cdpm::EquilibriumResult eq = sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
+  const cdpm::EquilibriumResult eq =
+      sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(Fast50m().end_effector.pose));
   const Eigen::VectorXd& y = eq.y;
   std::vector<double> values(static_cast<size_t>(sys.JacobianPattern().nonZeros()));
   for (auto _ : st) {
     sys.EvalJacobian(1.0, y, values.data(), ws);
     benchmark::DoNotOptimize(values.data());
   }
-  st.counters["ns_per_node"] = benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),
-                                                  benchmark::Counter::kIsIterationInvariantRate |
-                                                      benchmark::Counter::kInvert);
+  st.counters["ns_per_node"] =
+      benchmark::Counter(static_cast<double>(6 * (st.range(0) - 1)),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
-BENCHMARK_CAPTURE(BM_AnalyticJacobian, du2012, cdpm::Scheme::kDu2012)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
-BENCHMARK_CAPTURE(BM_AnalyticJacobian, lumped, cdpm::Scheme::kLumped)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
+BENCHMARK_CAPTURE(BM_AnalyticJacobian, du2012, cdpm::Scheme::kDu2012)
+    ->Arg(11)
+    ->Arg(21)
+    ->Arg(41)
+    ->Arg(81)
+    ->Arg(161);
+BENCHMARK_CAPTURE(BM_AnalyticJacobian, lumped, cdpm::Scheme::kLumped)
+    ->Arg(11)
+    ->Arg(21)
+    ->Arg(41)
+    ->Arg(81)
+    ->Arg(161);
 
 // The 14 s line motion at the case's rtol 1e-6 / atol 1e-9. Counters: the real-time factor,
 // the solver statistics, and the error against a tight reference (arkode_erk at rtol 1e-10,
@@ -148,13 +165,30 @@ void BM_Fast50mLine(benchmark::State& st, LineRun run) {
         (tr.pose.topRows(K).rightCols(3) - ref.pose.topRows(K).rightCols(3)).cwiseAbs().maxCoeff();
   }
 }
-BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_du2012, LineRun{"cvode_bdf", cdpm::Scheme::kDu2012})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_fd_jacobian_du2012, LineRun{"cvode_bdf", cdpm::Scheme::kDu2012, 0, true})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_order2_du2012, LineRun{"cvode_bdf", cdpm::Scheme::kDu2012, 2})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_lumped, LineRun{"cvode_bdf", cdpm::Scheme::kLumped})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_erk_du2012, LineRun{"arkode_erk", cdpm::Scheme::kDu2012})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_erk_lumped, LineRun{"arkode_erk", cdpm::Scheme::kLumped})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_dirk_du2012, LineRun{"arkode_dirk", cdpm::Scheme::kDu2012})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Fast50mLine, rk4_1e-4_du2012, LineRun{"rk4", cdpm::Scheme::kDu2012})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_du2012, LineRun{"cvode_bdf", cdpm::Scheme::kDu2012})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_fd_jacobian_du2012,
+                  LineRun{"cvode_bdf", cdpm::Scheme::kDu2012, 0, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_order2_du2012, LineRun{"cvode_bdf", cdpm::Scheme::kDu2012, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_lumped, LineRun{"cvode_bdf", cdpm::Scheme::kLumped})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_erk_du2012, LineRun{"arkode_erk", cdpm::Scheme::kDu2012})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_erk_lumped, LineRun{"arkode_erk", cdpm::Scheme::kLumped})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_dirk_du2012, LineRun{"arkode_dirk", cdpm::Scheme::kDu2012})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Fast50mLine, rk4_1e - 4_du2012, LineRun{"rk4", cdpm::Scheme::kDu2012})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace

@@ -48,8 +48,10 @@ void BM_InverseStaticsFast50m(benchmark::State& st, cdpm::CableModel model) {
     benchmark::DoNotOptimize(r);
   }
 }
-BENCHMARK_CAPTURE(BM_InverseStaticsFast50m, straight, cdpm::CableModel::kStraight)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_InverseStaticsFast50m, catenary, cdpm::CableModel::kCatenary)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_InverseStaticsFast50m, straight, cdpm::CableModel::kStraight)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_InverseStaticsFast50m, catenary, cdpm::CableModel::kCatenary)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -83,15 +83,21 @@ void BM_SpeedUp(benchmark::State& st, WorkspaceModel model, long samples) {
     st.SetIterationTime(both);  // the time shown is that of one 1-thread plus one 2-thread pass
   }
   st.counters["speedup"] = t1 / t2;
-  st.counters["poses_per_s_1thread"] = static_cast<double>(samples) * static_cast<double>(st.iterations()) / t1;
-  st.counters["poses_per_s_2threads"] = static_cast<double>(samples) * static_cast<double>(st.iterations()) / t2;
+  st.counters["poses_per_s_1thread"] =
+      static_cast<double>(samples) * static_cast<double>(st.iterations()) / t1;
+  st.counters["poses_per_s_2threads"] =
+      static_cast<double>(samples) * static_cast<double>(st.iterations()) / t2;
 }
 // Blocks of 16 384 poses (3.5 MB of results), so the passes measure the evaluation, not memory
 // traffic (RunStudy gathers 65 536 per block).
 BENCHMARK_CAPTURE(BM_SpeedUp, fast4_straight, WorkspaceModel::kStraight, 1L << 14)
-    ->UseManualTime()->Iterations(200)->Unit(benchmark::kMillisecond);
+    ->UseManualTime()
+    ->Iterations(200)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SpeedUp, fast4_catenary, WorkspaceModel::kCatenary, 1L << 14)
-    ->UseManualTime()->Iterations(10)->Unit(benchmark::kMillisecond);
+    ->UseManualTime()
+    ->Iterations(10)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

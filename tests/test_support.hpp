@@ -15,11 +15,11 @@ int& SkippedTests();
 
 /// Skips the current Catch2 test visibly: a warning with the reason, and the program exits with
 /// kSkipReturnCode when everything else passed, so ctest lists the test as skipped.
-#define CDPM_SKIP(reason)                      \
-  do {                                         \
-    WARN("SKIPPED: " << reason);               \
-    ++::cdpm::testing::SkippedTests();         \
-    return;                                    \
+#define CDPM_SKIP(reason)              \
+  do {                                 \
+    WARN("SKIPPED: " << reason);       \
+    ++::cdpm::testing::SkippedTests(); \
+    return;                            \
   } while (false)
 
 /// A scratch directory, removed at the end of the test.

@@ -95,7 +95,8 @@ int RunStatic(const Case& c, const CompareInputs& in, const StaticDiagnosisOptio
   return 0;
 }
 
-int RunDynamic(const Case& c, const CompareInputs& in, const DynamicDiagnosisOptions& opt, const Outputs& out) {
+int RunDynamic(const Case& c, const CompareInputs& in, const DynamicDiagnosisOptions& opt,
+               const Outputs& out) {
   const DynamicTable table = ReadDynamicTable(in.measured, c);
   CheckNoiseColumns(in.given_noise, table.channels, in.measured);
   const Eigen::VectorXd sigma = DynamicNoise(table, in.given_noise);
@@ -125,16 +126,22 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw Error("", 0, a, "a value after it", "nothing");
         return argv[++i];
       };
-      if (a == "--measured") measured = next();
-      else if (a == "--out") out_dir = next();
-      else if (a == "--write-case") write_case = next();
-      else if (a == "--stepwise") stepwise = true;
-      else if (a == "--modes") modes_only = true;
-      else if (a == "--no-modes") modes = false;
+      if (a == "--measured")
+        measured = next();
+      else if (a == "--out")
+        out_dir = next();
+      else if (a == "--write-case")
+        write_case = next();
+      else if (a == "--stepwise")
+        stepwise = true;
+      else if (a == "--modes")
+        modes_only = true;
+      else if (a == "--no-modes")
+        modes = false;
       else if (a == "--threads") {
-        threads = static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
-      }
-      else if (a == "--t") {
+        threads =
+            static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
+      } else if (a == "--t") {
         const std::string v = next();
         const std::optional<double> tv = cdpm::ParseFiniteNumber(v);
         if (!tv || !(*tv >= 0.0)) throw Error("", 0, "--t", "a time >= 0 (s)", "'" + v + "'");
@@ -142,7 +149,8 @@ int main(int argc, char** argv) {
       } else if (a == "--candidates") {
         const std::string v = next();
         if (v != "all") candidates = SplitList(v, ',');
-        if (candidates.empty() && v != "all") throw Error("", 0, a, "all or a comma-separated list of candidates", "''");
+        if (candidates.empty() && v != "all")
+          throw Error("", 0, a, "all or a comma-separated list of candidates", "''");
         for (const std::string& name : candidates) {
           if (name.empty()) throw Error("", 0, a, "a comma-separated list of candidate names", "'" + v + "'");
         }
@@ -151,7 +159,8 @@ int main(int argc, char** argv) {
           const auto eq = item.find('=');
           const std::optional<double> sigma =
               eq == std::string::npos ? std::nullopt : cdpm::ParseFiniteNumber(item.substr(eq + 1));
-          if (!sigma || !(*sigma > 0.0) || eq == 0) throw Error("", 0, "--noise", "col=sigma with sigma > 0", "'" + item + "'");
+          if (!sigma || !(*sigma > 0.0) || eq == 0)
+            throw Error("", 0, "--noise", "col=sigma with sigma > 0", "'" + item + "'");
           noise[item.substr(0, eq)] = *sigma;
         }
       } else if (a == "-h" || a == "--help") {

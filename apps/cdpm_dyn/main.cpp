@@ -22,13 +22,13 @@
 #include <string>
 #include <vector>
 
-#include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/core/limits.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/atomic_file.hpp"
 #include "cdpm/io/case_reader.hpp"
+#include "cdpm/io/cli.hpp"
 #include "cdpm/io/csv.hpp"
 #include "cdpm/io/json.hpp"
 
@@ -50,11 +50,12 @@ std::string Usage() {
   return u;
 }
 
-
 // The files cdpm_dyn writes into its output directory (and removes at the start of a run).
 const std::vector<std::string> kOutputs = {"trajectory.csv", "summary.json", "profiles.csv", "failed.json"};
 
-void WriteAtomically(const std::filesystem::path& p, const std::string& text) { cdpm::WriteFileAtomically(p.string(), text); }
+void WriteAtomically(const std::filesystem::path& p, const std::string& text) {
+  cdpm::WriteFileAtomically(p.string(), text);
+}
 
 }  // namespace
 
@@ -75,19 +76,23 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw Error("", 0, a, "a value after it", "nothing");
         return argv[++i];
       };
-      if (a == "--out") out_dir = next();
-      else if (a == "--t-end") t_end = NumberOption(a, next(), "an end time > 0 (s)", [](double t) { return t > 0.0; });
+      if (a == "--out")
+        out_dir = next();
+      else if (a == "--t-end")
+        t_end = NumberOption(a, next(), "an end time > 0 (s)", [](double t) { return t > 0.0; });
       else if (a == "--rtol") {
-        rtol = NumberOption(a, next(), "a relative tolerance in " + RangeText(limits::kMinRtol, limits::kMaxRtol),
+        rtol = NumberOption(a, next(),
+                            "a relative tolerance in " + RangeText(limits::kMinRtol, limits::kMaxRtol),
                             [](double r) { return r >= limits::kMinRtol && r <= limits::kMaxRtol; });
-      } else if (a == "--integrator") integrator = next();
+      } else if (a == "--integrator")
+        integrator = next();
       else if (a == "--nodes") {
         nodes = static_cast<int>(IntegerOption(a, next(), limits::kMinNodes, limits::kMaxNodesPerCable,
                                                " (nodes per cable, both ends included)"));
         nodes_text = argv[i];
       } else if (a == "--profiles-every") {
-        profiles_every = static_cast<int>(IntegerOption(a, next(), 1, std::numeric_limits<int>::max(),
-                                                        " (every k-th output sample)"));
+        profiles_every = static_cast<int>(
+            IntegerOption(a, next(), 1, std::numeric_limits<int>::max(), " (every k-th output sample)"));
       } else if (a == "--scheme") {
         const std::string v = next();
         scheme = SchemeFromString(v);
@@ -149,7 +154,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%scdpm_dyn: %s\n", tty ? "\r" : "", what.c_str());
     };
     const std::filesystem::path dir(out_dir);
-    for (const char* f : {"trajectory.csv", "profiles.csv", "summary.json"}) unfinished.emplace_back((dir / f).string());
+    for (const char* f : {"trajectory.csv", "profiles.csv", "summary.json"})
+      unfinished.emplace_back((dir / f).string());
     const Trajectory tr = Simulate(c, s);
     if (tty) std::fprintf(stderr, "\n");
 
@@ -206,7 +212,10 @@ int main(int argc, char** argv) {
     w.Key("slack_samples").Value(slack_samples);
     w.Key("static_reference_failures").Value(tr.static_reference_failures);
     w.Key("wall_seconds").Value(tr.wall_seconds).Key("real_time_factor").Value(tr.t.back() / tr.wall_seconds);
-    w.Key("steps").Value(static_cast<double>(st.steps)).Key("rhs_evals").Value(static_cast<double>(st.rhs_evals));
+    w.Key("steps")
+        .Value(static_cast<double>(st.steps))
+        .Key("rhs_evals")
+        .Value(static_cast<double>(st.rhs_evals));
     w.Key("error_test_fails").Value(static_cast<double>(st.error_test_fails));
     w.Key("nonlinear_conv_fails").Value(static_cast<double>(st.nonlinear_conv_fails));
     w.Key("jac_evals").Value(static_cast<double>(st.jac_evals));
@@ -217,17 +226,20 @@ int main(int argc, char** argv) {
     WriteAtomically(dir / "summary.json", w.str() + "\n");  // last: the run is complete
     unfinished.clear();
 
-    std::printf("case: %s (%s, %d nodes/cable, %s)\n", case_path.c_str(), c.name.c_str(), tr.nodes, tr.integrator.c_str());
-    std::printf("t = 0 .. %.3f s, %zu samples -> %s\n", tr.t.back(), tr.t.size(), (dir / "trajectory.csv").string().c_str());
+    std::printf("case: %s (%s, %d nodes/cable, %s)\n", case_path.c_str(), c.name.c_str(), tr.nodes,
+                tr.integrator.c_str());
+    std::printf("t = 0 .. %.3f s, %zu samples -> %s\n", tr.t.back(), tr.t.size(),
+                (dir / "trajectory.csv").string().c_str());
     std::printf("max vibration about the static pose: %.4g m translation", max_trans);
     if (c.dof() == 6) std::printf(", %.4g rad rotation", max_rot);
     std::printf("\ncable tensions: %.1f .. %.1f N; samples with a slack element: %d\n",
                 std::min(tr.T_anchor.minCoeff(), tr.T_attach.minCoeff()),
                 std::max(tr.T_anchor.maxCoeff(), tr.T_attach.maxCoeff()), slack_samples);
-    std::printf("solver: %ld steps, %ld RHS evaluations, %ld error-test failures, %ld convergence failures; "
-                "%.3f s wall, %.*fx real time\n",
-                st.steps, st.rhs_evals, st.error_test_fails, st.nonlinear_conv_fails, tr.wall_seconds,
-                tr.t.back() / tr.wall_seconds < 10.0 ? 2 : 0, tr.t.back() / tr.wall_seconds);
+    std::printf(
+        "solver: %ld steps, %ld RHS evaluations, %ld error-test failures, %ld convergence failures; "
+        "%.3f s wall, %.*fx real time\n",
+        st.steps, st.rhs_evals, st.error_test_fails, st.nonlinear_conv_fails, tr.wall_seconds,
+        tr.t.back() / tr.wall_seconds < 10.0 ? 2 : 0, tr.t.back() / tr.wall_seconds);
     if (st.jac_evals > 0) {
       std::printf("implicit: %ld Jacobians, %ld linear-solver setups, %ld Newton iterations\n", st.jac_evals,
                   st.linear_setups, st.newton_iters);

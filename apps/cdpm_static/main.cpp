@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/io/case_reader.hpp"
+#include "cdpm/io/cli.hpp"
 #include "cdpm/io/json.hpp"
 #include "cdpm/model/effect_registry.hpp"
 #include "cdpm/statics/inverse_statics.hpp"

@@ -17,24 +17,24 @@
 
 #include <algorithm>
 #include <chrono>
-#include <limits>
-#include <cstdlib>
-#include <optional>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "cdpm/io/cli.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/core/limits.hpp"
 #include "cdpm/io/atomic_file.hpp"
 #include "cdpm/io/case_reader.hpp"
+#include "cdpm/io/cli.hpp"
 #include "cdpm/workspace/report.hpp"
 #include "cdpm/workspace/study.hpp"
 
@@ -59,7 +59,6 @@ double ParseNumber(const std::string& option, const std::string& text) {
   return *v;
 }
 
-
 // PARAM=V1,V2,... or PARAM=FROM:TO:STEPS
 cdpm::SweepAxis ParseSweep(const std::string& text) {
   const std::size_t eq = text.find('=');
@@ -74,7 +73,8 @@ cdpm::SweepAxis ParseSweep(const std::string& text) {
     const long long steps = cdpm::IntegerOption("--sweep", range[2], 2, cdpm::limits::kMaxDesigns,
                                                 " (STEPS of PARAM=FROM:TO:STEPS, both ends included)");
     for (long long k = 0; k < steps; ++k) {
-      axis.values.push_back(k == steps - 1 ? to : from + (to - from) * static_cast<double>(k) / static_cast<double>(steps - 1));
+      axis.values.push_back(
+          k == steps - 1 ? to : from + (to - from) * static_cast<double>(k) / static_cast<double>(steps - 1));
     }
   } else if (range.size() == 1) {
     for (const std::string& v : SplitList(values, ',')) axis.values.push_back(ParseNumber("--sweep", v));
@@ -95,8 +95,9 @@ class Progress {
     last_ = now;
     const int width = 40, filled = static_cast<int>(fraction * width + 0.5);
     const double elapsed = std::chrono::duration<double>(now - start_).count();
-    std::fprintf(stderr, "\r[%s%s] %5.1f%%  %.1f s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), 100.0 * fraction, elapsed);
+    std::fprintf(
+        stderr, "\r[%s%s] %5.1f%%  %.1f s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+        std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), 100.0 * fraction, elapsed);
     if (fraction >= 1.0) std::fprintf(stderr, "\n");
     std::fflush(stderr);
   }
@@ -154,7 +155,8 @@ int main(int argc, char** argv) {
         models = SplitList(v, ',');
         const bool empty_item = std::find(models->begin(), models->end(), "") != models->end();
         if (models->empty() || empty_item) {
-          throw Error("", 0, a, std::string("a comma-separated list of ") + kWorkspaceModelNames, "'" + v + "'");
+          throw Error("", 0, a, std::string("a comma-separated list of ") + kWorkspaceModelNames,
+                      "'" + v + "'");
         }
       } else if (a == "--sweep") {
         sweep.push_back(ParseSweep(next()));
@@ -191,12 +193,15 @@ int main(int argc, char** argv) {
     // Before any work (on every rank: all of them then agree on failure).
     PrepareOutputDirectory(out_dir, "a writable output directory (--out)");
     c = LoadCase(case_path);
-    if (!c.workspace.listed) throw Error(case_path, 0, "workspace", "a workspace section (formats.md)", "none");
+    if (!c.workspace.listed)
+      throw Error(case_path, 0, "workspace", "a workspace section (formats.md)", "none");
     if (models) {
       c.workspace.models = *models;
-      if (!models->empty() && (models->front() == "straight_payload" || CableModelFromString(models->front()))) {
-        c.workspace.cable_model = models->front() == "straight_payload" ? CableModel::kStraight
-                                                                        : *CableModelFromString(models->front());
+      if (!models->empty() &&
+          (models->front() == "straight_payload" || CableModelFromString(models->front()))) {
+        c.workspace.cable_model = models->front() == "straight_payload"
+                                      ? CableModel::kStraight
+                                      : *CableModelFromString(models->front());
       }
     }
     if (!sweep.empty()) {
@@ -209,9 +214,10 @@ int main(int argc, char** argv) {
         sizes += (sizes.empty() ? "" : " x ") + std::to_string(axis.values.size());
       }
       if (designs > static_cast<double>(limits::kMaxDesigns)) {
-        throw Error("", 0, "--sweep",
-                    "at most " + std::to_string(limits::kMaxDesigns) + " designs (the product of the axes' values)",
-                    sizes);
+        throw Error(
+            "", 0, "--sweep",
+            "at most " + std::to_string(limits::kMaxDesigns) + " designs (the product of the axes' values)",
+            sizes);
       }
       c.workspace.sweep = sweep;
     }
@@ -277,9 +283,9 @@ int main(int argc, char** argv) {
   if (root && result.solver_failures() > 0) {
     for (const DesignOutcome& d : result.designs) {
       if (d.stats.solver_failures() == 0) continue;
-      std::cerr << "cdpm_workspace: " << d.stats.solver_failures() << " pose(s) of the " << ToString(d.design.model)
-                << " design failed to solve (first: sample " << d.stats.first_failure
-                << "): the workspace result is not valid\n";
+      std::cerr << "cdpm_workspace: " << d.stats.solver_failures() << " pose(s) of the "
+                << ToString(d.design.model) << " design failed to solve (first: sample "
+                << d.stats.first_failure << "): the workspace result is not valid\n";
     }
     return 1;
   }

@@ -1,17 +1,22 @@
 #include <cmath>
 
-#include "cdpm/cables/cable_span.hpp"
 #include "cable_internal.hpp"
+#include "cdpm/cables/cable_span.hpp"
 
 namespace cdpm {
 
 const char* ToString(CableStatus s) {
   switch (s) {
-    case CableStatus::kOk: return "ok";
-    case CableStatus::kSlack: return "slack";
-    case CableStatus::kNoConvergence: return "no convergence";
-    case CableStatus::kInvalidInput: return "invalid input";
-    case CableStatus::kOutOfRange: return "outside the model's range";
+    case CableStatus::kOk:
+      return "ok";
+    case CableStatus::kSlack:
+      return "slack";
+    case CableStatus::kNoConvergence:
+      return "no convergence";
+    case CableStatus::kInvalidInput:
+      return "invalid input";
+    case CableStatus::kOutOfRange:
+      return "outside the model's range";
   }
   return "?";
 }
@@ -27,15 +32,17 @@ CableSolution SolveStraight(const CableSpan& span, bool rigid) {
 
 CableSolution SolveCable(CableModel model, const CableSpan& span, const CatenaryGuess& guess) {
   switch (model) {
-    case CableModel::kStraight: return SolveStraight(span, false);
-    case CableModel::kParabolic: return SolveParabolic(span);
-    case CableModel::kCatenary: return SolveCatenary(span, guess);
+    case CableModel::kStraight:
+      return SolveStraight(span, false);
+    case CableModel::kParabolic:
+      return SolveParabolic(span);
+    case CableModel::kCatenary:
+      return SolveCatenary(span, guess);
   }
   return {};
 }
 
-Eigen::Matrix3Xd SampleCableShape(CableModel model, const CableSpan& span, const CableSolution& sol,
-                                  int n) {
+Eigen::Matrix3Xd SampleCableShape(CableModel model, const CableSpan& span, const CableSolution& sol, int n) {
   Eigen::Matrix3Xd pts(3, std::max(n, 2));
   const int m = static_cast<int>(pts.cols());
   for (int k = 0; k < m; ++k) {

@@ -16,8 +16,8 @@
 #include <cmath>
 #include <limits>
 
-#include "cdpm/cables/cable_span.hpp"
 #include "cable_internal.hpp"
+#include "cdpm/cables/cable_span.hpp"
 
 namespace cdpm {
 namespace {
@@ -35,9 +35,9 @@ double Asinhc(double D) {
 }
 
 struct Eval {
-  double x = 0, z = 0;          // end-point of the cable relative to A, in-plane
+  double x = 0, z = 0;                        // end-point of the cable relative to A, in-plane
   double x_H = 0, x_V = 0, z_H = 0, z_V = 0;  // partials at fixed free length
-  double x_L = 0, z_L = 0;      // partials with respect to the free length
+  double x_L = 0, z_L = 0;                    // partials with respect to the free length
   double Lf = 0, VB = 0, TA = 0, TB = 0, x_cat = 0;
 };
 

@@ -43,10 +43,10 @@ Terms Evaluate(const CableSpan& sp, double H, double X, double Z) {
   t.Lf = L + sp.extra_length * TA0 / EA;
   const Ad f = w * t.Lf * x / (8.0 * h);  // Eqs. 2 and 4
   const Ad c = sqrt(Sq(x) + Sq(z));
-  t.VA = h * z / x - 0.5 * w * t.Lf;       // Eq. 7 (sign convention of cable_span.hpp)
+  t.VA = h * z / x - 0.5 * w * t.Lf;  // Eq. 7 (sign convention of cable_span.hpp)
   t.VB = h * z / x + 0.5 * w * t.Lf;
   const Ad Tmean = 0.5 * (sqrt(Sq(h) + Sq(t.VA)) + sqrt(Sq(h) + Sq(t.VB)));  // Eq. 8 at both ends
-  const Ad l_geo = c + 8.0 * Sq(f) * Sq(x) / (3.0 * c * Sq(c));  // Eq. 6 (see header)
+  const Ad l_geo = c + 8.0 * Sq(f) * Sq(x) / (3.0 * c * Sq(c));              // Eq. 6 (see header)
   t.g = l_geo - t.Lf * (1.0 + Tmean / EA);
   return t;
 }
@@ -68,8 +68,14 @@ CableSolution SolveParabolic(const CableSpan& sp) {
   const double W = sp.w * sp.L;
   double lo = 1e-3 * W, hi = 10.0 * W + sp.EA;
   int it = 0;
-  while (G(sp, lo, X, Z) <= 0.0 && it < 200) { lo *= 0.1; ++it; }
-  while (G(sp, hi, X, Z) >= 0.0 && it < 400) { hi *= 10.0; ++it; }
+  while (G(sp, lo, X, Z) <= 0.0 && it < 200) {
+    lo *= 0.1;
+    ++it;
+  }
+  while (G(sp, hi, X, Z) >= 0.0 && it < 400) {
+    hi *= 10.0;
+    ++it;
+  }
   double glo = G(sp, lo, X, Z), ghi = G(sp, hi, X, Z);
   if (!(glo > 0.0 && ghi < 0.0)) {
     sol.status = CableStatus::kNoConvergence;
@@ -85,7 +91,10 @@ CableSolution SolveParabolic(const CableSpan& sp) {
       converged = true;
       break;
     }
-    if (g > 0.0) lo = H; else hi = H;
+    if (g > 0.0)
+      lo = H;
+    else
+      hi = H;
     const double dg_dlogH = t.g.derivatives()(0) * H;
     double next = (dg_dlogH < 0.0) ? H * std::exp(-g / dg_dlogH) : 0.0;
     if (!(next > lo && next < hi)) next = std::sqrt(lo * hi);

@@ -1,8 +1,8 @@
 #include "cdpm/compare/diagnosis.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <limits>
@@ -25,17 +25,34 @@ double MinimiseOnGrid(const std::function<double(double)>& f, double lo, double 
   double best_x = lo, best_f = kInf;
   for (int k = 0; k <= grid; ++k) {
     const double x = lo + (hi - lo) * k / grid, v = f(x);
-    if (v < best_f) { best_f = v; best_x = x; }
+    if (v < best_f) {
+      best_f = v;
+      best_x = x;
+    }
   }
   double a = std::max(lo, best_x - (hi - lo) / grid), b = std::min(hi, best_x + (hi - lo) / grid);
   const double g = 0.5 * (std::sqrt(5.0) - 1.0);
   double c = b - g * (b - a), d = a + g * (b - a), fc = f(c), fd = f(d);
   for (int it = 0; it < 60 && (b - a) > 1e-10 * (hi - lo); ++it) {
-    if (fc < fd) { b = d; d = c; fd = fc; c = b - g * (b - a); fc = f(c); }
-    else { a = c; c = d; fc = fd; d = a + g * (b - a); fd = f(d); }
+    if (fc < fd) {
+      b = d;
+      d = c;
+      fd = fc;
+      c = b - g * (b - a);
+      fc = f(c);
+    } else {
+      a = c;
+      c = d;
+      fc = fd;
+      d = a + g * (b - a);
+      fd = f(d);
+    }
   }
   const double x = fc < fd ? c : d, fx = std::min(fc, fd);
-  if (fx < best_f) { best_f = fx; best_x = x; }
+  if (fx < best_f) {
+    best_f = fx;
+    best_x = x;
+  }
   *fmin = best_f;
   return best_x;
 }
@@ -99,7 +116,8 @@ void ParallelFor(size_t n, int threads, const Evaluator& ev, const Body& body) {
 }
 
 // d(model)/dx whitened = -d r / dx, one-sided within the bounds; empty when the step fails.
-Eigen::VectorXd Signature(const Evaluator& ev, const Candidate& cd, double x, const Eigen::VectorXd& r_x, double h) {
+Eigen::VectorXd Signature(const Evaluator& ev, const Candidate& cd, double x, const Eigen::VectorXd& r_x,
+                          double h) {
   const double dir = x + h <= cd.hi ? 1.0 : -1.0;
   if (dir < 0.0 && x - h < cd.lo) return {};
   const ResidualSet r1 = ev.At(cd, x + dir * h);
@@ -172,7 +190,8 @@ bool JointRefit(const Case& c, const std::vector<Candidate>& cands, const Residu
     for (int bt = 0; bt < 4 && !improved; ++bt, scale *= 0.5) {
       std::vector<double> xn = x;
       for (size_t i = 0; i < m; ++i) {
-        if (!cands[i].discrete) xn[i] = std::clamp(x[i] + scale * dx(static_cast<Eigen::Index>(i)), cands[i].lo, cands[i].hi);
+        if (!cands[i].discrete)
+          xn[i] = std::clamp(x[i] + scale * dx(static_cast<Eigen::Index>(i)), cands[i].lo, cands[i].hi);
       }
       Eigen::VectorXd rn;
       if (eval(xn, &rn) && rn.squaredNorm() < r.squaredNorm()) {
@@ -199,8 +218,8 @@ bool JointRefit(const Case& c, const std::vector<Candidate>& cands, const Residu
 
 }  // namespace
 
-Candidate MakeCandidate(std::string name, std::string parameter, double lo, double hi, bool is_parameter, double base,
-                        std::function<void(Case&, double)> apply) {
+Candidate MakeCandidate(std::string name, std::string parameter, double lo, double hi, bool is_parameter,
+                        double base, std::function<void(Case&, double)> apply) {
   Candidate cd;
   cd.name = std::move(name);
   cd.parameter = std::move(parameter);
@@ -214,7 +233,8 @@ Candidate MakeCandidate(std::string name, std::string parameter, double lo, doub
 
 // ParameterCandidates: src/compare/candidates.cpp (from the correction registry).
 
-std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const std::vector<std::string>& names) {
+std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all,
+                                        const std::vector<std::string>& names) {
   if (names.empty()) return all;
   std::vector<Candidate> out;
   for (const std::string& name : names) {
@@ -427,7 +447,8 @@ void MarkConfounding(std::vector<CandidateFit>& fits, Eigen::Index rows) {
       const double c2 = std::pow(fits[i].signature.dot(fits[j].signature) / (ni * nj), 2);
       if (fits[j].name != fits[i].name && c2 > fits[i].confounding) {
         fits[i].confounding = c2;
-        fits[i].confounded_with = fits[j].name + (fits[j].is_parameter || fits[j].parameter.empty() ? "" : "." + fits[j].parameter);
+        fits[i].confounded_with =
+            fits[j].name + (fits[j].is_parameter || fits[j].parameter.empty() ? "" : "." + fits[j].parameter);
       }
       cols.push_back(fits[j].signature / nj);
     }
@@ -444,9 +465,10 @@ void MarkConfounding(std::vector<CandidateFit>& fits, Eigen::Index rows) {
 
 // One ranking: screen every candidate, refit the leaders, mark significance and confounding,
 // sort by delta chi^2. `fitted_sigs` are the signatures of what has been fitted already.
-std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>& pool, const Eigen::VectorXd& r0,
-                               const std::vector<Eigen::VectorXd>& fitted_sigs, int step, size_t n_candidates,
-                               const ResidualFunction& residuals, const DiagnosisOptions& opt, Diagnosis& d) {
+std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>& pool,
+                               const Eigen::VectorXd& r0, const std::vector<Eigen::VectorXd>& fitted_sigs,
+                               int step, size_t n_candidates, const ResidualFunction& residuals,
+                               const DiagnosisOptions& opt, Diagnosis& d) {
   Ranking rk(pool, r0, opt);
   rk.chi2_0 = r0.squaredNorm();
   rk.n = d.n;
@@ -462,18 +484,19 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   // Leaders by score.
   std::vector<size_t> order(pool.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return rk.fits[a].score > rk.fits[b].score; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return rk.fits[a].score > rk.fits[b].score; });
   const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
-  ParallelFor(order.size(), opt.threads, ev_main, [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k, ev); });
+  ParallelFor(order.size(), opt.threads, ev_main,
+              [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k, ev); });
   // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
   // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
   const double threshold = SignificanceThreshold(static_cast<int>(n_candidates) * step);
   for (CandidateFit& f : rk.fits) f.significant = f.refitted && f.delta_chi2 > threshold;
 
   MarkConfounding(rk.fits, r0.size());
-  std::stable_sort(rk.fits.begin(), rk.fits.end(), [](const CandidateFit& x, const CandidateFit& y) {
-    return x.delta_chi2 > y.delta_chi2;
-  });
+  std::stable_sort(rk.fits.begin(), rk.fits.end(),
+                   [](const CandidateFit& x, const CandidateFit& y) { return x.delta_chi2 > y.delta_chi2; });
   return std::move(rk.fits);
 }
 
@@ -493,7 +516,8 @@ void Decide(const std::vector<CandidateFit>& fits, double significance_threshold
     // the noise to count: otherwise the data cannot tell the two apart.
     if (fits[0].delta_chi2 - fits[k].delta_chi2 >= significance_threshold) break;
     const double nk = fits[k].signature.norm();
-    const double c2 = n0 > 0.0 && nk > 0.0 ? std::pow(fits[0].signature.dot(fits[k].signature) / (n0 * nk), 2) : 0.0;
+    const double c2 =
+        n0 > 0.0 && nk > 0.0 ? std::pow(fits[0].signature.dot(fits[k].signature) / (n0 * nk), 2) : 0.0;
     if (c2 > 0.5) {
       if (alts->empty()) alts->push_back(fits[0].name);
       if (std::find(alts->begin(), alts->end(), fits[k].name) == alts->end()) alts->push_back(fits[k].name);
@@ -520,7 +544,8 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     CDPM_DEMAND(it != pool.end(), "ranked candidate not in the pool");
     it->apply(current, best.value);
     d.residual_after = best.residual_after;
-    d.steps.push_back({best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after});
+    d.steps.push_back(
+        {best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after});
     fitted_sigs.push_back(best.signature);
     added.push_back(*it);
     values.push_back(best.value);
@@ -528,7 +553,9 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     if (added.size() >= 2) {
       // Refit everything added so far together: each was fitted with the later ones absent,
       // and what it absorbed of their signatures would otherwise be left to other candidates.
-      if (opt.progress) opt.progress("step " + std::to_string(d.steps.size()) + ": joint refit of " + std::to_string(added.size()));
+      if (opt.progress)
+        opt.progress("step " + std::to_string(d.steps.size()) + ": joint refit of " +
+                     std::to_string(added.size()));
       std::vector<double> se;
       Eigen::VectorXd r;
       if (JointRefit(c, added, residuals, &values, &se, &r, &d.model_evaluations)) {
@@ -544,8 +571,8 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     }
     if (!opt.stepwise || pool.empty() || static_cast<int>(d.steps.size()) >= opt.max_steps) break;
     // The other candidates' bases stay where they were (nothing else was changed).
-    fits = Rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1, cands.size(),
-                residuals, opt, d);
+    fits = Rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1,
+                cands.size(), residuals, opt, d);
   }
   d.fitted = current;
 }
@@ -559,7 +586,9 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   d.significance_threshold = SignificanceThreshold(static_cast<int>(cands.size()));
   ++d.model_evaluations;
   const ResidualSet base = residuals(c);
-  if (!base.ok) throw Error(c.path, 0, "", "a model run of the case as given", base.message, ErrorCategory::kSolverFailure);
+  if (!base.ok)
+    throw Error(c.path, 0, "", "a model run of the case as given", base.message,
+                ErrorCategory::kSolverFailure);
   CheckFiniteResiduals(base.r);
   d.residual = base.r;
   d.chi2 = base.r.squaredNorm();

@@ -83,7 +83,9 @@ DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c) {
   DynamicTable t;
   t.path = path;
   if (csv.columns.empty() || csv.columns[0] != "t")
-    throw Error(path, 1, csv.columns.empty() ? "" : csv.columns[0], "'t' as the first column of a time series", "'" + (csv.columns.empty() ? std::string() : csv.columns[0]) + "'");
+    throw Error(path, 1, csv.columns.empty() ? "" : csv.columns[0],
+                "'t' as the first column of a time series",
+                "'" + (csv.columns.empty() ? std::string() : csv.columns[0]) + "'");
   const int n = c.num_cables();
   std::vector<int> idx;
   for (size_t k = 1; k < csv.columns.size(); ++k) {
@@ -96,12 +98,14 @@ DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c) {
       continue;
     }
     // cdpm_dyn's trajectory columns that are not measurements.
-    bool own = IsCableColumn(name, 'L', n) || name == "vib_trans" || name == "vib_rot" || name == "slack_elements";
+    bool own =
+        IsCableColumn(name, 'L', n) || name == "vib_trans" || name == "vib_rot" || name == "slack_elements";
     for (int p = 0; p < c.dof(); ++p) own = own || name == std::string(kPoseCols[p]) + "_static";
     if (own) continue;
     throw Error(path, 1, name,
-                std::string("t, then measurement columns x, y, z") + (c.dof() == 6 ? ", alpha, beta, gamma" : "") +
-                    ", T1..T" + std::to_string(n) + ", P1..P" + std::to_string(n),
+                std::string("t, then measurement columns x, y, z") +
+                    (c.dof() == 6 ? ", alpha, beta, gamma" : "") + ", T1..T" + std::to_string(n) + ", P1..P" +
+                    std::to_string(n),
                 "'" + name + "'");
   }
   if (t.channels.empty()) throw Error(path, 1, "", "at least one measured column", "t only");
@@ -116,7 +120,8 @@ DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c) {
   for (Eigen::Index i = 0; i < K; ++i) {
     if (std::isnan(t.t(i))) throw Error(path, static_cast<int>(i) + 2, "t", "a time", "an empty cell");
     if (i > 0 && !(t.t(i) > t.t(i - 1)))
-      throw Error(path, static_cast<int>(i) + 2, "t", "strictly increasing times", TimeText(t.t(i)) + " after " + TimeText(t.t(i - 1)));
+      throw Error(path, static_cast<int>(i) + 2, "t", "strictly increasing times",
+                  TimeText(t.t(i)) + " after " + TimeText(t.t(i - 1)));
   }
   if (t.t(0) < 0.0) throw Error(path, 2, "t", "times >= 0 (the run starts at t = 0)", TimeText(t.t(0)));
   // The model runs from 0 to the last time with an output every median spacing (or finer):
@@ -130,7 +135,8 @@ DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c) {
       std::snprintf(found, sizeof found, "times up to %.6g s with a median spacing of %.3g s: %.3g samples",
                     t.t(K - 1), Median(dts), outputs);
       throw Error(path, static_cast<int>(K) + 1, "t",
-                  "times whose median spacing gives at most " + std::to_string(limits::kMaxCompareOutputSamples) +
+                  "times whose median spacing gives at most " +
+                      std::to_string(limits::kMaxCompareOutputSamples) +
                       " model output samples from t = 0 to the last time",
                   found);
     }
@@ -207,7 +213,8 @@ Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, 
     std::vector<double> d3;
     for (Eigen::Index i = 3; i < t.values.rows(); ++i) {
       const double a = t.values(i, e), b = t.values(i - 1, e), c = t.values(i - 2, e), d = t.values(i - 3, e);
-      if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d)) d3.push_back(std::abs(a - 3 * b + 3 * c - d));
+      if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d))
+        d3.push_back(std::abs(a - 3 * b + 3 * c - d));
     }
     // Whole-column problems: named at the header line, where the column is, with the rows.
     const std::string rows = "lines 2-" + std::to_string(t.values.rows() + 1);
@@ -256,7 +263,8 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {
 namespace {
 
 // The whitened residual matrix (NaN = missing).
-Eigen::MatrixXd WhitenedResiduals(const DynamicTable& t, const Eigen::MatrixXd& model, const Eigen::VectorXd& sigma) {
+Eigen::MatrixXd WhitenedResiduals(const DynamicTable& t, const Eigen::MatrixXd& model,
+                                  const Eigen::VectorXd& sigma) {
   const Eigen::Index K = t.values.rows(), C = t.values.cols();
   Eigen::MatrixXd R = Eigen::MatrixXd::Constant(K, C, NAN);
   for (Eigen::Index i = 0; i < K; ++i)
@@ -269,8 +277,8 @@ Eigen::MatrixXd WhitenedResiduals(const DynamicTable& t, const Eigen::MatrixXd& 
 struct ModelInputs {
   std::vector<std::string> names;
   std::vector<Eigen::VectorXd> series;
-  double peak_rate = 0.0;     // largest |dL/dt| of any cable
-  Eigen::VectorXd rate_at;    // per sample, the largest |dL/dt| over the cables
+  double peak_rate = 0.0;   // largest |dL/dt| of any cable
+  Eigen::VectorXd rate_at;  // per sample, the largest |dL/dt| over the cables
 };
 ModelInputs InputsAtSamples(const Case& c, const Trajectory& tr, const DynamicTable& t) {
   const Eigen::Index K = t.values.rows();
@@ -299,7 +307,8 @@ ModelInputs InputsAtSamples(const Case& c, const Trajectory& tr, const DynamicTa
 std::vector<int> ForcedSamples(const DynamicTable& t, const ModelInputs& in) {
   const Eigen::Index K = t.values.rows();
   std::vector<int> forced(static_cast<size_t>(K), 0);
-  for (Eigen::Index i = 0; i < K; ++i) forced[static_cast<size_t>(i)] = in.peak_rate > 0.0 && in.rate_at(i) > 0.01 * in.peak_rate;
+  for (Eigen::Index i = 0; i < K; ++i)
+    forced[static_cast<size_t>(i)] = in.peak_rate > 0.0 && in.rate_at(i) > 0.01 * in.peak_rate;
   // A rate hovering at the threshold (the end of a ramp) would cut slivers of a few samples:
   // runs shorter than 0.1 s join the window before them.
   for (size_t i0 = 0, i = 1; i <= forced.size(); ++i) {
@@ -312,7 +321,8 @@ std::vector<int> ForcedSamples(const DynamicTable& t, const ModelInputs& in) {
 }
 
 // Forced and free windows as contiguous spans, with their error.
-std::vector<WindowError> Windows(const DynamicTable& t, const Eigen::MatrixXd& R, const std::vector<int>& forced) {
+std::vector<WindowError> Windows(const DynamicTable& t, const Eigen::MatrixXd& R,
+                                 const std::vector<int>& forced) {
   const Eigen::Index K = R.rows(), C = R.cols();
   std::vector<WindowError> out;
   Eigen::Index i0 = 0;
@@ -338,8 +348,9 @@ std::vector<WindowError> Windows(const DynamicTable& t, const Eigen::MatrixXd& R
 }
 
 // Per channel: rms, forced / free, whiteness, cross-correlation with the inputs.
-std::vector<ChannelDiagnostics> PerChannel(const DynamicTable& t, const Eigen::MatrixXd& R, const Eigen::VectorXd& sigma,
-                                           const std::vector<int>& forced, const ModelInputs& inputs, double dt) {
+std::vector<ChannelDiagnostics> PerChannel(const DynamicTable& t, const Eigen::MatrixXd& R,
+                                           const Eigen::VectorXd& sigma, const std::vector<int>& forced,
+                                           const ModelInputs& inputs, double dt) {
   const Eigen::Index K = R.rows(), C = R.cols();
   // Lags up to 0.5 s, but never beyond the record (no overlap is left there): a table sampled
   // every 1e-9 s would otherwise ask for 5e8 lags of a few hundred samples each.
@@ -356,8 +367,13 @@ std::vector<ChannelDiagnostics> PerChannel(const DynamicTable& t, const Eigen::M
       if (!std::isfinite(R(i, k))) continue;
       s2 += R(i, k) * R(i, k);
       ++n;
-      if (forced[static_cast<size_t>(i)]) { sf += R(i, k) * R(i, k); ++nf; }
-      else { sr += R(i, k) * R(i, k); ++nr; }
+      if (forced[static_cast<size_t>(i)]) {
+        sf += R(i, k) * R(i, k);
+        ++nf;
+      } else {
+        sr += R(i, k) * R(i, k);
+        ++nr;
+      }
     }
     ch.nrms = n ? std::sqrt(s2 / n) : NAN;
     ch.rms = ch.nrms * sigma(k);
@@ -395,7 +411,8 @@ void ResidualSpectrum(const Eigen::MatrixXd& R, double dt, int cells, const std:
   Eigen::VectorXd power = Eigen::VectorXd::Zero(nf + 1);
   std::vector<std::complex<double>> twiddle(static_cast<size_t>(K));  // exp(-2 pi i m / K)
   for (Eigen::Index m = 0; m < K; ++m)
-    twiddle[static_cast<size_t>(m)] = std::polar(1.0, -2.0 * M_PI * static_cast<double>(m) / static_cast<double>(K));
+    twiddle[static_cast<size_t>(m)] =
+        std::polar(1.0, -2.0 * M_PI * static_cast<double>(m) / static_cast<double>(K));
   for (Eigen::Index k = 0; k < C; ++k) {
     for (Eigen::Index f = 0; f <= nf; ++f) {
       std::complex<double> acc = 0.0;
@@ -433,7 +450,8 @@ void ResidualSpectrum(const Eigen::MatrixXd& R, double dt, int cells, const std:
     pk.frequency = static_cast<double>(f) * df;
     pk.fraction = total > 0.0 ? (power(f - 1) + power(f) + power(f + 1)) / total : 0.0;
     for (const Mode& m : body) {
-      if (std::isnan(pk.nearest_mode) || std::abs(m.frequency - pk.frequency) < std::abs(pk.nearest_mode - pk.frequency))
+      if (std::isnan(pk.nearest_mode) ||
+          std::abs(m.frequency - pk.frequency) < std::abs(pk.nearest_mode - pk.frequency))
         pk.nearest_mode = m.frequency;
     }
     if (std::isfinite(pk.nearest_mode)) pk.ratio = pk.frequency / pk.nearest_mode;
@@ -442,15 +460,18 @@ void ResidualSpectrum(const Eigen::MatrixXd& R, double dt, int cells, const std:
 }
 
 // Evidence timeline of the leader: cumulative chi^2 drop over the samples.
-void EvidenceTimeline(const std::vector<std::pair<Eigen::Index, Eigen::Index>>& cells, Eigen::Index K, DynamicDiagnosis& d) {
+void EvidenceTimeline(const std::vector<std::pair<Eigen::Index, Eigen::Index>>& cells, Eigen::Index K,
+                      DynamicDiagnosis& d) {
   d.evidence = Eigen::VectorXd::Zero(K);
-  if (d.ranking.empty() || d.ranking[0].residual_after.size() != static_cast<Eigen::Index>(cells.size())) return;
+  if (d.ranking.empty() || d.ranking[0].residual_after.size() != static_cast<Eigen::Index>(cells.size()))
+    return;
   const CandidateFit& lead = d.ranking[0];
   d.evidence_of = lead.name + "." + lead.parameter;
   Eigen::VectorXd per_row = Eigen::VectorXd::Zero(K);
   for (size_t q = 0; q < cells.size(); ++q) {
     const auto e = static_cast<Eigen::Index>(q);
-    per_row(cells[q].first) += d.residual(e) * d.residual(e) - lead.residual_after(e) * lead.residual_after(e);
+    per_row(cells[q].first) +=
+        d.residual(e) * d.residual(e) - lead.residual_after(e) * lead.residual_after(e);
   }
   double acc = 0.0;
   for (Eigen::Index i = 0; i < K; ++i) d.evidence(i) = (acc += per_row(i));

@@ -36,7 +36,8 @@ std::string Label(const CandidateFit& f) { return f.parameter.empty() ? f.name :
 void CheckFinite(const Diagnosis& d) {
   auto check = [](double v, const std::string& what) {
     if (!std::isfinite(v))
-      throw Error("", 0, "", "a finite " + what, std::to_string(v) + " (measured values far off the model's scale?)",
+      throw Error("", 0, "", "a finite " + what,
+                  std::to_string(v) + " (measured values far off the model's scale?)",
                   ErrorCategory::kBadInput);
   };
   check(d.error, "baseline error");
@@ -53,24 +54,42 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
     w.BeginObject().Key("effect").Value(f.name).Key("parameter").Value(f.parameter);
     w.Key("kind").Value(f.is_parameter ? "parameter" : "effect");
     w.Key("value").Value(f.value).Key("stderr").Value(f.stderr_).Key("error_after").Value(f.error_after);
-    w.Key("significant").Value(f.significant).Key("delta_chi2").Value(f.delta_chi2).Key("score").Value(f.score);
+    w.Key("significant")
+        .Value(f.significant)
+        .Key("delta_chi2")
+        .Value(f.delta_chi2)
+        .Key("score")
+        .Value(f.score);
     w.Key("refitted").Value(f.refitted).Key("probe").Value(f.probe);
-    w.Key("bic").Value(f.bic).Key("confounding").Value(f.confounding).Key("confounded_with").Value(f.confounded_with);
+    w.Key("bic")
+        .Value(f.bic)
+        .Key("confounding")
+        .Value(f.confounding)
+        .Key("confounded_with")
+        .Value(f.confounded_with);
     w.Key("absorbed").Value(f.absorbed);
     w.EndObject();
   }
   w.EndArray();
   w.Key("verdict").Value(d.verdict);
   std::string kind = "none";
-  if (d.verdict == "ambiguous") kind = "ambiguous";
-  else if (d.verdict != "none" && !d.ranking.empty()) kind = d.ranking[0].is_parameter ? "parameter" : "effect";
+  if (d.verdict == "ambiguous")
+    kind = "ambiguous";
+  else if (d.verdict != "none" && !d.ranking.empty())
+    kind = d.ranking[0].is_parameter ? "parameter" : "effect";
   w.Key("verdict_kind").Value(kind);
   w.Key("alternatives").BeginArray();
   for (const std::string& s : d.alternatives) w.Value(s);
   w.EndArray();
   w.Key("steps").BeginArray();
   for (const auto& s : d.steps) {
-    w.BeginObject().Key("effect").Value(s.name).Key("parameter").Value(s.parameter).Key("value").Value(s.value);
+    w.BeginObject()
+        .Key("effect")
+        .Value(s.name)
+        .Key("parameter")
+        .Value(s.parameter)
+        .Key("value")
+        .Value(s.value);
     w.Key("stderr").Value(s.stderr_).Key("kind").Value(s.is_parameter ? "parameter" : "effect");
     w.Key("error").Value(s.error).EndObject();
   }
@@ -79,20 +98,23 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
 }
 
 void PrintDiagnosis(std::string& o, const Diagnosis& d) {
-  Appendf(o, "\n%-28s %12s %10s %8s %10s %4s %-5s %s\n", "candidate", "value", "stderr", "error", "dchi2", "sig", "fit",
-              "confounding (cos^2, with; absorbed by all)");
+  Appendf(o, "\n%-28s %12s %10s %8s %10s %4s %-5s %s\n", "candidate", "value", "stderr", "error", "dchi2",
+          "sig", "fit", "confounding (cos^2, with; absorbed by all)");
   for (const CandidateFit& f : d.ranking) {
-    Appendf(o, "%-28s %12.5g %10.3g %8.3f %10.2f %4s %-5s %.2f %s; %.2f\n", (Label(f) + (f.is_parameter ? " (param)" : "")).c_str(),
-                f.value, f.stderr_, f.error_after, f.delta_chi2, f.significant ? "yes" : "no",
-                f.refitted ? (f.probe ? "probe" : "refit") : "lin", f.confounding, f.confounded_with.c_str(), f.absorbed);
+    Appendf(o, "%-28s %12.5g %10.3g %8.3f %10.2f %4s %-5s %.2f %s; %.2f\n",
+            (Label(f) + (f.is_parameter ? " (param)" : "")).c_str(), f.value, f.stderr_, f.error_after,
+            f.delta_chi2, f.significant ? "yes" : "no", f.refitted ? (f.probe ? "probe" : "refit") : "lin",
+            f.confounding, f.confounded_with.c_str(), f.absorbed);
   }
   Appendf(o, "\nverdict: %s", d.verdict.c_str());
   if (d.verdict != "none" && d.verdict != "ambiguous" && !d.ranking.empty())
     Appendf(o, " (%s)", d.ranking[0].is_parameter ? "a parameter error" : "a missing effect");
   for (const std::string& s : d.alternatives) Appendf(o, " %s", s.c_str());
-  Appendf(o, "  (significant: delta chi^2 > %.2f, Bonferroni over %zu candidates)\n", d.significance_threshold, d.ranking.size());
+  Appendf(o, "  (significant: delta chi^2 > %.2f, Bonferroni over %zu candidates)\n",
+          d.significance_threshold, d.ranking.size());
   for (const auto& s : d.steps)
-    Appendf(o, "step: + %s.%s = %.6g +- %.3g -> error %.3f\n", s.name.c_str(), s.parameter.c_str(), s.value, s.stderr_, s.error);
+    Appendf(o, "step: + %s.%s = %.6g +- %.3g -> error %.3f\n", s.name.c_str(), s.parameter.c_str(), s.value,
+            s.stderr_, s.error);
 }
 
 void WriteModes(JsonWriter& w, const ModalAnalysis& m) {
@@ -112,12 +134,13 @@ void PrintModes(std::string& o, const ModalAnalysis& m, int max_rows) {
     Appendf(o, "modes: not available (%s)\n", m.message.c_str());
     return;
   }
-  Appendf(o, "modes at t = %g s (%d states), lowest %d: f [Hz], zeta, body share, body shape\n", m.t, m.states,
-              std::min<int>(max_rows, static_cast<int>(m.modes.size())));
+  Appendf(o, "modes at t = %g s (%d states), lowest %d: f [Hz], zeta, body share, body shape\n", m.t,
+          m.states, std::min<int>(max_rows, static_cast<int>(m.modes.size())));
   for (size_t k = 0; k < m.modes.size() && static_cast<int>(k) < max_rows; ++k) {
     const Mode& md = m.modes[k];
     Appendf(o, "  %3zu %10.4f %9.2e %6.3f  [", k + 1, md.frequency, md.damping_ratio, md.body_fraction);
-    for (Eigen::Index i = 0; i < md.body_shape.size(); ++i) Appendf(o, "%s%+.2f", i ? " " : "", md.body_shape(i));
+    for (Eigen::Index i = 0; i < md.body_shape.size(); ++i)
+      Appendf(o, "%s%+.2f", i ? " " : "", md.body_shape(i));
     Appendf(o, "]\n");
   }
 }
@@ -139,20 +162,40 @@ CompareReport MakeStaticReport(const Case& c, const StaticTable& table, const St
   w.Key("baseline").BeginObject().Key("error").Value(d.error).Key("channels").BeginObject();
   for (size_t k = 0; k < d.channels.size(); ++k) {
     const auto e = static_cast<Eigen::Index>(k);
-    w.Key(d.channels[k]).BeginObject().Key("rms").Value(d.channel_rms(e)).Key("nrms").Value(d.channel_nrms(e));
-    w.Key("sigma").Value(d.sigma(e)).Key("sigma_source").Value(noise.count(d.channels[k]) ? "command line" : "second differences");
+    w.Key(d.channels[k])
+        .BeginObject()
+        .Key("rms")
+        .Value(d.channel_rms(e))
+        .Key("nrms")
+        .Value(d.channel_nrms(e));
+    w.Key("sigma")
+        .Value(d.sigma(e))
+        .Key("sigma_source")
+        .Value(noise.count(d.channels[k]) ? "command line" : "second differences");
     w.EndObject();
   }
   w.EndObject().EndObject();
   WriteDiagnosis(w, d);
   const StaticWhere where = WhereStaticFails(c, table, d.model, d.sigma);
   w.Key("where").BeginObject().Key("correlation").BeginObject();
-  for (size_t v = 0; v < where.variables.size(); ++v) w.Key(where.variables[v]).Value(where.correlation(static_cast<Eigen::Index>(v)));
-  w.EndObject().Key("strongest").Value(where.strongest).Key("strongest_correlation").Value(where.strongest_correlation);
+  for (size_t v = 0; v < where.variables.size(); ++v)
+    w.Key(where.variables[v]).Value(where.correlation(static_cast<Eigen::Index>(v)));
+  w.EndObject()
+      .Key("strongest")
+      .Value(where.strongest)
+      .Key("strongest_correlation")
+      .Value(where.strongest_correlation);
   w.EndObject();
   w.Key("excluded_rows").BeginArray();
   for (const ExcludedRow& e : d.excluded)
-    w.BeginObject().Key("row").Value(e.row).Key("line").Value(e.line).Key("reason").Value(e.reason).EndObject();
+    w.BeginObject()
+        .Key("row")
+        .Value(e.row)
+        .Key("line")
+        .Value(e.line)
+        .Key("reason")
+        .Value(e.reason)
+        .EndObject();
   w.EndArray();
   std::vector<const ExcludedRow*> excluded_at(table.poses.size(), nullptr);
   for (const ExcludedRow& e : d.excluded) excluded_at[static_cast<size_t>(e.row - 1)] = &e;
@@ -168,7 +211,8 @@ CompareReport MakeStaticReport(const Case& c, const StaticTable& table, const St
     const char* names[3] = {"measured", "model", "model_after"};
     for (int p = 0; p < 3; ++p) {
       w.Key(names[p]).BeginObject();
-      for (size_t k = 0; k < d.channels.size(); ++k) w.Key(d.channels[k]).Value((*parts[p])(r, static_cast<Eigen::Index>(k)));
+      for (size_t k = 0; k < d.channels.size(); ++k)
+        w.Key(d.channels[k]).Value((*parts[p])(r, static_cast<Eigen::Index>(k)));
       w.EndObject();
     }
     w.EndObject();
@@ -179,23 +223,26 @@ CompareReport MakeStaticReport(const Case& c, const StaticTable& table, const St
   CompareReport rep;
   rep.json = w.str() + "\n";
   std::string& o = rep.text;
-  Appendf(o, "case: %s\nmeasured: %s (%zu rows, static)\n\n", case_path.c_str(), measured.c_str(), table.poses.size());
+  Appendf(o, "case: %s\nmeasured: %s (%zu rows, static)\n\n", case_path.c_str(), measured.c_str(),
+          table.poses.size());
   Appendf(o, "baseline error %.3f (1.0 = the noise level)\n", d.error);
   for (size_t k = 0; k < d.channels.size(); ++k) {
     const auto e = static_cast<Eigen::Index>(k);
     Appendf(o, "  %-5s rms %.4g, sigma %.4g (%s), normalised %.3f\n", d.channels[k].c_str(), d.channel_rms(e),
-                d.sigma(e), noise.count(d.channels[k]) ? "given" : "from second differences", d.channel_nrms(e));
+            d.sigma(e), noise.count(d.channels[k]) ? "given" : "from second differences", d.channel_nrms(e));
   }
   for (const ExcludedRow& e : d.excluded)
     Appendf(o, "left out: row %d (line %d), the statics fail there: %s\n", e.row, e.line, e.reason.c_str());
   Appendf(o, "where it fails (measured / model per row):");
-  for (Eigen::Index i = 0; i < table.values.rows(); ++i) Appendf(o, " %.3f", table.values(i, 0) / d.model(i, 0));
+  for (Eigen::Index i = 0; i < table.values.rows(); ++i)
+    Appendf(o, " %.3f", table.values(i, 0) / d.model(i, 0));
   Appendf(o, "\n  correlation of the rows' mean whitened residual with:");
   for (size_t v = 0; v < where.variables.size(); ++v) {
     const double r = where.correlation(static_cast<Eigen::Index>(v));
     if (!std::isnan(r)) Appendf(o, " %s %+.2f", where.variables[v].c_str(), r);
   }
-  if (!where.strongest.empty()) Appendf(o, "\n  strongest: %s (%+.2f)", where.strongest.c_str(), where.strongest_correlation);
+  if (!where.strongest.empty())
+    Appendf(o, "\n  strongest: %s (%+.2f)", where.strongest.c_str(), where.strongest_correlation);
   Appendf(o, "\n");
   PrintDiagnosis(o, d);
   return rep;
@@ -212,13 +259,32 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   w.Key("format").Value("cdpm-report/1").Key("case").Value(case_path).Key("measured").Value(measured);
   w.Key("kind").Value("dynamic");
   w.Key("seconds").Value(d.seconds);
-  w.Key("baseline").BeginObject().Key("error").Value(d.error).Key("cells").Value(d.n).Key("channels").BeginObject();
+  w.Key("baseline")
+      .BeginObject()
+      .Key("error")
+      .Value(d.error)
+      .Key("cells")
+      .Value(d.n)
+      .Key("channels")
+      .BeginObject();
   for (const ChannelDiagnostics& ch : d.channel) {
-    w.Key(ch.channel).BeginObject().Key("rms").Value(ch.rms).Key("nrms").Value(ch.nrms).Key("sigma").Value(ch.sigma);
+    w.Key(ch.channel)
+        .BeginObject()
+        .Key("rms")
+        .Value(ch.rms)
+        .Key("nrms")
+        .Value(ch.nrms)
+        .Key("sigma")
+        .Value(ch.sigma);
     w.Key("sigma_source").Value(noise.count(ch.channel) ? "command line" : "third differences");
     w.Key("forced_nrms").Value(ch.forced_nrms).Key("free_nrms").Value(ch.free_nrms);
     w.Key("lag1").Value(ch.lag1).Key("ljung_box").Value(ch.ljung_box).Key("white").Value(ch.white);
-    w.Key("xcorr").Value(ch.xcorr).Key("xcorr_input").Value(ch.xcorr_input).Key("xcorr_lag").Value(ch.xcorr_lag);
+    w.Key("xcorr")
+        .Value(ch.xcorr)
+        .Key("xcorr_input")
+        .Value(ch.xcorr_input)
+        .Key("xcorr_lag")
+        .Value(ch.xcorr_lag);
     w.EndObject();
   }
   w.EndObject();
@@ -230,7 +296,16 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   w.EndArray();
   w.Key("bands").BeginArray();
   for (const BandError& b : d.bands) {
-    w.BeginObject().Key("f_lo").Value(b.f_lo).Key("f_hi").Value(b.f_hi).Key("error").Value(b.error).Key("fraction").Value(b.fraction).EndObject();
+    w.BeginObject()
+        .Key("f_lo")
+        .Value(b.f_lo)
+        .Key("f_hi")
+        .Value(b.f_hi)
+        .Key("error")
+        .Value(b.error)
+        .Key("fraction")
+        .Value(b.fraction)
+        .EndObject();
   }
   w.EndArray();
   w.Key("peaks").BeginArray();
@@ -242,12 +317,20 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   w.EndObject();
   WriteModes(w, d.modes);
   WriteDiagnosis(w, d);
-  w.Key("timeline").BeginObject().Key("t").Value(table.t).Key("evidence_of").Value(d.evidence_of).Key("evidence").Value(d.evidence);
+  w.Key("timeline")
+      .BeginObject()
+      .Key("t")
+      .Value(table.t)
+      .Key("evidence_of")
+      .Value(d.evidence_of)
+      .Key("evidence")
+      .Value(d.evidence);
   const Eigen::MatrixXd* parts[3] = {&table.values, &d.model, &d.model_after};
   const char* names[3] = {"measured", "model", "model_after"};
   for (int p = 0; p < 3; ++p) {
     w.Key(names[p]).BeginObject();
-    for (size_t k = 0; k < d.channels.size(); ++k) w.Key(d.channels[k]).Value(Eigen::VectorXd(parts[p]->col(static_cast<Eigen::Index>(k))));
+    for (size_t k = 0; k < d.channels.size(); ++k)
+      w.Key(d.channels[k]).Value(Eigen::VectorXd(parts[p]->col(static_cast<Eigen::Index>(k))));
     w.EndObject();
   }
   w.EndObject();
@@ -256,23 +339,30 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   CompareReport rep;
   rep.json = w.str() + "\n";
   std::string& o = rep.text;
-  Appendf(o, "case: %s\nmeasured: %s (%ld samples x %zu channels, %d cells, dynamic)\n\n", case_path.c_str(), measured.c_str(),
-              static_cast<long>(table.t.size()), table.channels.size(), d.n);
+  Appendf(o, "case: %s\nmeasured: %s (%ld samples x %zu channels, %d cells, dynamic)\n\n", case_path.c_str(),
+          measured.c_str(), static_cast<long>(table.t.size()), table.channels.size(), d.n);
   Appendf(o, "baseline error %.3f (1.0 = the noise level)\n", d.error);
-  Appendf(o, "where it fails, per channel: rms, sigma, normalised (forced / free), residual whiteness, input correlation\n");
+  Appendf(o,
+          "where it fails, per channel: rms, sigma, normalised (forced / free), residual whiteness, input "
+          "correlation\n");
   for (const ChannelDiagnostics& ch : d.channel) {
-    Appendf(o, "  %-6s rms %-10.4g sigma %-10.4g (%s) %7.3f (%6.3f / %6.3f)  lag1 %+.2f Q %6.1f %-9s  %+.2f with %s at %+.3f s\n",
-                ch.channel.c_str(), ch.rms, ch.sigma, noise.count(ch.channel) ? "given" : "estimated", ch.nrms, ch.forced_nrms,
-                ch.free_nrms, ch.lag1, ch.ljung_box, ch.white ? "white" : "not white", ch.xcorr, ch.xcorr_input.c_str(), ch.xcorr_lag);
+    Appendf(o,
+            "  %-6s rms %-10.4g sigma %-10.4g (%s) %7.3f (%6.3f / %6.3f)  lag1 %+.2f Q %6.1f %-9s  %+.2f "
+            "with %s at %+.3f s\n",
+            ch.channel.c_str(), ch.rms, ch.sigma, noise.count(ch.channel) ? "given" : "estimated", ch.nrms,
+            ch.forced_nrms, ch.free_nrms, ch.lag1, ch.ljung_box, ch.white ? "white" : "not white", ch.xcorr,
+            ch.xcorr_input.c_str(), ch.xcorr_lag);
   }
   Appendf(o, "  per time window:");
-  for (const WindowError& win : d.windows) Appendf(o, " %s %.2f-%.2f s: %.3f;", win.name.c_str(), win.t0, win.t1, win.error);
+  for (const WindowError& win : d.windows)
+    Appendf(o, " %s %.2f-%.2f s: %.3f;", win.name.c_str(), win.t0, win.t1, win.error);
   Appendf(o, "\n  per frequency band [Hz]: ");
-  for (const BandError& b : d.bands) Appendf(o, " %.3g-%.3g: %.3f (%.0f%%);", b.f_lo, b.f_hi, b.error, 100.0 * b.fraction);
+  for (const BandError& b : d.bands)
+    Appendf(o, " %.3g-%.3g: %.3f (%.0f%%);", b.f_lo, b.f_hi, b.error, 100.0 * b.fraction);
   Appendf(o, "\n  residual spectrum peaks:");
   for (const SpectralPeak& p : d.peaks)
-    Appendf(o, " %.3f Hz (%.0f%% of the power; nearest body mode %.3f Hz, ratio %.3f);", p.frequency, 100.0 * p.fraction,
-                p.nearest_mode, p.ratio);
+    Appendf(o, " %.3f Hz (%.0f%% of the power; nearest body mode %.3f Hz, ratio %.3f);", p.frequency,
+            100.0 * p.fraction, p.nearest_mode, p.ratio);
   Appendf(o, "\n");
   PrintModes(o, d.modes, 8);
   PrintDiagnosis(o, d);

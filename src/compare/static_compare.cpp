@@ -21,7 +21,9 @@ constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 
-StaticTable ReadStaticTable(const std::string& path, const Case& c) { return StaticTableFromCsv(ReadCsv(path), c); }
+StaticTable ReadStaticTable(const std::string& path, const Case& c) {
+  return StaticTableFromCsv(ReadCsv(path), c);
+}
 
 StaticTable StaticTableFromCsv(const CsvTable& csv, const Case& c) {
   const std::string& path = csv.path;
@@ -31,7 +33,8 @@ StaticTable StaticTableFromCsv(const CsvTable& csv, const Case& c) {
   std::vector<int> pose_idx(npose, -1);
   for (int k = 0; k < npose; ++k) {
     pose_idx[k] = csv.ColumnIndex(kPoseCols[k]);
-    if (pose_idx[k] < 0) throw Error(path, 1, kPoseCols[k], "a pose column for every row of a static table", "none");
+    if (pose_idx[k] < 0)
+      throw Error(path, 1, kPoseCols[k], "a pose column for every row of a static table", "none");
   }
   std::vector<int> chan_idx;
   for (size_t k = 0; k < csv.columns.size(); ++k) {
@@ -53,8 +56,10 @@ StaticTable StaticTableFromCsv(const CsvTable& csv, const Case& c) {
       }
     }
     if (!known) {
-      throw Error(path, 1, name, "T1..Tn, P1..Pn, L1..Ln or Kxx, Kyy, Kzz, Kxy, Kxz, Kyz (n = " +
-                  std::to_string(c.num_cables()) + ")", "'" + name + "'");
+      throw Error(path, 1, name,
+                  "T1..Tn, P1..Pn, L1..Ln or Kxx, Kyy, Kzz, Kxy, Kxz, Kyz (n = " +
+                      std::to_string(c.num_cables()) + ")",
+                  "'" + name + "'");
     }
     t.channels.push_back(name);
     chan_idx.push_back(static_cast<int>(k));
@@ -72,10 +77,12 @@ StaticTable StaticTableFromCsv(const CsvTable& csv, const Case& c) {
     Vector6d q = Vector6d::Zero();
     for (int k = 0; k < npose; ++k) {
       q(k) = csv.values(i, pose_idx[k]);
-      if (std::isnan(q(k))) throw Error(path, static_cast<int>(i) + 2, kPoseCols[k], "a value", "an empty cell");
+      if (std::isnan(q(k)))
+        throw Error(path, static_cast<int>(i) + 2, kPoseCols[k], "a value", "an empty cell");
     }
     t.poses.push_back(q);
-    for (size_t k = 0; k < chan_idx.size(); ++k) t.values(i, static_cast<Eigen::Index>(k)) = csv.values(i, chan_idx[k]);
+    for (size_t k = 0; k < chan_idx.size(); ++k)
+      t.values(i, static_cast<Eigen::Index>(k)) = csv.values(i, chan_idx[k]);
   }
   return t;
 }
@@ -125,7 +132,8 @@ StaticWhere WhereStaticFails(const Case& c, const StaticTable& t, const Eigen::M
   w.values = Eigen::MatrixXd::Constant(rows, nvar, NAN);
   w.mean = Eigen::VectorXd::Constant(rows, NAN);
   w.nrms = Eigen::VectorXd::Constant(rows, NAN);
-  const Eigen::Vector3d up = c.gravity.norm() > 0.0 ? Eigen::Vector3d(-c.gravity.normalized()) : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up =
+      c.gravity.norm() > 0.0 ? Eigen::Vector3d(-c.gravity.normalized()) : Eigen::Vector3d::UnitZ();
   for (Eigen::Index i = 0; i < rows; ++i) {
     const Vector6d& q = t.poses[static_cast<size_t>(i)];
     for (int k = 0; k < npose; ++k) w.values(i, k) = q(k);
@@ -189,14 +197,16 @@ Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, d
     }
     std::vector<double> v;
     for (Eigen::Index i = 0; i < t.values.rows(); ++i) {
-      if (!std::isnan(t.values(i, static_cast<Eigen::Index>(k)))) v.push_back(t.values(i, static_cast<Eigen::Index>(k)));
+      if (!std::isnan(t.values(i, static_cast<Eigen::Index>(k))))
+        v.push_back(t.values(i, static_cast<Eigen::Index>(k)));
     }
     double s2 = 0.0;
     int n = 0;
     for (size_t i = 2; i < v.size(); ++i, ++n) s2 += std::pow(v[i] - 2.0 * v[i - 1] + v[i - 2], 2);
     // A whole-column problem: named at the header line, where the column is, with the rows.
     if (n == 0)
-      throw Error(t.path, 1, t.channels[k], "three or more values to estimate its noise (or a given noise level)",
+      throw Error(t.path, 1, t.channels[k],
+                  "three or more values to estimate its noise (or a given noise level)",
                   std::to_string(v.size()) + " in lines 2-" + std::to_string(t.values.rows() + 1));
     sigma(static_cast<Eigen::Index>(k)) = std::sqrt(s2 / n / 6.0);
     if (!(sigma(static_cast<Eigen::Index>(k)) > 0.0) || !std::isfinite(sigma(static_cast<Eigen::Index>(k))))
@@ -221,7 +231,8 @@ namespace {
 std::vector<ExcludedRow> FailedRows(const Case& c, const StaticTable& t, const StaticPrediction& base) {
   std::vector<ExcludedRow> rows;
   for (size_t i = 0; i < base.failure.size(); ++i) {
-    if (!base.failure[i].empty()) rows.push_back({static_cast<int>(i) + 1, static_cast<int>(i) + 2, base.failure[i]});
+    if (!base.failure[i].empty())
+      rows.push_back({static_cast<int>(i) + 1, static_cast<int>(i) + 2, base.failure[i]});
   }
   const size_t n = t.poses.size();
   if (!rows.empty() && static_cast<double>(rows.size()) > kMaxExcludedRowFraction * static_cast<double>(n)) {
@@ -230,10 +241,12 @@ std::vector<ExcludedRow> FailedRows(const Case& c, const StaticTable& t, const S
       first += (k ? "; " : "") + std::string("row ") + std::to_string(rows[k].row) + " (line " +
                std::to_string(rows[k].line) + "): " + rows[k].reason;
     }
-    throw Error(t.path, 0, "", "static solutions of the case at most " +
-                    std::to_string(static_cast<int>(100 * kMaxExcludedRowFraction)) + " % of the rows failing",
-                "failures at " + std::to_string(rows.size()) + " of " + std::to_string(n) + " rows, " + first +
-                    (rows.size() > 3 ? "; ..." : "") + " (case " + c.path + ")",
+    throw Error(t.path, 0, "",
+                "static solutions of the case at most " +
+                    std::to_string(static_cast<int>(100 * kMaxExcludedRowFraction)) +
+                    " % of the rows failing",
+                "failures at " + std::to_string(rows.size()) + " of " + std::to_string(n) + " rows, " +
+                    first + (rows.size() > 3 ? "; ..." : "") + " (case " + c.path + ")",
                 ErrorCategory::kSolverFailure);
   }
   return rows;
@@ -290,8 +303,8 @@ StaticDiagnosis DiagnoseStatic(const Case& c, const StaticTable& t_all, const Ei
   o.candidates = opt.candidates;
   o.stepwise = opt.stepwise;
   o.progress = opt.progress;
-  o.grid = 9;          // a static table costs milliseconds: search the whole range
-  o.max_refits = -1;   // and refit every candidate
+  o.grid = 9;         // a static table costs milliseconds: search the whole range
+  o.max_refits = -1;  // and refit every candidate
   o.max_steps = 100;
   StaticDiagnosis d;
   static_cast<Diagnosis&>(d) = Diagnose(c, StaticCandidates(c), residuals, o);

@@ -5,8 +5,8 @@
 
 namespace cdpm {
 namespace {
-std::string Compose(const std::string& file, int line, const std::string& key,
-                    const std::string& expected, const std::string& found) {
+std::string Compose(const std::string& file, int line, const std::string& key, const std::string& expected,
+                    const std::string& found) {
   // Built with append(): GCC 12 warns (-Wrestrict, a known false positive) on the operator+ chain.
   std::string msg;
   if (!file.empty()) {
@@ -55,8 +55,7 @@ const char* ToString(ErrorCategory category) {
 
 namespace internal {
 void DemandFailed(const char* condition, const char* file, int line, const std::string& message) {
-  std::fprintf(stderr, "cdpm internal error at %s:%d: %s (%s)\n", file, line, message.c_str(),
-               condition);
+  std::fprintf(stderr, "cdpm internal error at %s:%d: %s (%s)\n", file, line, message.c_str(), condition);
   std::abort();
 }
 }  // namespace internal

@@ -28,8 +28,8 @@ Matrix34d DRotDq(const Eigen::Vector4d& q, const Eigen::Vector3d& x) {
   const Eigen::Vector3d u = qh.tail<3>();
   Matrix34d D;
   D.col(0) = 2.0 * u.cross(x);
-  D.rightCols<3>() = -2.0 * w * Skew(x) +
-                     2.0 * (u * x.transpose() + u.dot(x) * Eigen::Matrix3d::Identity() - 2.0 * x * u.transpose());
+  D.rightCols<3>() = -2.0 * w * Skew(x) + 2.0 * (u * x.transpose() + u.dot(x) * Eigen::Matrix3d::Identity() -
+                                                 2.0 * x * u.transpose());
   return D * ((Eigen::Matrix4d::Identity() - qh * qh.transpose()) / nq);
 }
 

@@ -69,12 +69,15 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     d.skew2_B = d.skew_B * d.skew_B;
     if (e.pulley.listed && e.pulley.radius > 0.0) {
       // Reference: the span from the anchor to the attachment at the case's pose.
-      const Pose ref = rigid_ ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
+      const Pose ref =
+          rigid_ ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
       const Eigen::Vector3d to = ref.p_W + ref.R_WB * d.attach_B - d.anchor;
-      const Eigen::Vector3d up = g_.norm() > 0.0 ? Eigen::Vector3d(-g_.normalized()) : Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d up =
+          g_.norm() > 0.0 ? Eigen::Vector3d(-g_.normalized()) : Eigen::Vector3d::UnitZ();
       const Eigen::Vector3d inflow = e.pulley.axis ? Eigen::Vector3d(e.pulley.axis->normalized()) : up;
       if (to.norm() <= e.pulley.radius || to.normalized().cross(inflow).norm() < 1e-9) {
-        throw Error(c.path, 0, "effects.pulley", "a span leaving the pulley at an angle to its inflow direction",
+        throw Error(c.path, 0, "effects.pulley",
+                    "a span leaving the pulley at an angle to its inflow direction",
                     "cable " + c.cables[j].name + " along the inflow direction or within the radius");
       }
       d.pulley.emplace(e.pulley.radius, d.anchor, to.normalized(), inflow, e.pulley.axis.has_value());
@@ -150,7 +153,7 @@ void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, c
     if (!ex.outside && ws.failure_.empty()) {
       // No tangent from inside the wheel: the state is inadmissible, not a pulley geometry.
       ws.failure_ = "cable " + case_.cables[j].name + ": node 1 is inside its pulley wheel (radius " +
-                 std::to_string(P.radius()) + " m): use fewer nodes or a smaller radius";
+                    std::to_string(P.radius()) + " m): use fewer nodes or a smaller radius";
     }
     R.col(0) = ex.T;
     ws.pulley_dL_(j) = P.FreeLengthChange(ex);
@@ -167,8 +170,8 @@ void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, c
 }
 
 void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
-                           Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack, bool tangent,
-                           const StaticTerms& terms, Workspace& ws) const {
+                           Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack,
+                           bool tangent, const StaticTerms& terms, Workspace& ws) const {
   const CableData& d = cables_[j];
   const int n = d.n;
   const Eigen::Matrix3Xd& R = ws.R_;
@@ -219,7 +222,8 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
     // Du et al. Eq. 16: m_i a_i = f_i - (c v)_i - (k r)_i with the blocks of the kernel
     // (tension-only, Kelvin-Voigt damping on the strain rate), plus drag and Eq. 8's terms.
     Du2012Cable<double>& K = ws.du_[j];
-    eps_max = std::max(eps_max, K.Assemble(R.leftCols(n + 1), V.leftCols(n + 1), l, ld, p, tangent, compression));
+    eps_max =
+        std::max(eps_max, K.Assemble(R.leftCols(n + 1), V.leftCols(n + 1), l, ld, p, tangent, compression));
     for (int i = 1; i < n; ++i) {
       const double m = K.m(i);
       Eigen::Vector3d F = K.InternalForce(i, R, V) + m * g;
@@ -239,19 +243,21 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   if (slack) *slack += n_slack;
   // The strain criterion shared with the statics and the workspace (cables/strain_limit.hpp).
   if (StrainExceeds(eps_max, case_.type_of(j)) && ws.failure_.empty()) {
-    ws.failure_ = "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(eps_max) +
-               " (limit " + std::to_string(StrainLimit(case_.type_of(j))) + "): the discretised cable has failed" +
-               (scheme_ == Scheme::kDu2012 ? " (the du2012 scheme is not robust to slack cables: try scheme lumped)" : "");
+    ws.failure_ =
+        "cable " + case_.cables[j].name + " reached a strain of " + std::to_string(eps_max) + " (limit " +
+        std::to_string(StrainLimit(case_.type_of(j))) + "): the discretised cable has failed" +
+        (scheme_ == Scheme::kDu2012 ? " (the du2012 scheme is not robust to slack cables: try scheme lumped)"
+                                    : "");
   }
 }
 
-bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
-                          Workspace& ws) const {
+bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                          Eigen::Ref<Eigen::VectorXd> ydot, Workspace& ws) const {
   return EvalRhsImpl(t, y, ydot, false, ws);
 }
 
-bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
-                              bool tangent, Workspace& ws) const {
+bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                              Eigen::Ref<Eigen::VectorXd> ydot, bool tangent, Workspace& ws) const {
   ws.failure_.clear();
   if (!AllFinite(y)) {
     ws.failure_ = "non-finite state";
@@ -270,7 +276,9 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   }
   for (int j = 0; j < num_cables(); ++j) {
     if (!(L(j) > 0.0)) {
-      if (ws.failure_.empty()) ws.failure_ = "cable " + case_.cables[j].name + " length " + std::to_string(L(j)) + " m is not positive";
+      if (ws.failure_.empty())
+        ws.failure_ =
+            "cable " + case_.cables[j].name + " length " + std::to_string(L(j)) + " m is not positive";
       return false;
     }
     FillNodes(j, y, pose, twist, ws);
@@ -283,8 +291,9 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   const int b = body_offset_;
   ydot.segment<3>(b) = twist.head<3>();
   const Eigen::Vector3d w = rigid_ ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
-  ws.body_ = SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero(),
-                       ws.m_end_, tangent);
+  ws.body_ =
+      SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero(),
+                ws.m_end_, tangent);
   const BodyAccel& body = ws.body_;
   ydot.segment<3>(b + 3) = body.acc.head<3>();
   if (rigid_) {
@@ -302,9 +311,9 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   return AllFinite(ydot);
 }
 
-CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vector3d& w, const Eigen::Vector3d& F_W,
-                                              const Eigen::Vector3d& M_B, const Eigen::VectorXd& m_end,
-                                              bool want_E) const {
+CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vector3d& w,
+                                              const Eigen::Vector3d& F_W, const Eigen::Vector3d& M_B,
+                                              const Eigen::VectorXd& m_end, bool want_E) const {
   BodyAccel out;
   out.F_W = F_W;
   out.acc.setZero();
@@ -378,9 +387,10 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
       const int ri = d.offset + 6 * (i - 1);
       identity(ri, ri, 3);  // the Newton matrix I - gamma J needs the diagonal
       identity(ri, ri + 3, 3);
-      for (int k = std::max(1, i - reach); k <= std::min(d.n - 1, i + reach); ++k) block(ri + 3, 3, d.offset + 6 * (k - 1), 6);
+      for (int k = std::max(1, i - reach); k <= std::min(d.n - 1, i + reach); ++k)
+        block(ri + 3, 3, d.offset + 6 * (k - 1), 6);
       if (i >= d.n - reach) block(ri + 3, 3, b, nb);  // the attachment moves with the body
-      if (i == d.n - 1) block(b + 3, nb - 3, ri, 6);   // the end force depends on the last node
+      if (i == d.n - 1) block(b + 3, nb - 3, ri, 6);  // the end force depends on the last node
     }
   }
   identity(b, b, 3);
@@ -391,16 +401,17 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
   return P;
 }
 
-void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> T_anchor,
-                              Eigen::Ref<Eigen::VectorXd> T_attach, Workspace& ws) const {
+void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                              Eigen::Ref<Eigen::VectorXd> T_anchor, Eigen::Ref<Eigen::VectorXd> T_attach,
+                              Workspace& ws) const {
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
   for (int j = 0; j < num_cables(); ++j) {
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
-    CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, &T_anchor(j), &T_attach(j), nullptr, false,
-             StaticTerms{}, ws);
+    CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, &T_anchor(j), &T_attach(j), nullptr,
+             false, StaticTerms{}, ws);
   }
 }
 
@@ -412,13 +423,14 @@ int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>
   for (int j = 0; j < num_cables(); ++j) {
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
-    CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, nullptr, nullptr, &slack, false, StaticTerms{},
-             ws);
+    CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, nullptr, nullptr, &slack, false,
+             StaticTerms{}, ws);
   }
   return slack;
 }
 
-Eigen::Matrix3Xd CableSystem::NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+Eigen::Matrix3Xd CableSystem::NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                            Workspace& ws) const {
   FillNodes(j, y, BodyPose(y), BodyTwist(y), ws);
   return ws.R_.leftCols(cables_[j].n + 1);
 }
@@ -439,7 +451,9 @@ double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
     FillNodes(j, y, pose, twist, ws);
     const double l = (ws.L_(j) + (d.pulley ? ws.pulley_dL_(j) : 0.0)) / d.n, m = d.rho * l;
     for (int i = 1; i < d.n; ++i) E += 0.5 * m * V.col(i).squaredNorm() - m * g_.dot(R.col(i));
-    if (end_mass_) E += 0.25 * m * V.col(d.n).squaredNorm() - 0.5 * m * g_.dot(R.col(d.n));  // the half segment on the body
+    if (end_mass_)
+      E +=
+          0.25 * m * V.col(d.n).squaredNorm() - 0.5 * m * g_.dot(R.col(d.n));  // the half segment on the body
     for (int k = 1; k <= d.n; ++k) {
       const double extra = (k == 1) ? d.extra : 0.0;
       const double s = (R.col(k) - R.col(k - 1)).norm() - l;
@@ -449,7 +463,8 @@ double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
   return E;
 }
 
-void CableSystem::ApplyInitialOffset(Eigen::VectorXd& y, const Vector6d& offset, const Vector6d& twist) const {
+void CableSystem::ApplyInitialOffset(Eigen::VectorXd& y, const Vector6d& offset,
+                                     const Vector6d& twist) const {
   const Pose before = BodyPose(y);
   const Pose after = before.Perturbed(offset);
   for (int j = 0; j < num_cables(); ++j) {

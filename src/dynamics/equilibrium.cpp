@@ -25,11 +25,16 @@ namespace cdpm {
 
 const char* ToString(EquilibriumStatus s) {
   switch (s) {
-    case EquilibriumStatus::kOk: return "ok";
-    case EquilibriumStatus::kNoConvergence: return "no_convergence";
-    case EquilibriumStatus::kCableFailure: return "cable_failure";
-    case EquilibriumStatus::kBudgetExceeded: return "budget_exceeded";
-    case EquilibriumStatus::kInadmissible: return "inadmissible";
+    case EquilibriumStatus::kOk:
+      return "ok";
+    case EquilibriumStatus::kNoConvergence:
+      return "no_convergence";
+    case EquilibriumStatus::kCableFailure:
+      return "cable_failure";
+    case EquilibriumStatus::kBudgetExceeded:
+      return "budget_exceeded";
+    case EquilibriumStatus::kInadmissible:
+      return "inadmissible";
   }
   return "?";
 }
@@ -52,7 +57,8 @@ std::string Sci(double v) {
 
 }  // namespace
 
-EquilibriumResult CableSystem::Equilibrate(double t, const Eigen::VectorXd& y, const EquilibriumOptions& opt) const {
+EquilibriumResult CableSystem::Equilibrate(double t, const Eigen::VectorXd& y,
+                                           const EquilibriumOptions& opt) const {
   EquilibriumStats stats;
   EquilibriumResult r = EquilibrateScaled(t, y, opt, 1.0, stats);
   r.stats = stats;
@@ -72,8 +78,8 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
   for (int j = 0; j < num_cables(); ++j) {
     if (!(L(j) > 0.0)) {
       res.status = EquilibriumStatus::kInadmissible;
-      res.message = "cable " + case_.cables[j].name + " length " + std::to_string(L(j)) + " m at t = " +
-                    std::to_string(t) + " s is not positive";
+      res.message = "cable " + case_.cables[j].name + " length " + std::to_string(L(j)) +
+                    " m at t = " + std::to_string(t) + " s is not positive";
       return res;
     }
   }
@@ -105,10 +111,12 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
   std::vector<double> inner_tol(cables_.size());
   for (std::size_t j = 0; j < cables_.size(); ++j) {
     const CableData& d = cables_[j];
-    const double R = std::max({d.anchor.norm(), guess.p_W.norm() + d.attach_B.norm(), L(static_cast<Eigen::Index>(j))});
+    const double R =
+        std::max({d.anchor.norm(), guess.p_W.norm() + d.attach_B.norm(), L(static_cast<Eigen::Index>(j))});
     const double strain_floor = eps * R * d.n / L(static_cast<Eigen::Index>(j));
     inner_tol[j] = std::max(1e-14, 4.0 * strain_floor);  // node force / EA
-    noise = std::max(noise, std::sqrt(static_cast<double>(d.n)) * strain_floor * d.EA / std::max(mass_ * g, 1e-300));
+    noise = std::max(noise,
+                     std::sqrt(static_cast<double>(d.n)) * strain_floor * d.EA / std::max(mass_ * g, 1e-300));
   }
   const double outer_tol = std::max(1e-10, 3.0 * noise), accept_tol = std::max(kWrenchTol, 30.0 * noise);
 
@@ -134,7 +142,8 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
       Eigen::Vector3d fb;
       CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, ws);
       // Scaled to a strain-like number (node force over EA): the noise floor is then ~eps R / l.
-      for (int i = 1; i < d.n; ++i) f.segment<3>(3 * (i - 1)) = ydot.segment<3>(d.offset + 6 * (i - 1) + 3) * scale;
+      for (int i = 1; i < d.n; ++i)
+        f.segment<3>(3 * (i - 1)) = ydot.segment<3>(d.offset + 6 * (i - 1) + 3) * scale;
       return f.allFinite();
     };
     Eigen::VectorXd f(m);
@@ -203,7 +212,9 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
     const Pose p = pose_of(x);
     set_pose(p);
     Eigen::Vector3d F = weight * mass_ * g_ + f_ext_, M = m_ext_;
-    if (air_density_ > 0.0) F += 0.5 * air_density_ * body_cda_.cwiseProduct(wind_.cwiseAbs().cwiseProduct(wind_));  // at rest in the wind
+    if (air_density_ > 0.0)
+      F += 0.5 * air_density_ *
+           body_cda_.cwiseProduct(wind_.cwiseAbs().cwiseProduct(wind_));  // at rest in the wind
     for (int j = 0; j < num_cables(); ++j) {
       if (!solve_cable(j, p)) return false;
       FillNodes(j, y, p, Vector6d::Zero(), ws);
@@ -217,8 +228,8 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
     if (rigid_) f.tail<3>() = M / scale;
     if (opt.progress && std::chrono::steady_clock::now() - last_note > std::chrono::seconds(2)) {
       last_note = std::chrono::steady_clock::now();  // long work (thousands of nodes): say so
-      opt.progress("static equilibrium: " + std::to_string(stats.cable_solves) + " cable node solves, wrench residual " +
-                   Sci(f.cwiseAbs().maxCoeff()) + " of the weight");
+      opt.progress("static equilibrium: " + std::to_string(stats.cable_solves) +
+                   " cable node solves, wrench residual " + Sci(f.cwiseAbs().maxCoeff()) + " of the weight");
     }
     return f.allFinite();
   };
@@ -238,16 +249,19 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
   } catch (const BudgetSpent&) {
     res.status = EquilibriumStatus::kBudgetExceeded;
     res.message = "static equilibrium of the discretised system: gave up after " +
-                  std::to_string(opt.max_cable_solves) + " cable node solves (" + std::to_string(stats.inner_iterations) +
-                  " Newton iterations)" + (failure.empty() ? std::string() : "; last cable failure: " + failure);
+                  std::to_string(opt.max_cable_solves) + " cable node solves (" +
+                  std::to_string(stats.inner_iterations) + " Newton iterations)" +
+                  (failure.empty() ? std::string() : "; last cable failure: " + failure);
     return res;
   }
   if (have) res.wrench_residual = f.cwiseAbs().maxCoeff();
   if (!have || !(out.converged || f.cwiseAbs().maxCoeff() < accept_tol)) {
     res.status = failure.empty() ? EquilibriumStatus::kNoConvergence : EquilibriumStatus::kCableFailure;
-    res.message = "static equilibrium of the discretised system failed: " + (failure.empty() ? out.message : failure);
+    res.message =
+        "static equilibrium of the discretised system failed: " + (failure.empty() ? out.message : failure);
     if (have) {
-      res.message += " (wrench residual " + Sci(res.wrench_residual) + " of the weight, tolerance " + Sci(accept_tol) + ")";
+      res.message += " (wrench residual " + Sci(res.wrench_residual) + " of the weight, tolerance " +
+                     Sci(accept_tol) + ")";
     }
     return res;
   }
@@ -273,7 +287,8 @@ Eigen::VectorXd CableSystem::StartState(double t, const Pose& pose, Workspace& w
     const CableData& d = cables_[j];
     const CableSpan sp = MakeSpan(case_, s, pose, j, ws.L_(j));
     const CableSolution sol = SolveCatenary(sp);
-    const Eigen::Matrix3Xd pts = SampleCableShape(sol.ok() ? CableModel::kCatenary : CableModel::kStraight, sp, sol, d.n + 1);
+    const Eigen::Matrix3Xd pts =
+        SampleCableShape(sol.ok() ? CableModel::kCatenary : CableModel::kStraight, sp, sol, d.n + 1);
     for (int i = 1; i < d.n; ++i) y.segment<3>(d.offset + 6 * (i - 1)) = pts.col(i);
   }
   return y;
@@ -291,7 +306,8 @@ Pose CableSystem::StraightCablePose(double t, const Pose& guess, Workspace& ws) 
   const int dof = rigid_ ? 6 : 3;
   Eigen::Vector3d F_load = f_ext_ + mass_ * g_;
   for (int j = 0; j < num_cables(); ++j) F_load += 0.5 * cables_[j].rho * ws.L_(j) * g_;
-  if (air_density_ > 0.0) F_load += 0.5 * air_density_ * body_cda_.cwiseProduct(wind_.cwiseAbs().cwiseProduct(wind_));
+  if (air_density_ > 0.0)
+    F_load += 0.5 * air_density_ * body_cda_.cwiseProduct(wind_.cwiseAbs().cwiseProduct(wind_));
   const double scale = std::max(F_load.norm(), 1e-300);
   struct State {
     Pose pose;
@@ -370,7 +386,8 @@ Pose CableSystem::StraightCablePose(double t, const Pose& guess, Workspace& ws) 
   return st.pose;
 }
 
-EquilibriumResult CableSystem::SolveEquilibrium(double t, const Pose& guess, const EquilibriumOptions& opt) const {
+EquilibriumResult CableSystem::SolveEquilibrium(double t, const Pose& guess,
+                                                const EquilibriumOptions& opt) const {
   Workspace ws = MakeWorkspace();
   EquilibriumStats stats;
   auto finish = [&](EquilibriumResult r) {
@@ -380,7 +397,8 @@ EquilibriumResult CableSystem::SolveEquilibrium(double t, const Pose& guess, con
   // 1. From the straight-cable equilibrium near the guess, the nodes on their catenaries.
   const Pose straight = StraightCablePose(t, guess, ws);
   EquilibriumResult r = EquilibrateScaled(t, StartState(t, straight, ws), opt, 1.0, stats);
-  if (r.ok() || r.status == EquilibriumStatus::kInadmissible || r.status == EquilibriumStatus::kBudgetExceeded) {
+  if (r.ok() || r.status == EquilibriumStatus::kInadmissible ||
+      r.status == EquilibriumStatus::kBudgetExceeded) {
     return finish(r);
   }
   const std::string first = r.message;

@@ -50,8 +50,10 @@ void LengthSchedule::Eval(double t, Eigen::Ref<Eigen::VectorXd> L, Eigen::Ref<Ei
     const double s2 = s * s, s3 = s2 * s;
     // Cubic Hermite basis and its derivatives.
     const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
-    const double d00 = (6 * s2 - 6 * s) / h, d10 = 3 * s2 - 4 * s + 1, d01 = (-6 * s2 + 6 * s) / h, d11 = 3 * s2 - 2 * s;
-    const double e00 = (12 * s - 6) / (h * h), e10 = (6 * s - 4) / h, e01 = (-12 * s + 6) / (h * h), e11 = (6 * s - 2) / h;
+    const double d00 = (6 * s2 - 6 * s) / h, d10 = 3 * s2 - 4 * s + 1, d01 = (-6 * s2 + 6 * s) / h,
+                 d11 = 3 * s2 - 2 * s;
+    const double e00 = (12 * s - 6) / (h * h), e10 = (6 * s - 4) / h, e01 = (-12 * s + 6) / (h * h),
+                 e11 = (6 * s - 2) / h;
     for (Eigen::Index j = 0; j < L_.cols(); ++j) {
       const double p0 = L_(k, j), p1 = L_(k + 1, j), m0 = slope_(k, j) * h, m1 = slope_(k + 1, j) * h;
       L(j) = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
@@ -116,10 +118,11 @@ LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, doub
           t_end < t1 && h > 0.0 ? std::clamp(std::floor((t_end - t0) / h) + 4.0, 2.0, K_full) : K_full;
       if (!(K_need <= static_cast<double>(kMaxPathSamples))) {
         char found[160];
-        std::snprintf(found, sizeof found, "%.3g samples (every %.3g s from %.6g s to %.6g s)", K_need, path_dt, t0,
-                      std::min(t1, t_end));
+        std::snprintf(found, sizeof found, "%.3g samples (every %.3g s from %.6g s to %.6g s)", K_need,
+                      path_dt, t0, std::min(t1, t_end));
         throw Error(c.path, 0, "drive.pose_path",
-                    "a path needing at most " + std::to_string(kMaxPathSamples) + " inverse-statics samples up to the end of the run",
+                    "a path needing at most " + std::to_string(kMaxPathSamples) +
+                        " inverse-statics samples up to the end of the run",
                     found);
       }
       const int K = std::max(2, static_cast<int>(K_need));
@@ -132,7 +135,8 @@ LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, doub
         t(k) = (whole && k == K - 1) ? t1 : t0 + k * (t1 - t0) / (K_full - 1.0);
         while (seg + 2 < wp.size() && t(k) > wp[seg + 1].first) ++seg;
         const double a = std::clamp((t(k) - wp[seg].first) / (wp[seg + 1].first - wp[seg].first), 0.0, 1.0);
-        const Vector6d q = (1.0 - a) * wp[seg].second + a * wp[seg + 1].second;  // straight line (Du Sec. 5.2)
+        const Vector6d q =
+            (1.0 - a) * wp[seg].second + a * wp[seg + 1].second;  // straight line (Du Sec. 5.2)
         const Pose pose = c.dof() == 6 ? Pose::FromVector(q) : Pose::FromPosition(q.head<3>());
         const StaticsResult r = SolveInverseStatics(c, s, pose);
         if (!r.ok()) {

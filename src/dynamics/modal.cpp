@@ -15,7 +15,8 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
   m.t = t;
   const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
   const CableSystem sys(c, MakeLengthSchedule(c, L0, kPathSampling, t), opt);
-  const Pose guess = c.dof() == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
+  const Pose guess = c.dof() == 6 ? Pose::FromVector(c.end_effector.pose)
+                                  : Pose::FromPosition(c.end_effector.pose.head<3>());
   const EquilibriumResult eq = sys.SolveEquilibrium(t, guess);
   if (!eq.ok()) {
     m.message = eq.message;
@@ -54,14 +55,16 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
   for (int j = 0; j < sys.num_cables(); ++j) {
     const int nodes = sys.nodes(j);
     const double node_mass = c.type_of(j).rho * L0(j) / (nodes - 1);
-    for (int i = 1; i < nodes - 1; ++i) wv.segment<3>(sys.node_offset(j) + 6 * (i - 1) + 3).setConstant(node_mass);
+    for (int i = 1; i < nodes - 1; ++i)
+      wv.segment<3>(sys.node_offset(j) + 6 * (i - 1) + 3).setConstant(node_mass);
   }
   const int b = sys.body_offset();
   wv.segment<3>(b + 3).setConstant(c.end_effector.mass);
   if (c.dof() == 6) wv.segment<3>(b + 10) = c.end_effector.inertia_B.diagonal();
   const Eigen::VectorXcd lam = es.eigenvalues();
   for (int k = 0; k < n; ++k) {
-    if (!(lam(k).imag() > 1e-6 * std::max(1.0, std::abs(lam(k))))) continue;  // one of each pair; no real modes
+    if (!(lam(k).imag() > 1e-6 * std::max(1.0, std::abs(lam(k)))))
+      continue;  // one of each pair; no real modes
     const Eigen::VectorXcd v = es.eigenvectors().col(k);
     Mode md;
     md.frequency = lam(k).imag() / (2.0 * M_PI);
@@ -86,10 +89,12 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
     Eigen::Index imax = 0;
     shape.cwiseAbs().maxCoeff(&imax);
     const std::complex<double> ref = shape(imax);
-    md.body_shape = std::abs(ref) > 0.0 ? Eigen::VectorXd((shape / ref).real()) : Eigen::VectorXd::Zero(c.dof());
+    md.body_shape =
+        std::abs(ref) > 0.0 ? Eigen::VectorXd((shape / ref).real()) : Eigen::VectorXd::Zero(c.dof());
     m.modes.push_back(md);
   }
-  std::sort(m.modes.begin(), m.modes.end(), [](const Mode& a, const Mode& b2) { return a.frequency < b2.frequency; });
+  std::sort(m.modes.begin(), m.modes.end(),
+            [](const Mode& a, const Mode& b2) { return a.frequency < b2.frequency; });
   if (max_modes > 0 && static_cast<int>(m.modes.size()) > max_modes) m.modes.resize(max_modes);
   m.ok = true;
   return m;

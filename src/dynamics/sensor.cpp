@@ -19,11 +19,13 @@ Eigen::VectorXd TrajectoryColumn(const Case& c, const Trajectory& tr, const std:
       digits = digits && std::isdigit(static_cast<unsigned char>(column[i]));
       if (digits) j = 10 * j + (column[i] - '0');
     }
-    if (digits && j >= 1 && j <= c.num_cables()) return column[0] == 'T' ? tr.T_anchor.col(j - 1) : tr.T_attach.col(j - 1);
+    if (digits && j >= 1 && j <= c.num_cables())
+      return column[0] == 'T' ? tr.T_anchor.col(j - 1) : tr.T_attach.col(j - 1);
   }
   throw Error(c.path, 0, column,
-              std::string("a measurement column (x, y, z") + (c.dof() == 6 ? ", alpha, beta, gamma" : "") + ", T1..T" +
-                  std::to_string(c.num_cables()) + ", P1..P" + std::to_string(c.num_cables()) + ")",
+              std::string("a measurement column (x, y, z") + (c.dof() == 6 ? ", alpha, beta, gamma" : "") +
+                  ", T1..T" + std::to_string(c.num_cables()) + ", P1..P" + std::to_string(c.num_cables()) +
+                  ")",
               "'" + column + "'");
 }
 
@@ -35,14 +37,17 @@ double InterpolateHermite(const std::vector<double>& t, const Eigen::VectorXd& v
   const size_t k = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), at) - t.begin()) - 1;
   auto slope = [&](size_t i) {
     if (i == 0) return (v(1) - v(0)) / (t[1] - t[0]);
-    if (i == n - 1) return (v(static_cast<Eigen::Index>(n - 1)) - v(static_cast<Eigen::Index>(n - 2))) / (t[n - 1] - t[n - 2]);
-    return (v(static_cast<Eigen::Index>(i + 1)) - v(static_cast<Eigen::Index>(i - 1))) / (t[i + 1] - t[i - 1]);
+    if (i == n - 1)
+      return (v(static_cast<Eigen::Index>(n - 1)) - v(static_cast<Eigen::Index>(n - 2))) /
+             (t[n - 1] - t[n - 2]);
+    return (v(static_cast<Eigen::Index>(i + 1)) - v(static_cast<Eigen::Index>(i - 1))) /
+           (t[i + 1] - t[i - 1]);
   };
   const double h = t[k + 1] - t[k], s = (at - t[k]) / h;
   const double h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s), h01 = s * s * (3 - 2 * s),
                h11 = s * s * (s - 1);
-  return h00 * v(static_cast<Eigen::Index>(k)) + h10 * h * slope(k) + h01 * v(static_cast<Eigen::Index>(k + 1)) +
-         h11 * h * slope(k + 1);
+  return h00 * v(static_cast<Eigen::Index>(k)) + h10 * h * slope(k) +
+         h01 * v(static_cast<Eigen::Index>(k + 1)) + h11 * h * slope(k + 1);
 }
 
 Eigen::MatrixXd SensorReadings(const Case& c, const Trajectory& tr, const Eigen::VectorXd& t,

@@ -76,11 +76,12 @@ void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end,
     if (t >= t_end) break;
   }
   if (h * worst > kLimit) {
-    throw Error(c.path, 0, "simulation.integrator",
-                "an rk4 step of at most " + std::to_string(kLimit / worst) + " s (its stability limit: cable " +
-                    c.cables[worst_j].name + " has segments of " + std::to_string(worst_l) +
-                    " m, fastest mode " + std::to_string(worst) + " 1/s; a larger fixed step gives a wrong answer)",
-                "h = " + std::to_string(h) + " s (use a smaller rk4 step, fewer nodes or an adaptive integrator)");
+    throw Error(
+        c.path, 0, "simulation.integrator",
+        "an rk4 step of at most " + std::to_string(kLimit / worst) + " s (its stability limit: cable " +
+            c.cables[worst_j].name + " has segments of " + std::to_string(worst_l) + " m, fastest mode " +
+            std::to_string(worst) + " 1/s; a larger fixed step gives a wrong answer)",
+        "h = " + std::to_string(h) + " s (use a smaller rk4 step, fewer nodes or an adaptive integrator)");
   }
 }
 
@@ -111,10 +112,11 @@ std::vector<double> OutputTimes(const Case& c, const SimulationSettings& s) {
   const double count = std::floor(s.t_end / s.output_dt + 1e-9) + 1.0;
   if (!(count <= static_cast<double>(kMaxOutputSamples))) {
     char found[160];
-    std::snprintf(found, sizeof found, "t_end = %.6g s and output_dt = %.6g s, i.e. %.3g samples", s.t_end, s.output_dt,
-                  count);
+    std::snprintf(found, sizeof found, "t_end = %.6g s and output_dt = %.6g s, i.e. %.3g samples", s.t_end,
+                  s.output_dt, count);
     throw Error(c.path, 0, "simulation.output_dt",
-                "at most " + std::to_string(kMaxOutputSamples) + " output samples (t_end / output_dt; a larger output_dt or a shorter t_end)",
+                "at most " + std::to_string(kMaxOutputSamples) +
+                    " output samples (t_end / output_dt; a larger output_dt or a shorter t_end)",
                 found);
   }
   const long K = static_cast<long>(count) - 1;
@@ -128,10 +130,11 @@ std::vector<double> OutputTimes(const Case& c, const SimulationSettings& s) {
 // The state at t = 0: the static equilibrium of the discretised system (from the case's pose,
 // robustly started), then the optional pose offset and velocity. `y_static` is the equilibrium.
 // Returns false with `why` when the equilibrium solver fails: a solver failure, not bad input.
-bool SolveInitialState(const Case& c, const CableSystem& sys, const SimulationSettings& s, Eigen::VectorXd& y0,
-                  Eigen::VectorXd& y_static, std::string& why) {
+bool SolveInitialState(const Case& c, const CableSystem& sys, const SimulationSettings& s,
+                       Eigen::VectorXd& y0, Eigen::VectorXd& y_static, std::string& why) {
   const int dof = c.dof();
-  const Pose guess = dof == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
+  const Pose guess =
+      dof == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
   EquilibriumOptions eo = s.equilibrium;
   if (!eo.progress) eo.progress = s.status;
   const EquilibriumResult eq = sys.SolveEquilibrium(0.0, guess, eo);
@@ -168,9 +171,19 @@ bool SolveInitialState(const Case& c, const CableSystem& sys, const SimulationSe
 // front; the rows past a failure are dropped by Finish).
 class SampleRecorder {
  public:
-  SampleRecorder(const Case& c, const CableSystem& sys, const SimulationSettings& s, size_t samples, Trajectory& tr)
-      : sys_(sys), s_(s), tr_(tr), ws_(sys.MakeWorkspace()), dof_(c.dof()), n_(c.num_cables()),
-        TA_(n_), TB_(n_), L_(n_), Ld_(n_), Ldd_(n_) {
+  SampleRecorder(const Case& c, const CableSystem& sys, const SimulationSettings& s, size_t samples,
+                 Trajectory& tr)
+      : sys_(sys),
+        s_(s),
+        tr_(tr),
+        ws_(sys.MakeWorkspace()),
+        dof_(c.dof()),
+        n_(c.num_cables()),
+        TA_(n_),
+        TB_(n_),
+        L_(n_),
+        Ld_(n_),
+        Ldd_(n_) {
     const auto K = static_cast<Eigen::Index>(samples);
     tr.t.reserve(samples);
     tr.slack.reserve(samples);
@@ -217,8 +230,9 @@ class SampleRecorder {
 };
 
 // The integration from y0 over the output times, recorded into tr.
-void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOptions io, const Eigen::VectorXd& y0,
-               const std::vector<double>& times, SampleRecorder& record, Trajectory& tr) {
+void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOptions io,
+               const Eigen::VectorXd& y0, const std::vector<double>& times, SampleRecorder& record,
+               Trajectory& tr) {
   CableSystem::Workspace rhs_ws = sys.MakeWorkspace(), jac_ws = sys.MakeWorkspace();
   auto rhs = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
     return sys.EvalRhs(t, y, yd, rhs_ws);
@@ -232,8 +246,8 @@ void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOp
   if (s.tune_integrator) s.tune_integrator(io);
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
-  tr.outcome = cdpm::Integrate(rhs, 0.0, y0, times, [&](double t, const Eigen::VectorXd& y) { return record(t, y); },
-                               io, &pattern);
+  tr.outcome = cdpm::Integrate(
+      rhs, 0.0, y0, times, [&](double t, const Eigen::VectorXd& y) { return record(t, y); }, io, &pattern);
   tr.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!tr.outcome.ok()) {
@@ -298,8 +312,9 @@ void AddStaticReference(const Case& c, const CableSystem& sys, const SimulationS
       }
       if (s.status && std::chrono::steady_clock::now() - last_note > std::chrono::seconds(2)) {
         last_note = std::chrono::steady_clock::now();
-        s.status("static reference: t = " + std::to_string(tt) + " s, solve " + std::to_string(k + 1) + " of " +
-                 std::to_string(solves) + ", " + std::to_string(tr.static_reference_failures) + " failed");
+        s.status("static reference: t = " + std::to_string(tt) + " s, solve " + std::to_string(k + 1) +
+                 " of " + std::to_string(solves) + ", " + std::to_string(tr.static_reference_failures) +
+                 " failed");
       }
       if (tt >= t_last) break;
     }
@@ -318,7 +333,8 @@ void AddStaticReference(const Case& c, const CableSystem& sys, const SimulationS
       const Eigen::VectorXd row = PoseRow(p, dof, k ? &prev : nullptr);
       prev = row;
       tr.static_pose.row(k) = row.transpose();
-      const Pose actual = dof == 6 ? Pose::FromVector(tr.pose.row(k).transpose()) : Pose::FromPosition(tr.pose.row(k).transpose());
+      const Pose actual = dof == 6 ? Pose::FromVector(tr.pose.row(k).transpose())
+                                   : Pose::FromPosition(tr.pose.row(k).transpose());
       tr.vib_trans(k) = (actual.p_W - p.p_W).norm();
       tr.vib_rot(k) = dof == 6 ? LogSO3(actual.R_WB * p.R_WB.transpose()).norm() : 0.0;
     }
@@ -333,8 +349,10 @@ void AddStaticReference(const Case& c, const CableSystem& sys, const SimulationS
 }  // namespace
 
 Trajectory Simulate(const Case& c, const SimulationSettings& s) {
-  if (!(s.t_end > 0.0)) throw Error(c.path, 0, "simulation.t_end", "a positive end time (s)", std::to_string(s.t_end));
-  if (!(s.output_dt > 0.0)) throw Error(c.path, 0, "simulation.output_dt", "a positive output step (s)", std::to_string(s.output_dt));
+  if (!(s.t_end > 0.0))
+    throw Error(c.path, 0, "simulation.t_end", "a positive end time (s)", std::to_string(s.t_end));
+  if (!(s.output_dt > 0.0))
+    throw Error(c.path, 0, "simulation.output_dt", "a positive output step (s)", std::to_string(s.output_dt));
   const IntegratorOptions io = MakeIntegratorOptions(c, s);
   const std::vector<double> times = OutputTimes(c, s);
 

@@ -25,9 +25,9 @@ class SparseFdJacobian {
 
   Eigen::Index n() const { return n_; }
   std::int64_t nnz() const { return static_cast<std::int64_t>(row_idx_.size()); }
-  const std::vector<std::int64_t>& col_ptr() const { return col_ptr_; }   ///< n + 1 entries
-  const std::vector<std::int64_t>& row_idx() const { return row_idx_; }   ///< sorted per column
-  const std::vector<int>& colour() const { return colour_; }              ///< colour of column j
+  const std::vector<std::int64_t>& col_ptr() const { return col_ptr_; }  ///< n + 1 entries
+  const std::vector<std::int64_t>& row_idx() const { return row_idx_; }  ///< sorted per column
+  const std::vector<int>& colour() const { return colour_; }             ///< colour of column j
   int num_colours() const { return static_cast<int>(colour_ptr_.size()) - 1; }
 
   /// Scale below which |y_j| is not used for the perturbation: dy_j = sqrt(eps) max(|y_j|, s).
@@ -40,8 +40,8 @@ class SparseFdJacobian {
   /// f(y, fy) -> bool with y an Eigen::Ref<const VectorXd> and fy an Eigen::Ref<VectorXd>;
   /// a false return (or a non-finite difference) stops and returns false. Allocation-free.
   template <class F>
-  bool Fill(const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& f0,
-            F&& f, double* values);
+  bool Fill(const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& f0, F&& f,
+            double* values);
 
   /// The Jacobian as an Eigen matrix, for tests (allocates).
   Eigen::SparseMatrix<double> ToSparse(const double* values) const;

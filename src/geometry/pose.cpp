@@ -56,9 +56,7 @@ Eigen::Matrix3d LeftJacobianSO3(const Eigen::Vector3d& theta) {
   return Eigen::Matrix3d::Identity() + a * K + b * K * K;
 }
 
-Pose Pose::FromVector(const Vector6d& q) {
-  return Pose{q.head<3>(), RotationFromEulerXYZ(q.tail<3>())};
-}
+Pose Pose::FromVector(const Vector6d& q) { return Pose{q.head<3>(), RotationFromEulerXYZ(q.tail<3>())}; }
 
 Vector6d Pose::ToVector() const {
   Vector6d q;

@@ -183,7 +183,8 @@ void PrepareOutputDirectory(const std::string& dir, const std::string& what) {
     fs::create_directories(dir, ec);
     if (ec) throw Error(dir, 0, "", what, "a directory that cannot be created: " + ec.message());
   }
-  if (const int err = ProbeWritable(dir)) throw Error(dir, 0, "", what, "a directory that cannot be written: " + Errno(err));
+  if (const int err = ProbeWritable(dir))
+    throw Error(dir, 0, "", what, "a directory that cannot be written: " + Errno(err));
 }
 
 void CheckOutputFile(const std::string& path, const std::string& what) {
@@ -194,7 +195,8 @@ void CheckOutputFile(const std::string& path, const std::string& what) {
   const fs::path dir = DirOf(path);
   const fs::file_status ds = fs::status(dir, ec);
   if (!fs::exists(ds)) throw Error(path, 0, "", what, "a missing directory '" + dir.string() + "'");
-  if (!fs::is_directory(ds)) throw Error(path, 0, "", what, "'" + dir.string() + "', which is not a directory");
+  if (!fs::is_directory(ds))
+    throw Error(path, 0, "", what, "'" + dir.string() + "', which is not a directory");
   if (const int err = ProbeWritable(dir))
     throw Error(path, 0, "", what, "a directory that cannot be written: " + Errno(err));
 }
@@ -206,7 +208,8 @@ void RemoveStaleOutputs(const std::string& dir, const std::vector<std::string>& 
     const fs::file_status st = fs::symlink_status(p, ec);
     if (!fs::exists(st) || fs::is_directory(st)) return;
     if (!fs::remove(p, ec) && ec)
-      throw Error(p.string(), 0, "", "an earlier output that can be removed", ec.message(), ErrorCategory::kIo);
+      throw Error(p.string(), 0, "", "an earlier output that can be removed", ec.message(),
+                  ErrorCategory::kIo);
   };
   for (const std::string& n : names) {
     remove(fs::path(dir) / n);

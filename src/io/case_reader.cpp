@@ -98,10 +98,14 @@ Keys EffectKeys(bool per_type) {
 
 const char* ToString(WorkspaceRegion::Type t) {
   switch (t) {
-    case WorkspaceRegion::Type::kBox: return "box";
-    case WorkspaceRegion::Type::kSphere: return "sphere";
-    case WorkspaceRegion::Type::kCrown: return "crown";
-    case WorkspaceRegion::Type::kCylinder: return "cylinder";
+    case WorkspaceRegion::Type::kBox:
+      return "box";
+    case WorkspaceRegion::Type::kSphere:
+      return "sphere";
+    case WorkspaceRegion::Type::kCrown:
+      return "crown";
+    case WorkspaceRegion::Type::kCylinder:
+      return "cylinder";
   }
   return "unknown";
 }
@@ -140,7 +144,8 @@ class DocumentCounter : public YAML::EventHandler {
   }
   void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
   void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
-  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
     ++depth_;
   }
   void OnSequenceEnd() override { --depth_; }
@@ -184,8 +189,7 @@ DocumentScan ScanDocuments(const std::string& text) {
 /// after parsing can point at the offending line too.
 class Parser {
  public:
-  Parser(std::string file, std::string base_dir)
-      : file_(std::move(file)), base_dir_(std::move(base_dir)) {}
+  Parser(std::string file, std::string base_dir) : file_(std::move(file)), base_dir_(std::move(base_dir)) {}
 
   Case Parse(const std::string& text) {
     if (text.size() > limits::kMaxCaseFileBytes) {
@@ -221,10 +225,9 @@ class Parser {
     const char* kCase = "a case: a YAML map starting with format: cdpm-case/1";
     if (documents == 0) Fail(top_field, kCase, "an empty file");
     if (!root.IsMap()) Fail(top_field, kCase);
-    const Entries top = ReadMap(top_field,
-                                {"format", "name", "source", "gravity", "end_effector",
-                                 "cable_types", "cables", "discretization", "effects", "drive",
-                                 "initial_state", "simulation", "workspace"});
+    const Entries top = ReadMap(
+        top_field, {"format", "name", "source", "gravity", "end_effector", "cable_types", "cables",
+                    "discretization", "effects", "drive", "initial_state", "simulation", "workspace"});
     Case c;
     c.path = file_;
     const Field& format = Require(top, "format", std::string("'") + kFormat + "'");
@@ -254,8 +257,7 @@ class Parser {
   [[noreturn]] void Fail(const Field& f, const std::string& expected) const {
     Fail(f, expected, Describe(f.node));
   }
-  [[noreturn]] void Fail(const Field& f, const std::string& expected,
-                         const std::string& found) const {
+  [[noreturn]] void Fail(const Field& f, const std::string& expected, const std::string& found) const {
     throw Error(file_, f.line, f.path, expected, found);
   }
 
@@ -368,8 +370,7 @@ class Parser {
   }
 
   template <class Enum>
-  Enum ReadEnum(const Field& f, std::optional<Enum> (*parse)(const std::string&),
-                const char* choices) const {
+  Enum ReadEnum(const Field& f, std::optional<Enum> (*parse)(const std::string&), const char* choices) const {
     if (f.node.IsScalar()) {
       if (const std::optional<Enum> value = parse(f.node.Scalar())) return *value;
     }
@@ -410,12 +411,8 @@ class Parser {
     }
     return q;
   }
-  Vector6d ReadPose(const Field& f) {
-    return ReadPoseLike(f, "[x, y, z, alpha, beta, gamma]", "[x, y, z]");
-  }
-  Vector6d ReadTwist(const Field& f) {
-    return ReadPoseLike(f, "[vx, vy, vz, wx, wy, wz]", "[vx, vy, vz]");
-  }
+  Vector6d ReadPose(const Field& f) { return ReadPoseLike(f, "[x, y, z, alpha, beta, gamma]", "[x, y, z]"); }
+  Vector6d ReadTwist(const Field& f) { return ReadPoseLike(f, "[vx, vy, vz, wx, wy, wz]", "[vx, vy, vz]"); }
 
   // ---------------------------------------------------------------- sections
 
@@ -425,8 +422,8 @@ class Parser {
                        "rigid_body, point_mass");
     point_mass_ = ee.type == EndEffectorType::kPointMass;
     ee.mass = ReadNumber(Require(m, "mass", "a number (kg)"));
-    const Field& pose = Require(m, "pose", point_mass_ ? "a list of 3 numbers [x, y, z]"
-                                                       : "a list of 6 numbers");
+    const Field& pose =
+        Require(m, "pose", point_mass_ ? "a list of 3 numbers [x, y, z]" : "a list of 6 numbers");
     ee.pose = ReadPose(pose);
     const char* kInertia = "a list of 3 numbers [Ixx, Iyy, Izz] or 6 [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]";
     if (point_mass_) {
@@ -481,8 +478,7 @@ class Parser {
     Keys type_names;
     for (const CableType& t : c.cable_types) type_names.push_back(t.name);
     for (std::size_t j = 0; j < items.size(); ++j) {
-      const Entries m =
-          ReadMap(items[j], {"name", "type", "anchor", "attachment", "length", "nodes"});
+      const Entries m = ReadMap(items[j], {"name", "type", "anchor", "attachment", "length", "nodes"});
       Cable cable;
       cable.name = "c" + std::to_string(j + 1);
       if (const Field* name = m.Find("name")) cable.name = ReadString(*name);
@@ -584,8 +580,8 @@ class Parser {
     int j = 0;
     const char* begin = key.data() + 1;
     const char* end = key.data() + key.size();
-    if (key.size() < 2 || key[0] != 'L' || key[1] == '0' ||
-        std::from_chars(begin, end, j).ptr != end || j < 1) {
+    if (key.size() < 2 || key[0] != 'L' || key[1] == '0' || std::from_chars(begin, end, j).ptr != end ||
+        j < 1) {
       Fail(f, "a cable length column L1..Ln", "the key '" + key + "'");
     }
     return j - 1;
@@ -606,8 +602,8 @@ class Parser {
       try {
         d.lengths = ReadLengthTable(table_path.lexically_normal().string(), c.num_cables());
       } catch (const Error& e) {
-        Fail(value, "a cable length table t,L1..L" + std::to_string(c.num_cables()) +
-                        " (formats.md section 3)",
+        Fail(value,
+             "a cable length table t,L1..L" + std::to_string(c.num_cables()) + " (formats.md section 3)",
              e.what());
       }
     } else if (kind == "pose_path") {
@@ -621,8 +617,7 @@ class Parser {
         d.pose_path.waypoints.emplace_back(ReadNumber(parts[0]), ReadPose(parts[1]));
       }
       if (const Field* statics = path.Find("statics")) {
-        d.pose_path.statics =
-            ReadEnum(*statics, CableModelFromString, "straight, parabolic, catenary");
+        d.pose_path.statics = ReadEnum(*statics, CableModelFromString, "straight, parabolic, catenary");
       }
     } else {
       d.kind = Drive::Kind::kSine;
@@ -667,15 +662,23 @@ class Parser {
 
   void ReadRegion(const Field& f, WorkspaceRegion& r) {
     const Entries m = ReadMap(f, {"type", "center", "radius", "z_range", "size", "surface"});
-    r.type = ReadEnum(Require(m, "type", "a region type"), RegionTypeFromString,
-                      "box, sphere, crown, cylinder");
+    r.type =
+        ReadEnum(Require(m, "type", "a region type"), RegionTypeFromString, "box, sphere, crown, cylinder");
     using Type = WorkspaceRegion::Type;
     Keys uses;  // keys of this region type besides `type`; all but `surface` are required
     switch (r.type) {
-      case Type::kBox: uses = {"center", "size"}; break;
-      case Type::kSphere: uses = {"center", "radius", "surface"}; break;
-      case Type::kCrown: uses = {"center", "radius", "z_range", "surface"}; break;
-      case Type::kCylinder: uses = {"center", "radius", "z_range"}; break;
+      case Type::kBox:
+        uses = {"center", "size"};
+        break;
+      case Type::kSphere:
+        uses = {"center", "radius", "surface"};
+        break;
+      case Type::kCrown:
+        uses = {"center", "radius", "z_range", "surface"};
+        break;
+      case Type::kCylinder:
+        uses = {"center", "radius", "z_range"};
+        break;
     }
     for (const auto& [key, value] : m.items) {
       if (key != "type" && std::find(uses.begin(), uses.end(), key) == uses.end()) {
@@ -714,8 +717,8 @@ class Parser {
   }
 
   void ReadCriteria(const Field& f, WorkspaceCriteria& cr) {
-    const Entries m = ReadMap(f, {"min_tension", "max_tension_ratio", "max_tension",
-                                  "safety_factor", "min_stiffness", "stiffness_direction"});
+    const Entries m = ReadMap(f, {"min_tension", "max_tension_ratio", "max_tension", "safety_factor",
+                                  "min_stiffness", "stiffness_direction"});
     if (const Field* v = m.Find("min_tension")) cr.min_tension = ReadNumber(*v);
     if (const Field* v = m.Find("max_tension_ratio")) cr.max_tension_ratio = ReadNumber(*v);
     if (const Field* v = m.Find("max_tension")) cr.max_tension = ReadNumber(*v);
@@ -739,8 +742,9 @@ class Parser {
       w.models.push_back(item.node.Scalar());
     }
     const std::string& first = w.models.front();
-    const std::optional<CableModel> cm =
-        first == "straight_payload" ? std::optional<CableModel>(CableModel::kStraight) : CableModelFromString(first);
+    const std::optional<CableModel> cm = first == "straight_payload"
+                                             ? std::optional<CableModel>(CableModel::kStraight)
+                                             : CableModelFromString(first);
     if (!cm) Fail(items.front(), expected);
     w.cable_model = *cm;
   }
@@ -789,8 +793,8 @@ class Parser {
   }
 
   void ReadWorkspace(const Field& f, Case& c) {
-    const Entries m = ReadMap(f, {"region", "orientation", "criteria", "cable_model", "sampling",
-                                  "samples", "seed", "layout", "sweep"});
+    const Entries m = ReadMap(f, {"region", "orientation", "criteria", "cable_model", "sampling", "samples",
+                                  "seed", "layout", "sweep"});
     Workspace& w = c.workspace;
     w.listed = true;
     ReadRegion(Require(m, "region", "a map"), w.region);

@@ -120,7 +120,8 @@ CsvTable ParseCsv(const std::string& text, const std::string& path_for_messages)
     throw Error(path, 1, "", "a table of at most " + std::to_string(limits::kMaxCsvColumns) + " columns",
                 std::to_string(header_cells) + " columns");
   }
-  if (static_cast<double>(header_cells) * static_cast<double>(newlines) > static_cast<double>(limits::kMaxCsvCells)) {
+  if (static_cast<double>(header_cells) * static_cast<double>(newlines) >
+      static_cast<double>(limits::kMaxCsvCells)) {
     throw Error(path, 0, "", "a table of at most " + std::to_string(limits::kMaxCsvCells) + " cells",
                 std::to_string(header_cells) + " columns x " + std::to_string(newlines) + " rows");
   }
@@ -150,8 +151,7 @@ CsvTable ParseCsv(const std::string& text, const std::string& path_for_messages)
     const std::vector<std::string_view> cells = SplitCells(lines[static_cast<std::size_t>(r) + 1]);
     if (static_cast<Eigen::Index>(cells.size()) != num_cols) {
       throw Error(path, line, "",
-                  std::to_string(num_cols) + " cells as in the header (" +
-                      JoinColumns(table.columns) + ")",
+                  std::to_string(num_cols) + " cells as in the header (" + JoinColumns(table.columns) + ")",
                   std::to_string(cells.size()) + " cells");
     }
     for (Eigen::Index col = 0; col < num_cols; ++col) {
@@ -163,8 +163,7 @@ CsvTable ParseCsv(const std::string& text, const std::string& path_for_messages)
       const std::optional<double> value = ParseNumber(cell);
       if (!value || !std::isfinite(*value)) {
         throw Error(path, line, ColumnLabel(table, col),
-                    "a finite number or an empty cell in column " + std::to_string(col + 1),
-                    Quoted(cell));
+                    "a finite number or an empty cell in column " + std::to_string(col + 1), Quoted(cell));
       }
       table.values(r, col) = *value;
     }
@@ -202,14 +201,13 @@ LengthTable LengthTableFromCsv(const CsvTable& csv, int num_cables) {
                     "a value (a length table has no missing samples)", "an empty cell");
       }
       if (col > 0 && !(v > 0.0)) {
-        throw Error(path, LineOfRow(r), ColumnLabel(csv, col), "a positive length (m)",
-                    FormatNumber(v));
+        throw Error(path, LineOfRow(r), ColumnLabel(csv, col), "a positive length (m)", FormatNumber(v));
       }
     }
     if (r > 0 && !(csv.values(r, 0) > csv.values(r - 1, 0))) {
-      throw Error(path, LineOfRow(r), "t", "strictly increasing times (s)",
-                  "t = " + FormatNumber(csv.values(r, 0)) + " after t = " +
-                      FormatNumber(csv.values(r - 1, 0)));
+      throw Error(
+          path, LineOfRow(r), "t", "strictly increasing times (s)",
+          "t = " + FormatNumber(csv.values(r, 0)) + " after t = " + FormatNumber(csv.values(r - 1, 0)));
     }
   }
 

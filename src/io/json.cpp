@@ -9,10 +9,18 @@ std::string JsonQuote(const std::string& s) {
   std::string o = "\"";
   for (char ch : s) {
     switch (ch) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
+      case '"':
+        o += "\\\"";
+        break;
+      case '\\':
+        o += "\\\\";
+        break;
+      case '\n':
+        o += "\\n";
+        break;
+      case '\t':
+        o += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(ch) < 0x20) {
           char buf[8];
@@ -37,10 +45,28 @@ void JsonWriter::Separator() {
   }
 }
 
-JsonWriter& JsonWriter::BeginObject() { Separator(); out_ << "{"; first_.push_back(true); return *this; }
-JsonWriter& JsonWriter::EndObject() { first_.pop_back(); out_ << "}"; return *this; }
-JsonWriter& JsonWriter::BeginArray() { Separator(); out_ << "["; first_.push_back(true); return *this; }
-JsonWriter& JsonWriter::EndArray() { first_.pop_back(); out_ << "]"; return *this; }
+JsonWriter& JsonWriter::BeginObject() {
+  Separator();
+  out_ << "{";
+  first_.push_back(true);
+  return *this;
+}
+JsonWriter& JsonWriter::EndObject() {
+  first_.pop_back();
+  out_ << "}";
+  return *this;
+}
+JsonWriter& JsonWriter::BeginArray() {
+  Separator();
+  out_ << "[";
+  first_.push_back(true);
+  return *this;
+}
+JsonWriter& JsonWriter::EndArray() {
+  first_.pop_back();
+  out_ << "]";
+  return *this;
+}
 JsonWriter& JsonWriter::Key(const std::string& k) {
   Separator();
   out_ << JsonQuote(k) << ":";
@@ -58,9 +84,21 @@ JsonWriter& JsonWriter::Value(double v) {
   }
   return *this;
 }
-JsonWriter& JsonWriter::Value(int v) { Separator(); out_ << v; return *this; }
-JsonWriter& JsonWriter::Value(bool v) { Separator(); out_ << (v ? "true" : "false"); return *this; }
-JsonWriter& JsonWriter::Value(const std::string& v) { Separator(); out_ << JsonQuote(v); return *this; }
+JsonWriter& JsonWriter::Value(int v) {
+  Separator();
+  out_ << v;
+  return *this;
+}
+JsonWriter& JsonWriter::Value(bool v) {
+  Separator();
+  out_ << (v ? "true" : "false");
+  return *this;
+}
+JsonWriter& JsonWriter::Value(const std::string& v) {
+  Separator();
+  out_ << JsonQuote(v);
+  return *this;
+}
 JsonWriter& JsonWriter::Value(const Eigen::VectorXd& v) {
   BeginArray();
   for (Eigen::Index i = 0; i < v.size(); ++i) Value(v(i));

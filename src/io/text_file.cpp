@@ -69,7 +69,8 @@ std::string ReadTextFile(const std::string& path, std::size_t max_bytes, const s
 void RejectNulBytes(const std::string& text, const std::string& path, const std::string& what) {
   const std::size_t at = text.find('\0');
   if (at == std::string::npos) return;
-  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+  const int line =
+      1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
   const std::size_t line_start = text.rfind('\n', at);
   const std::size_t column = at - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
   throw Error(path, line, "", "text without NUL bytes (" + what + ")",

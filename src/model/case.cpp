@@ -19,25 +19,32 @@ namespace cdpm {
 
 const char* ToString(EndEffectorType t) {
   switch (t) {
-    case EndEffectorType::kRigidBody: return "rigid_body";
-    case EndEffectorType::kPointMass: return "point_mass";
+    case EndEffectorType::kRigidBody:
+      return "rigid_body";
+    case EndEffectorType::kPointMass:
+      return "point_mass";
   }
   return "unknown";
 }
 
 const char* ToString(CableModel m) {
   switch (m) {
-    case CableModel::kStraight: return "straight";
-    case CableModel::kParabolic: return "parabolic";
-    case CableModel::kCatenary: return "catenary";
+    case CableModel::kStraight:
+      return "straight";
+    case CableModel::kParabolic:
+      return "parabolic";
+    case CableModel::kCatenary:
+      return "catenary";
   }
   return "unknown";
 }
 
 const char* ToString(Scheme s) {
   switch (s) {
-    case Scheme::kDu2012: return "du2012";
-    case Scheme::kLumped: return "lumped";
+    case Scheme::kDu2012:
+      return "du2012";
+    case Scheme::kLumped:
+      return "lumped";
   }
   return "unknown";
 }
@@ -54,14 +61,12 @@ std::optional<Enum> ParseEnum(const std::string& s, const Enum (&values)[N]) {
 }  // namespace
 
 std::optional<EndEffectorType> EndEffectorTypeFromString(const std::string& s) {
-  static constexpr EndEffectorType kAll[] = {EndEffectorType::kRigidBody,
-                                             EndEffectorType::kPointMass};
+  static constexpr EndEffectorType kAll[] = {EndEffectorType::kRigidBody, EndEffectorType::kPointMass};
   return ParseEnum(s, kAll);
 }
 
 std::optional<CableModel> CableModelFromString(const std::string& s) {
-  static constexpr CableModel kAll[] = {CableModel::kStraight, CableModel::kParabolic,
-                                        CableModel::kCatenary};
+  static constexpr CableModel kAll[] = {CableModel::kStraight, CableModel::kParabolic, CableModel::kCatenary};
   return ParseEnum(s, kAll);
 }
 
@@ -107,17 +112,14 @@ std::string FormatNumbers(const Eigen::DenseBase<Derived>& v) {
   return s + "]";
 }
 
-std::string Index(const std::string& list, std::size_t k) {
-  return list + "[" + std::to_string(k) + "]";
-}
+std::string Index(const std::string& list, std::size_t k) { return list + "[" + std::to_string(k) + "]"; }
 
 constexpr double kUnitTolerance = 1e-9;  // |norm - 1| allowed for a direction
 
 /// Walks a Case and throws at the first problem, naming the key path of the case file.
 class Checker {
  public:
-  Checker(const Case& c, const internal::LineOfKey& line_of_key)
-      : c_(c), line_of_key_(line_of_key) {}
+  Checker(const Case& c, const internal::LineOfKey& line_of_key) : c_(c), line_of_key_(line_of_key) {}
 
   void Run() const {
     if (c_.format != "cdpm-case/1") Fail("format", "'cdpm-case/1'", "'" + c_.format + "'");
@@ -207,11 +209,10 @@ class Checker {
     if ((I - I.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
       Fail(key, "a symmetric matrix (kg m^2)", "Ixy, Ixz or Iyz differing from its transpose");
     }
-    const Eigen::Vector3d lambda = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(
-                                       I, Eigen::EigenvaluesOnly).eigenvalues();  // ascending
+    const Eigen::Vector3d lambda =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I, Eigen::EigenvaluesOnly).eigenvalues();  // ascending
     if (!(lambda(0) > 0.0)) {
-      Fail(key, "a positive definite matrix (kg m^2)",
-           "principal moments " + FormatNumbers(lambda));
+      Fail(key, "a positive definite matrix (kg m^2)", "principal moments " + FormatNumbers(lambda));
     }
     // A real mass distribution has I1 + I2 >= I3 for its principal moments.
     if (lambda(0) + lambda(1) < lambda(2) * (1.0 - 1e-9)) {
@@ -242,7 +243,8 @@ class Checker {
   void CheckCables() const {
     if (c_.cables.empty()) Fail("cables", "at least one cable", "none");
     if (c_.cables.size() > static_cast<std::size_t>(limits::kMaxCables)) {
-      Fail("cables", "at most " + std::to_string(limits::kMaxCables) + " cables", std::to_string(c_.cables.size()));
+      Fail("cables", "at most " + std::to_string(limits::kMaxCables) + " cables",
+           std::to_string(c_.cables.size()));
     }
     const Pose pose = IsPointMass() ? Pose::FromPosition(c_.end_effector.pose.head<3>())
                                     : Pose::FromVector(c_.end_effector.pose);
@@ -402,8 +404,8 @@ class Checker {
                std::to_string(table.L.cols()) + " columns in " + table.path);
         }
         if (table.t.size() != table.L.rows()) {
-          Fail(key, "one time per row", std::to_string(table.t.size()) + " times for " +
-                                            std::to_string(table.L.rows()) + " rows");
+          Fail(key, "one time per row",
+               std::to_string(table.t.size()) + " times for " + std::to_string(table.L.rows()) + " rows");
         }
         if (table.t.size() < 2) {
           Fail(key, "at least 2 samples", std::to_string(table.t.size()) + " in " + table.path);
@@ -451,8 +453,7 @@ class Checker {
           const SineDrive& s = d.sine[k];
           const std::string key = Index("drive.sine", k);
           if (s.cable < 0 || s.cable >= n) {
-            Fail(key + ".cable", "a cable index 0.." + std::to_string(n - 1),
-                 std::to_string(s.cable));
+            Fail(key + ".cable", "a cable index 0.." + std::to_string(n - 1), std::to_string(s.cable));
           }
           if (!driven.insert(s.cable).second) {
             Fail(key + ".cable", "one sine term per cable",
@@ -519,8 +520,7 @@ class Checker {
         const std::string angle_key = std::string("workspace.orientation.") + kAngles[k];
         Finite(angle_key, w.angle_ranges.col(k));
         if (w.angle_ranges(0, k) > w.angle_ranges(1, k)) {
-          Fail(angle_key, "[min, max] with min <= max (rad)",
-               FormatNumbers(w.angle_ranges.col(k)));
+          Fail(angle_key, "[min, max] with min <= max (rad)", FormatNumbers(w.angle_ranges.col(k)));
         }
       }
     }
@@ -538,8 +538,7 @@ class Checker {
     if (cr.max_tension) {
       Positive(ck + ".max_tension", *cr.max_tension, "N");
       if (cr.min_tension && *cr.max_tension <= *cr.min_tension) {
-        Fail(ck + ".max_tension", "a tension above min_tension (N)",
-             FormatNumber(*cr.max_tension));
+        Fail(ck + ".max_tension", "a tension above min_tension (N)", FormatNumber(*cr.max_tension));
       }
     }
     if (cr.safety_factor) {
@@ -573,8 +572,10 @@ class Checker {
     const std::vector<std::string>& m = c_.workspace.models;
     for (std::size_t k = 0; k < m.size(); ++k) {
       const std::string key = m.size() == 1 ? "workspace.cable_model" : Index("workspace.cable_model", k);
-      if (kModels.count(m[k]) == 0) Fail(key, std::string("one of ") + kWorkspaceModelNames, "'" + m[k] + "'");
-      if (std::find(m.begin(), m.begin() + static_cast<std::ptrdiff_t>(k), m[k]) != m.begin() + static_cast<std::ptrdiff_t>(k)) {
+      if (kModels.count(m[k]) == 0)
+        Fail(key, std::string("one of ") + kWorkspaceModelNames, "'" + m[k] + "'");
+      if (std::find(m.begin(), m.begin() + static_cast<std::ptrdiff_t>(k), m[k]) !=
+          m.begin() + static_cast<std::ptrdiff_t>(k)) {
         Fail(key, "each cable model once", "'" + m[k] + "' again");
       }
     }
@@ -622,7 +623,8 @@ class Checker {
            sizes + " = " + FormatNumber(designs));
     }
     const double models = static_cast<double>(std::max<std::size_t>(1, w.models.size()));
-    const double evaluations = static_cast<double>(w.samples) * (w.sweep.empty() ? 1.0 : designs + 1.0) * models;
+    const double evaluations =
+        static_cast<double>(w.samples) * (w.sweep.empty() ? 1.0 : designs + 1.0) * models;
     if (evaluations > limits::kMaxPoseEvaluations) {
       Fail(w.sweep.empty() ? "workspace.samples" : "workspace.sweep",
            "at most " + FormatNumber(limits::kMaxPoseEvaluations) +
@@ -632,8 +634,7 @@ class Checker {
     for (const SweepAxis& axis : w.sweep) {
       const std::string key = "workspace.sweep." + axis.parameter;
       if (kParameters.count(axis.parameter) == 0) {
-        Fail(key, "a sweep parameter: diameter, height, cable_diameter or mass",
-             "'" + axis.parameter + "'");
+        Fail(key, "a sweep parameter: diameter, height, cable_diameter or mass", "'" + axis.parameter + "'");
       }
       if (!seen.insert(axis.parameter).second) Fail(key, "each parameter once", "it again");
       if (axis.values.empty()) Fail(key, "at least one value", "none");
@@ -667,9 +668,7 @@ class Checker {
 
 }  // namespace
 
-void internal::ValidateCase(const Case& c, const LineOfKey& line_of_key) {
-  Checker(c, line_of_key).Run();
-}
+void internal::ValidateCase(const Case& c, const LineOfKey& line_of_key) { Checker(c, line_of_key).Run(); }
 
 void Validate(const Case& c) { internal::ValidateCase(c, nullptr); }
 

@@ -13,11 +13,16 @@ namespace cdpm {
 
 const char* ToString(StaticsStatus s) {
   switch (s) {
-    case StaticsStatus::kOk: return "ok";
-    case StaticsStatus::kInfeasible: return "infeasible";
-    case StaticsStatus::kNoConvergence: return "no convergence";
-    case StaticsStatus::kCableFailure: return "cable model failure";
-    case StaticsStatus::kOverStrained: return "over strained";
+    case StaticsStatus::kOk:
+      return "ok";
+    case StaticsStatus::kInfeasible:
+      return "infeasible";
+    case StaticsStatus::kNoConvergence:
+      return "no convergence";
+    case StaticsStatus::kCableFailure:
+      return "cable model failure";
+    case StaticsStatus::kOverStrained:
+      return "over strained";
   }
   return "?";
 }
@@ -49,8 +54,8 @@ std::vector<int> OverStrained(const Case& c, const std::vector<CableSolution>& c
     const double eps = StrainAt(std::max(cables[j].tension_A, cables[j].tension_B), t.EA);
     if (!StrainExceeds(eps, t)) continue;
     over.push_back(j);
-    detail += (detail.empty() ? "" : ", ") + std::string("cable ") + c.cables[j].name + " strain " + Sci(eps) +
-              " > limit " + Sci(StrainLimit(t)) +
+    detail += (detail.empty() ? "" : ", ") + std::string("cable ") + c.cables[j].name + " strain " +
+              Sci(eps) + " > limit " + Sci(StrainLimit(t)) +
               (t.breaking_load ? " (breaking_load / EA)" : " (default elastic limit, no breaking_load)");
   }
   return over;
@@ -73,8 +78,9 @@ bool FiniteResult(const StaticsResult& r) {
 void Conclude(const Case& c, StaticsResult& res) {
   if (!FiniteResult(res)) {
     res.status = StaticsStatus::kNoConvergence;
-    res.message = "inverse statics gave a non-finite length, tension or stiffness (overflow: EA or the load "
-                  "beyond what double precision represents)";
+    res.message =
+        "inverse statics gave a non-finite length, tension or stiffness (overflow: EA or the load "
+        "beyond what double precision represents)";
     return;
   }
   std::string detail;
@@ -243,9 +249,10 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
       }
     }
     if (worst > 1e-9) {
-      res.message += "; cable " + c.cables[worst_j].name + " is too stiff for its sag to be solved through its "
-                     "length (one rounding step of the length changes the force by " + Sci(worst) +
-                     " of the load): use straight cables";
+      res.message += "; cable " + c.cables[worst_j].name +
+                     " is too stiff for its sag to be solved through its "
+                     "length (one rounding step of the length changes the force by " +
+                     Sci(worst) + " of the load): use straight cables";
     }
     return res;
   }
@@ -262,7 +269,8 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
   res.lengths = L;
   res.cables = last.cables;
   for (int j = 0; j < n; ++j) {
-    if (!(res.cables[j].tension_B > opt.t_min) || !(res.cables[j].tension_A > opt.t_min)) res.slack.push_back(j);
+    if (!(res.cables[j].tension_B > opt.t_min) || !(res.cables[j].tension_A > opt.t_min))
+      res.slack.push_back(j);
   }
   if (!res.slack.empty()) {
     res.status = StaticsStatus::kInfeasible;

@@ -95,8 +95,10 @@ int DqJacobianCallback(N_Vector uu, N_Vector fu, SUNMatrix J, void* user_data, N
         const int hi = im->band ? std::min(n - 1, j + im->bandwidth) : n - 1;
         for (int i = lo; i <= hi; ++i) {
           const double v = (im->f_pert(i) - im->f0(i)) / inc;
-          if (im->band) SM_ELEMENT_B(J, i, j) = v;
-          else SM_ELEMENT_D(J, i, j) = v;
+          if (im->band)
+            SM_ELEMENT_B(J, i, j) = v;
+          else
+            SM_ELEMENT_D(J, i, j) = v;
         }
       }
     }
@@ -169,9 +171,8 @@ KinsolSolver::~KinsolSolver() {
   if (im.ctx) SUNContext_Free(&im.ctx);
 }
 
-KinsolOutcome KinsolSolver::Solve(Eigen::VectorXd& x, const Residual& f, const Jacobian& J,
-                                  double fnorm_tol, double step_tol, long max_iterations,
-                                  double max_newton_step) {
+KinsolOutcome KinsolSolver::Solve(Eigen::VectorXd& x, const Residual& f, const Jacobian& J, double fnorm_tol,
+                                  double step_tol, long max_iterations, double max_newton_step) {
   Impl& im = *impl_;
   CDPM_DEMAND(x.size() == im.n, "KinsolSolver: wrong vector size");
   im.f = &f;

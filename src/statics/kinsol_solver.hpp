@@ -12,10 +12,10 @@ namespace cdpm::internal {
 
 struct KinsolOutcome {
   bool converged = false;
-  int flag = 0;              // KINSol's return flag
+  int flag = 0;  // KINSol's return flag
   long iterations = 0;
   long function_evals = 0;
-  std::string message;       // what KINSOL said, or the exception a callback threw
+  std::string message;  // what KINSOL said, or the exception a callback threw
 };
 
 class KinsolSolver {
@@ -41,7 +41,7 @@ class KinsolSolver {
   KinsolOutcome Solve(Eigen::VectorXd& x, const Residual& f, const Jacobian& J, double fnorm_tol,
                       double step_tol, long max_iterations, double max_newton_step = 0.0);
 
- struct Impl;  // public so the C callbacks can reach it; defined in the .cpp only
+  struct Impl;  // public so the C callbacks can reach it; defined in the .cpp only
 
  private:
   std::unique_ptr<Impl> impl_;

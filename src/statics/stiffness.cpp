@@ -16,7 +16,8 @@ Stiffness CalcStiffness(const Case& c, const Pose& pose, const std::vector<Cable
     const CableSolution& sol = cables[j];
     const Eigen::Vector3d B = AttachmentWorld(c, pose, j);
     const Eigen::Vector3d u = (c.cables[j].anchor_W - B) / sol.chord;
-    const Eigen::Matrix3d lateral = (sol.tension_B / sol.chord) * (Eigen::Matrix3d::Identity() - u * u.transpose());
+    const Eigen::Matrix3d lateral =
+        (sol.tension_B / sol.chord) * (Eigen::Matrix3d::Identity() - u * u.transpose());
     const Eigen::Matrix3d Ke = sol.K_B - lateral;
     Eigen::MatrixXd Jj(3, dof);
     Jj.leftCols<3>().setIdentity();

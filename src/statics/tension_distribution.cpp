@@ -8,9 +8,12 @@ namespace cdpm {
 
 const char* ToString(DistributionMethod m) {
   switch (m) {
-    case DistributionMethod::kAuto: return "auto";
-    case DistributionMethod::kLeastNorm: return "least_norm";
-    case DistributionMethod::kBounded: return "bounded";
+    case DistributionMethod::kAuto:
+      return "auto";
+    case DistributionMethod::kLeastNorm:
+      return "least_norm";
+    case DistributionMethod::kBounded:
+      return "bounded";
   }
   return "?";
 }
@@ -55,8 +58,10 @@ TensionDistribution DistributeTensions(const Eigen::MatrixXd& A, const Eigen::Ve
     std::vector<Eigen::Index> free_idx;
     Eigen::VectorXd F_free = F;
     for (Eigen::Index j = 0; j < n; ++j) {
-      if (fixed[j]) F_free -= A.col(j) * out.tensions(j);
-      else free_idx.push_back(j);
+      if (fixed[j])
+        F_free -= A.col(j) * out.tensions(j);
+      else
+        free_idx.push_back(j);
     }
     if (free_idx.empty()) break;
     Eigen::MatrixXd Af(A.rows(), static_cast<Eigen::Index>(free_idx.size()));

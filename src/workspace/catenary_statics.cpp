@@ -38,7 +38,8 @@ CatenaryInverseStatics::CatenaryInverseStatics(const Case& c, const StaticSettin
   n_ = c.num_cables();
   dof_ = c.dof();
   if (n_ > kMaxWorkspaceCables) {
-    throw Error(c.path, 0, "cables", "at most " + std::to_string(kMaxWorkspaceCables) + " cables for the workspace tools",
+    throw Error(c.path, 0, "cables",
+                "at most " + std::to_string(kMaxWorkspaceCables) + " cables for the workspace tools",
                 std::to_string(n_));
   }
   CDPM_DEMAND(s.cable_model != CableModel::kStraight, "CatenaryInverseStatics needs a sagging cable model");
@@ -84,9 +85,21 @@ class CatenaryInverseStatics::Solver {
 
  public:
   Solver(const CatenaryInverseStatics& p, const Pose& pose, CatenaryStaticsResult& out)
-      : p_(p), out_(out), n_(p.n_), redundant_(kMaybeRedundant && p.n_ > D), m_(redundant_ ? n_ + D : n_),
-        A_(D, n_), F_(-p.load_.template head<D>()), tau_(VecN::Zero(n_)), x_(m_), f_(m_), x_trial_(m_),
-        f_trial_(m_), J_(m_, m_), cur_(&out.cables), trial_(&out.work),
+      : p_(p),
+        out_(out),
+        n_(p.n_),
+        redundant_(kMaybeRedundant && p.n_ > D),
+        m_(redundant_ ? n_ + D : n_),
+        A_(D, n_),
+        F_(-p.load_.template head<D>()),
+        tau_(VecN::Zero(n_)),
+        x_(m_),
+        f_(m_),
+        x_trial_(m_),
+        f_trial_(m_),
+        J_(m_, m_),
+        cur_(&out.cables),
+        trial_(&out.work),
         scale_(std::max(p.load_.template head<D>().norm(), 1e-300)) {
     out_.iterations = 0;
     out_.residual = std::numeric_limits<double>::infinity();
@@ -470,9 +483,9 @@ class CatenaryInverseStatics::Solver {
   const bool redundant_;
   const int m_;
   std::array<Eigen::Vector3d, kMaxWorkspaceCables> B_, r_;  // attachments (world), their lever arms
-  MatA A_;                                                   // unit chord wrenches
-  VecD F_;                                                   // the straight start's load
-  VecN tau_;                                                 // chord tensions of the start
+  MatA A_;                                                  // unit chord wrenches
+  VecD F_;                                                  // the straight start's load
+  VecN tau_;                                                // chord tensions of the start
   std::array<CatenaryGuess, kMaxWorkspaceCables> guess_{};
   Vec x_, f_, x_trial_, f_trial_;
   Mat J_;

@@ -7,12 +7,14 @@ namespace cdpm {
 double NominalParameterValue(const Case& c, const std::string& parameter) {
   const TowerLayout& l = c.workspace.layout;
   if (parameter == "diameter" || parameter == "height") {
-    if (!l.listed) throw Error(c.path, 0, "workspace.layout", "a tower layout for sweeping " + parameter, "none");
+    if (!l.listed)
+      throw Error(c.path, 0, "workspace.layout", "a tower layout for sweeping " + parameter, "none");
     return parameter == "diameter" ? l.diameter : l.height;
   }
   if (parameter == "cable_diameter") {
     const std::optional<double>& d = c.cable_types.front().diameter;
-    if (!d) throw Error(c.path, 0, "cable_types." + c.cable_types.front().name + ".diameter", "a diameter", "none");
+    if (!d)
+      throw Error(c.path, 0, "cable_types." + c.cable_types.front().name + ".diameter", "a diameter", "none");
     return *d;
   }
   if (parameter == "mass") return c.end_effector.mass;

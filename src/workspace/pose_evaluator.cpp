@@ -27,10 +27,14 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 const char* ToString(WorkspaceModel m) {
   switch (m) {
-    case WorkspaceModel::kStraight: return "straight";
-    case WorkspaceModel::kStraightPayload: return "straight_payload";
-    case WorkspaceModel::kParabolic: return "parabolic";
-    case WorkspaceModel::kCatenary: return "catenary";
+    case WorkspaceModel::kStraight:
+      return "straight";
+    case WorkspaceModel::kStraightPayload:
+      return "straight_payload";
+    case WorkspaceModel::kParabolic:
+      return "parabolic";
+    case WorkspaceModel::kCatenary:
+      return "catenary";
   }
   return "unknown";
 }
@@ -56,20 +60,26 @@ std::vector<WorkspaceModel> WorkspaceModelsOf(const Workspace& w) {
 
 const char* ToString(PoseStatus s) {
   switch (s) {
-    case PoseStatus::kOk: return "ok";
-    case PoseStatus::kSlack: return "slack";
-    case PoseStatus::kOutOfRange: return "out_of_range";
-    case PoseStatus::kNoSolution: return "no_solution";
-    case PoseStatus::kSolverFailure: return "solver_failure";
-    case PoseStatus::kOverStrained: return "over_strained";
+    case PoseStatus::kOk:
+      return "ok";
+    case PoseStatus::kSlack:
+      return "slack";
+    case PoseStatus::kOutOfRange:
+      return "out_of_range";
+    case PoseStatus::kNoSolution:
+      return "no_solution";
+    case PoseStatus::kSolverFailure:
+      return "solver_failure";
+    case PoseStatus::kOverStrained:
+      return "over_strained";
   }
   return "unknown";
 }
 
 // ---------------------------------------------------------------- existence of a distribution
 
-bool TensionsFeasible(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& tau,
-                      double t_min, double t_max) {
+bool TensionsFeasible(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                      const Eigen::Ref<const Eigen::VectorXd>& tau, double t_min, double t_max) {
   const Eigen::Index D = A.rows(), n = A.cols();
   if ((tau.array() > t_min).all() && (tau.array() <= t_max).all()) return true;
   if (n == D + 1 && D <= 6 && n <= kMaxWorkspaceCables) {
@@ -126,10 +136,10 @@ struct PoseEvaluator::Data {
   Eigen::Matrix3d R_fixed = Eigen::Matrix3d::Identity();
   std::array<Eigen::Vector3d, kMaxWorkspaceCables> anchor{}, attachment_B{}, r_fixed{};
   std::array<double, kMaxWorkspaceCables> EA{}, rho{}, extra{}, cap{}, strain_limit{};
-  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();   // m/s^2
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  // m/s^2
   double g = 0.0;
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-  Vector6d load = Vector6d::Zero();                    // LoadWrench
+  Vector6d load = Vector6d::Zero();  // LoadWrench
   double geometric = 0.0;
   double t_min = 0.0;
   std::optional<double> eta0;
@@ -265,7 +275,7 @@ struct Kernel {
   struct LeastNorm {
     Eigen::LLT<MatDD> llt;
     Eigen::PartialPivLU<MatDD> lu;
-    MatDD M;                   // A A^T, or its inverse for D = 3 (adjugate)
+    MatDD M;  // A A^T, or its inverse for D = 3 (adjugate)
     bool square = false;
     bool ok = false;
     static constexpr bool kCanBeSquare = N == D || N == Eigen::Dynamic;
@@ -344,7 +354,9 @@ struct Kernel {
         double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0, iso = 0;
         for (int j = 0; j < n; ++j) {
           const double c = g.chord(j), t = tau(j), EA = d.EA[j];
-          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (StraightLengthAtTension(c, t, EA) + d.extra[j] * (1.0 + t / EA));
+          const double k_axial = d.extra[j] == 0.0
+                                     ? (EA + t) / c
+                                     : EA / (StraightLengthAtTension(c, t, EA) + d.extra[j] * (1.0 + t / EA));
           const double kg = d.geometric * t / c, a = k_axial - kg;
           const double ux = g.A(0, j), uy = g.A(1, j), uz = g.A(2, j);
           xx += a * ux * ux;
@@ -360,7 +372,9 @@ struct Kernel {
         for (int j = 0; j < n; ++j) {
           const double c = g.chord(j), t = tau(j), EA = d.EA[j];
           // EA / L_f with L_f = c EA / (EA + t) (Yao Eqs. 18-20), the extra length in series.
-          const double k_axial = d.extra[j] == 0.0 ? (EA + t) / c : EA / (StraightLengthAtTension(c, t, EA) + d.extra[j] * (1.0 + t / EA));
+          const double k_axial = d.extra[j] == 0.0
+                                     ? (EA + t) / c
+                                     : EA / (StraightLengthAtTension(c, t, EA) + d.extra[j] * (1.0 + t / EA));
           const Eigen::Vector3d u = g.A.col(j).template head<3>();
           const Eigen::Matrix3d uu = u * u.transpose();
           Eigen::Matrix3d K3 = k_axial * uu;
@@ -408,8 +422,8 @@ struct Kernel {
         if (!(disc >= 0.0)) return Unsolved(d, PoseStatus::kOutOfRange, out);
         const double H = (qh * Z[j] + std::sqrt(disc)) / (2.0 * c2x2);
         if (!(H > 0.0)) return Unsolved(d, PoseStatus::kOutOfRange, out);
-        const double f = qh * x * x / (8.0 * H);                    // Eq. 4
-        const double l_new = c + 8.0 * f * f * x * x / (3.0 * c * c * c);  // Eq. 6 (docs/models.md)
+        const double f = qh * x * x / (8.0 * H);                                // Eq. 4
+        const double l_new = c + 8.0 * f * f * x * x / (3.0 * c * c * c);       // Eq. 6 (docs/models.md)
         peak(j) = std::max(sigma, std::hypot(H, 0.5 * qh * x + H * Z[j] / x));  // tower end
         change = std::max(change, std::abs(l_new - l(j)) / c);
         l(j) = l_new;
@@ -428,7 +442,8 @@ struct Kernel {
         const double c = g.chord(j), t = tau(j);
         const Eigen::Vector3d u = g.A.col(j).template head<3>();
         const Eigen::Matrix3d uu = u * u.transpose();
-        const Eigen::Matrix3d K3 = (d.EA[j] / l(j)) * uu + d.geometric * (t / c) * (Eigen::Matrix3d::Identity() - uu);
+        const Eigen::Matrix3d K3 =
+            (d.EA[j] / l(j)) * uu + d.geometric * (t / c) * (Eigen::Matrix3d::Identity() - uu);
         AddCableStiffness<D>(K, K3, g.r[j], t * u, d.geometric);
       }
       out.stiffness = StiffnessValue<D>(d, K);
@@ -446,11 +461,15 @@ struct Kernel {
     d.catenary->Solve(pose, res);
     out.iterations = res.iterations;
     switch (res.status) {
-      case StaticsStatus::kOk: break;
-      case StaticsStatus::kInfeasible: return Unsolved(d, PoseStatus::kNoSolution, out);
+      case StaticsStatus::kOk:
+        break;
+      case StaticsStatus::kInfeasible:
+        return Unsolved(d, PoseStatus::kNoSolution, out);
       case StaticsStatus::kNoConvergence:
-      case StaticsStatus::kCableFailure: return Unsolved(d, PoseStatus::kSolverFailure, out);
-      case StaticsStatus::kOverStrained: return Unsolved(d, PoseStatus::kOverStrained, out);
+      case StaticsStatus::kCableFailure:
+        return Unsolved(d, PoseStatus::kSolverFailure, out);
+      case StaticsStatus::kOverStrained:
+        return Unsolved(d, PoseStatus::kOverStrained, out);
     }
     VecN tau(n), peak(n);
     MatA AB(D, n);
@@ -468,7 +487,8 @@ struct Kernel {
         // As CalcStiffness: K_elastic = K_B - (tau / c)(I - u u^T), plus factor times that lateral
         // part (u along the chord).
         const Eigen::Vector3d u = (d.anchor[j] - pose.p_W - r) / cs.chord;
-        const Eigen::Matrix3d lateral = (cs.tension_B / cs.chord) * (Eigen::Matrix3d::Identity() - u * u.transpose());
+        const Eigen::Matrix3d lateral =
+            (cs.tension_B / cs.chord) * (Eigen::Matrix3d::Identity() - u * u.transpose());
         const Eigen::Matrix3d K3 = cs.K_B + (d.geometric - 1.0) * lateral;
         AddCableStiffness<D>(K, K3, r, cs.f_B, d.geometric);
       }
@@ -482,9 +502,12 @@ struct Kernel {
   static void Run(const Data& d, const Vector6d& q, PoseResult& out, PoseScratch* scratch) {
     switch (d.model) {
       case WorkspaceModel::kStraight:
-      case WorkspaceModel::kStraightPayload: return Straight(d, q, out, scratch);
-      case WorkspaceModel::kParabolic: return Parabolic(d, q, out, scratch);
-      case WorkspaceModel::kCatenary: return Catenary(d, q, out, scratch);
+      case WorkspaceModel::kStraightPayload:
+        return Straight(d, q, out, scratch);
+      case WorkspaceModel::kParabolic:
+        return Parabolic(d, q, out, scratch);
+      case WorkspaceModel::kCatenary:
+        return Catenary(d, q, out, scratch);
     }
   }
 };
@@ -500,9 +523,10 @@ PoseEvaluator::PoseEvaluator(const Case& c, WorkspaceModel model, bool stiffness
                 std::to_string(n_));
   }
   if (n_ < dof_) {
-    throw Error(c.path, 0, "cables",
-                "at least as many cables as degrees of freedom (" + std::to_string(dof_) + ") for a workspace",
-                std::to_string(n_));
+    throw Error(
+        c.path, 0, "cables",
+        "at least as many cables as degrees of freedom (" + std::to_string(dof_) + ") for a workspace",
+        std::to_string(n_));
   }
   auto d = std::make_shared<Data>();
   d->model = model;

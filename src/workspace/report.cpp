@@ -34,7 +34,9 @@ void AppendInt(std::string& s, long long v) {
 
 const char* const kCriterionNames[4] = {"min_tension", "tension_ratio", "max_tension", "stiffness"};
 
-double Fraction(std::int64_t k, std::int64_t n) { return n ? static_cast<double>(k) / static_cast<double>(n) : 0.0; }
+double Fraction(std::int64_t k, std::int64_t n) {
+  return n ? static_cast<double>(k) / static_cast<double>(n) : 0.0;
+}
 
 // +inf criteria_radius means no sample failed: the whole region's radius.
 double CriteriaRadius(const Case& c, const DesignStats& s) {
@@ -56,7 +58,8 @@ void PoseCsvWriter::BeginDesign(const Case& c, const Design& d, int /*design_ind
   file_ = std::make_unique<AtomicFileWriter>(path_);
   n_ = c.num_cables();
   rigid_ = c.dof() == 6;
-  std::string h = rigid_ ? "index,x,y,z,alpha,beta,gamma,radius,status,feasible" : "index,x,y,z,radius,status,feasible";
+  std::string h =
+      rigid_ ? "index,x,y,z,alpha,beta,gamma,radius,status,feasible" : "index,x,y,z,radius,status,feasible";
   for (int j = 1; j <= n_; ++j) h += ",T" + std::to_string(j);
   h += ",tension_min,tension_max,tension_peak,eta,stiffness,iterations";
   for (const char* name : kCriterionNames) h += std::string(",pass_") + name;
@@ -111,7 +114,8 @@ void PoseCsvWriter::EndDesign() {
 void WriteDesignsCsv(const std::string& path, const StudyResult& r) {
   std::string s = "design,model,nominal";
   for (const std::string& p : r.plan.parameters) s += "," + p;
-  s += ",samples,feasible_fraction,criteria_fraction,max_eta,max_tension,min_tension,min_stiffness,criteria_radius";
+  s += ",samples,feasible_fraction,criteria_fraction,max_eta,max_tension,min_tension,min_stiffness,criteria_"
+       "radius";
   for (int k = 0; k < kNumPoseStatus; ++k) s += std::string(",") + ToString(static_cast<PoseStatus>(k));
   for (const char* name : kCriterionNames) s += std::string(",pass_") + name + "_fraction";
   s += '\n';
@@ -126,10 +130,11 @@ void WriteDesignsCsv(const std::string& path, const StudyResult& r) {
     }
     s += ',';
     AppendInt(s, st.samples);
-    for (const double v : {st.feasible_fraction(), st.criteria_fraction(), st.max_eta_index >= 0 ? st.max_eta : NAN,
-                           std::isfinite(st.max_tension) ? st.max_tension : NAN,
-                           std::isfinite(st.min_tension) ? st.min_tension : NAN,
-                           st.min_stiffness_index >= 0 ? st.min_stiffness : NAN, st.criteria_radius}) {
+    for (const double v :
+         {st.feasible_fraction(), st.criteria_fraction(), st.max_eta_index >= 0 ? st.max_eta : NAN,
+          std::isfinite(st.max_tension) ? st.max_tension : NAN,
+          std::isfinite(st.min_tension) ? st.min_tension : NAN,
+          st.min_stiffness_index >= 0 ? st.min_stiffness : NAN, st.criteria_radius}) {
       s += ',';
       AppendNumber(s, v);
     }
@@ -150,12 +155,14 @@ void WriteDesignsCsv(const std::string& path, const StudyResult& r) {
 
 namespace {
 
-void StatsJson(JsonWriter& j, const Case& c, const StudyPlan& plan, const DesignOutcome& d, const StudyOptions& opt) {
+void StatsJson(JsonWriter& j, const Case& c, const StudyPlan& plan, const DesignOutcome& d,
+               const StudyOptions& opt) {
   const DesignStats& s = d.stats;
   j.Key("model").Value(ToString(d.design.model));
   j.Key("nominal").Value(d.design.nominal);
   j.Key("parameters").BeginObject();
-  for (std::size_t k = 0; k < plan.parameters.size(); ++k) j.Key(plan.parameters[k]).Value(d.design.values[k]);
+  for (std::size_t k = 0; k < plan.parameters.size(); ++k)
+    j.Key(plan.parameters[k]).Value(d.design.values[k]);
   j.EndObject();
   j.Key("samples").Value(static_cast<double>(s.samples));
   j.Key("feasible_fraction").Value(s.feasible_fraction());
@@ -173,7 +180,8 @@ void StatsJson(JsonWriter& j, const Case& c, const StudyPlan& plan, const Design
   j.Key("min_stiffness").Value(s.min_stiffness_index >= 0 ? s.min_stiffness : NAN);
   j.Key("criteria_radius").Value(CriteriaRadius(c, s));
   j.Key("status_counts").BeginObject();
-  for (int k = 0; k < kNumPoseStatus; ++k) j.Key(ToString(static_cast<PoseStatus>(k))).Value(static_cast<double>(s.status_count[k]));
+  for (int k = 0; k < kNumPoseStatus; ++k)
+    j.Key(ToString(static_cast<PoseStatus>(k))).Value(static_cast<double>(s.status_count[k]));
   j.EndObject();
   j.Key("pass_fractions").BeginObject();
   for (int k = 0; k < 4; ++k) j.Key(kCriterionNames[k]).Value(Fraction(s.passed[k], s.samples));
@@ -235,8 +243,8 @@ std::string FormatSummary(const Case& c, const StudyResult& r, const StudyOption
   std::ostringstream o;
   char line[512];
   o << "cdpm_workspace: " << (c.name.empty() ? c.path : c.name) << "\n";
-  o << "  " << r.samples << " samples per design (" << ToString(opt.sampling) << ", seed " << opt.seed << "), "
-    << r.designs.size() << " design(s)\n";
+  o << "  " << r.samples << " samples per design (" << ToString(opt.sampling) << ", seed " << opt.seed
+    << "), " << r.designs.size() << " design(s)\n";
   std::snprintf(line, sizeof line, "  %-16s", "model");
   o << line;
   for (const std::string& p : r.plan.parameters) {
@@ -246,16 +254,18 @@ std::string FormatSummary(const Case& c, const StudyResult& r, const StudyOption
   o << "  feasible  criteria   max eta  max T [N]   min k [N/m]  radius [m]  failures\n";
   for (const DesignOutcome& d : r.designs) {
     const DesignStats& s = d.stats;
-    std::snprintf(line, sizeof line, "  %-16s", (std::string(ToString(d.design.model)) + (d.design.nominal ? "*" : "")).c_str());
+    std::snprintf(line, sizeof line, "  %-16s",
+                  (std::string(ToString(d.design.model)) + (d.design.nominal ? "*" : "")).c_str());
     o << line;
     for (const double v : d.design.values) {
       std::snprintf(line, sizeof line, " %12.6g", v);
       o << line;
     }
-    std::snprintf(line, sizeof line, "  %7.3f%%  %7.3f%%  %8.4f  %9.4g  %12.5g  %10.3f  %8lld\n", 100.0 * s.feasible_fraction(),
-                  100.0 * s.criteria_fraction(), s.max_eta_index >= 0 ? s.max_eta : NAN,
-                  std::isfinite(s.max_tension) ? s.max_tension : NAN, s.min_stiffness_index >= 0 ? s.min_stiffness : NAN,
-                  CriteriaRadius(c, s), static_cast<long long>(s.solver_failures()));
+    std::snprintf(line, sizeof line, "  %7.3f%%  %7.3f%%  %8.4f  %9.4g  %12.5g  %10.3f  %8lld\n",
+                  100.0 * s.feasible_fraction(), 100.0 * s.criteria_fraction(),
+                  s.max_eta_index >= 0 ? s.max_eta : NAN, std::isfinite(s.max_tension) ? s.max_tension : NAN,
+                  s.min_stiffness_index >= 0 ? s.min_stiffness : NAN, CriteriaRadius(c, s),
+                  static_cast<long long>(s.solver_failures()));
     o << line;
   }
   if (!r.plan.parameters.empty()) o << "  (* the case as written)\n";

@@ -28,8 +28,8 @@ struct SobolPolynomial {
   std::array<std::uint32_t, 5> m;
 };
 constexpr SobolPolynomial kJoeKuo[kSobolMaxDims - 1] = {
-    {1, 0, {1}},          {2, 1, {1, 3}},          {3, 1, {1, 3, 1}},      {3, 2, {1, 1, 1}},
-    {4, 1, {1, 1, 3, 3}}, {4, 4, {1, 3, 5, 13}},   {5, 2, {1, 1, 5, 5, 17}},
+    {1, 0, {1}},          {2, 1, {1, 3}},        {3, 1, {1, 3, 1}},        {3, 2, {1, 1, 1}},
+    {4, 1, {1, 1, 3, 3}}, {4, 4, {1, 3, 5, 13}}, {5, 2, {1, 1, 5, 5, 17}},
 };
 
 struct SobolDirections {
@@ -59,10 +59,13 @@ constexpr int kHaltonBases[6] = {2, 3, 5, 7, 11, 13};
 int RegionDims(const WorkspaceRegion& r) {
   using Type = WorkspaceRegion::Type;
   switch (r.type) {
-    case Type::kBox: return 3;
+    case Type::kBox:
+      return 3;
     case Type::kSphere:
-    case Type::kCrown: return r.surface ? 2 : 3;
-    case Type::kCylinder: return 3;
+    case Type::kCrown:
+      return r.surface ? 2 : 3;
+    case Type::kCylinder:
+      return 3;
   }
   return 3;
 }
@@ -70,7 +73,8 @@ int RegionDims(const WorkspaceRegion& r) {
 // Cells per dimension of the grid: the smallest m with m^k >= N for the k dimensions that vary.
 long GridCells(long requested, int varying) {
   if (varying == 0) return 1;
-  long m = std::max(1L, static_cast<long>(std::floor(std::pow(static_cast<double>(requested), 1.0 / varying))));
+  long m =
+      std::max(1L, static_cast<long>(std::floor(std::pow(static_cast<double>(requested), 1.0 / varying))));
   auto power = [&](long base) {
     double p = 1.0;
     for (int k = 0; k < varying; ++k) p *= static_cast<double>(base);
@@ -85,10 +89,14 @@ long GridCells(long requested, int varying) {
 
 const char* ToString(SamplingMethod m) {
   switch (m) {
-    case SamplingMethod::kRandom: return "random";
-    case SamplingMethod::kSobol: return "sobol";
-    case SamplingMethod::kHalton: return "halton";
-    case SamplingMethod::kGrid: return "grid";
+    case SamplingMethod::kRandom:
+      return "random";
+    case SamplingMethod::kSobol:
+      return "sobol";
+    case SamplingMethod::kHalton:
+      return "halton";
+    case SamplingMethod::kGrid:
+      return "grid";
   }
   return "unknown";
 }
@@ -104,12 +112,15 @@ std::optional<SamplingMethod> SamplingMethodFromString(const std::string& s) {
 namespace {
 std::uint64_t HashKey(std::uint64_t seed) { return SplitMix64(seed ^ 0x5DEECE66Dull); }
 double HashUniformKeyed(std::uint64_t key, std::uint64_t i, int dim) {
-  const std::uint64_t h = SplitMix64(SplitMix64(key + i) ^ (0xD1B54A32D192ED03ull * static_cast<std::uint64_t>(dim + 1)));
+  const std::uint64_t h =
+      SplitMix64(SplitMix64(key + i) ^ (0xD1B54A32D192ED03ull * static_cast<std::uint64_t>(dim + 1)));
   return static_cast<double>(h >> 11) * 0x1.0p-53;
 }
 }  // namespace
 
-double HashUniform(std::uint64_t seed, std::uint64_t i, int dim) { return HashUniformKeyed(HashKey(seed), i, dim); }
+double HashUniform(std::uint64_t seed, std::uint64_t i, int dim) {
+  return HashUniformKeyed(HashKey(seed), i, dim);
+}
 
 double RadicalInverse(std::uint64_t i, int base) {
   const double inv = 1.0 / base;
@@ -139,7 +150,8 @@ PoseSampler::PoseSampler(const Workspace& w, const Vector6d& base_pose, long req
       base_angles_(base_pose.tail<3>()),
       seed_(seed),
       method_(method) {
-  if (requested <= 0) throw Error("", 0, "samples", "a positive number of samples", std::to_string(requested));
+  if (requested <= 0)
+    throw Error("", 0, "samples", "a positive number of samples", std::to_string(requested));
   key_ = HashKey(seed_);
   region_dims_ = RegionDims(region_);
   dims_ = region_dims_ + (orientation_fixed_ ? 0 : 3);
@@ -152,8 +164,8 @@ PoseSampler::PoseSampler(const Workspace& w, const Vector6d& base_pose, long req
     const long m = GridCells(requested, varying);
     double total = 1.0;
     for (int d = 0; d < dims_; ++d) {
-      const bool fixed_angle = d >= region_dims_ &&
-                               !(angle_ranges_(1, d - region_dims_) > angle_ranges_(0, d - region_dims_));
+      const bool fixed_angle =
+          d >= region_dims_ && !(angle_ranges_(1, d - region_dims_) > angle_ranges_(0, d - region_dims_));
       grid_m_[d] = fixed_angle ? 1 : static_cast<int>(m);
       total *= grid_m_[d];
     }
@@ -165,7 +177,8 @@ PoseSampler::PoseSampler(const Workspace& w, const Vector6d& base_pose, long req
   }
   if (seed_ != 0) {
     for (int d = 0; d < kSobolMaxDims; ++d) {
-      sobol_shift_[d] = static_cast<std::uint32_t>(SplitMix64(seed_ * 0x2545F4914F6CDD1Dull + static_cast<std::uint64_t>(d)) >> 32);
+      sobol_shift_[d] = static_cast<std::uint32_t>(
+          SplitMix64(seed_ * 0x2545F4914F6CDD1Dull + static_cast<std::uint64_t>(d)) >> 32);
     }
     for (int d = 0; d < 6; ++d) halton_shift_[d] = HashUniform(seed_, 0xFFFFFFFFull, d);
   }
@@ -244,7 +257,10 @@ Vector6d PoseSampler::Map(const double* u) const {
         t = ta + (tb - ta) * u[0];
         for (int it = 0; it < 60; ++it) {
           const double g = G(t) - target;
-          if (g > 0.0) hi = t; else lo = t;
+          if (g > 0.0)
+            hi = t;
+          else
+            lo = t;
           const double dg = R * R - t * t;
           double next = dg > 0.0 ? t - g / dg : 0.5 * (lo + hi);
           if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
@@ -258,7 +274,8 @@ Vector6d PoseSampler::Map(const double* u) const {
       const double disc = std::sqrt(std::max(0.0, R * R - t * t));
       const double rho = r.surface ? disc : disc * std::sqrt(u[2]);
       const double phi = kTwoPi * u[1];
-      p = Eigen::Vector3d(r.center.x() + rho * std::cos(phi), r.center.y() + rho * std::sin(phi), r.center.z() + t);
+      p = Eigen::Vector3d(r.center.x() + rho * std::cos(phi), r.center.y() + rho * std::sin(phi),
+                          r.center.z() + t);
       break;
     }
     case Type::kCylinder: {
@@ -308,8 +325,10 @@ double HorizontalRadius(const WorkspaceRegion& r, const Eigen::Vector3d& p) {
 double MaxHorizontalRadius(const WorkspaceRegion& r) {
   using Type = WorkspaceRegion::Type;
   switch (r.type) {
-    case Type::kBox: return 0.5 * std::hypot(r.size.x(), r.size.y());
-    case Type::kSphere: return r.radius;
+    case Type::kBox:
+      return 0.5 * std::hypot(r.size.x(), r.size.y());
+    case Type::kSphere:
+      return r.radius;
     case Type::kCrown: {
       const double ta = std::max(r.z_range(0) - r.center.z(), -r.radius);
       const double tb = std::min(r.z_range(1) - r.center.z(), r.radius);
@@ -317,7 +336,8 @@ double MaxHorizontalRadius(const WorkspaceRegion& r) {
       const double t = std::min(std::abs(ta), std::abs(tb));
       return std::sqrt(std::max(0.0, r.radius * r.radius - t * t));
     }
-    case Type::kCylinder: return r.radius;
+    case Type::kCylinder:
+      return r.radius;
   }
   return 0.0;
 }

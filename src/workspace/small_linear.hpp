@@ -20,8 +20,9 @@ inline bool Inverse3(const Eigen::Matrix3d& M, Eigen::Matrix3d& inv) {
   const double m = M.cwiseAbs().maxCoeff();
   if (!(std::abs(det) > 1e-14 * m * m * m)) return false;
   const double s = 1.0 / det;
-  inv << c00 * s, (M(0, 2) * M(2, 1) - M(0, 1) * M(2, 2)) * s, (M(0, 1) * M(1, 2) - M(0, 2) * M(1, 1)) * s,  //
-      c01 * s, (M(0, 0) * M(2, 2) - M(0, 2) * M(2, 0)) * s, (M(0, 2) * M(1, 0) - M(0, 0) * M(1, 2)) * s,      //
+  inv << c00 * s, (M(0, 2) * M(2, 1) - M(0, 1) * M(2, 2)) * s,
+      (M(0, 1) * M(1, 2) - M(0, 2) * M(1, 1)) * s,                                                        //
+      c01 * s, (M(0, 0) * M(2, 2) - M(0, 2) * M(2, 0)) * s, (M(0, 2) * M(1, 0) - M(0, 0) * M(1, 2)) * s,  //
       c02 * s, (M(0, 1) * M(2, 0) - M(0, 0) * M(2, 1)) * s, (M(0, 0) * M(1, 1) - M(0, 1) * M(1, 0)) * s;
   return inv.allFinite();
 }
@@ -57,7 +58,8 @@ inline double SmallestEigenvalueSym3(const Eigen::Matrix3d& A) {
   // Gershgorin's bound.
   double x = (c0 > 0.0 && c1 > 0.0 && c2 > 0.0)
                  ? c0 / c1
-                 : std::min({a - std::abs(d) - std::abs(f), b - std::abs(d) - std::abs(e), c - std::abs(e) - std::abs(f)});
+                 : std::min({a - std::abs(d) - std::abs(f), b - std::abs(d) - std::abs(e),
+                             c - std::abs(e) - std::abs(f)});
   const double scale = std::abs(a) + std::abs(b) + std::abs(c) + std::abs(d) + std::abs(e) + std::abs(f);
   for (int it = 0; it < 100; ++it) {
     const double p = ((-x + c2) * x - c1) * x + c0;  // det(A - x I)

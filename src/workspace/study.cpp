@@ -59,11 +59,13 @@ void DesignStats::Merge(const DesignStats& o) {
   criteria += o.criteria;
   for (int k = 0; k < 4; ++k) passed[k] += o.passed[k];
   if (o.max_eta_index >= 0) KeepMax(o.max_eta, o.max_eta_index, max_eta, max_eta_index);
-  if (o.min_stiffness_index >= 0) KeepMin(o.min_stiffness, o.min_stiffness_index, min_stiffness, min_stiffness_index);
+  if (o.min_stiffness_index >= 0)
+    KeepMin(o.min_stiffness, o.min_stiffness_index, min_stiffness, min_stiffness_index);
   max_tension = std::max(max_tension, o.max_tension);
   min_tension = std::min(min_tension, o.min_tension);
   criteria_radius = std::min(criteria_radius, o.criteria_radius);
-  if (o.first_failure >= 0 && (first_failure < 0 || o.first_failure < first_failure)) first_failure = o.first_failure;
+  if (o.first_failure >= 0 && (first_failure < 0 || o.first_failure < first_failure))
+    first_failure = o.first_failure;
 }
 
 void Communicator::Gather(const void* data, std::size_t bytes, std::vector<char>& out) {
@@ -146,7 +148,8 @@ StudyResult RunStudy(const Case& c, const StudyPlan& plan, const StudyOptions& o
       if (poses) {
         comm.Gather(buffer.data(), buffer.size() * sizeof(PoseResult), gathered);
         if (rank == 0 && sink) {
-          CDPM_DEMAND(gathered.size() == static_cast<std::size_t>(len) * sizeof(PoseResult), "gathered block size");
+          CDPM_DEMAND(gathered.size() == static_cast<std::size_t>(len) * sizeof(PoseResult),
+                      "gathered block size");
           sink->Write(reinterpret_cast<const PoseResult*>(gathered.data()), len);
         }
       }

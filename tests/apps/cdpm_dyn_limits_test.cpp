@@ -1,12 +1,12 @@
 // cdpm_dyn's exit code for sizes: more output samples than the documented limit is bad input
 // (exit 2, naming the key), checked before anything is allocated.
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <catch2/catch.hpp>
 
@@ -33,7 +33,8 @@ Run Exec(const std::string& args) {
 std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
 
 std::string Scratch(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("cdpm_dyn_limits_" + name + "_" + std::to_string(::getpid()));
+  const auto p =
+      std::filesystem::temp_directory_path() / ("cdpm_dyn_limits_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p.string();

@@ -1,11 +1,11 @@
 // cdpm_dyn as a user runs it: outputs with the contract columns, and a failed run that says so.
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <catch2/catch.hpp>
 
@@ -34,7 +34,8 @@ Run Exec(const std::string& args) {
 std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + "/" + name; }
 
 std::string Scratch(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("cdpm_dyn_" + name + "_" + std::to_string(::getpid()));
+  const auto p =
+      std::filesystem::temp_directory_path() / ("cdpm_dyn_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(p);
   return p.string();
 }
@@ -98,10 +99,12 @@ TEST_CASE("cdpm_dyn: command-line numbers are parsed in full and range-checked",
   // answer (rtol 1: tensions 25-159 N on a mass at rest) or a "failed run" (rtol -1).
   for (const Bad& b : {
            Bad{"--nodes 1e10", "key '--nodes': expected an integer in [3, 100000]", "found '1e10'"},
-           Bad{"--nodes 3000000000", "key '--nodes': expected an integer in [3, 100000]", "found '3000000000'"},
+           Bad{"--nodes 3000000000", "key '--nodes': expected an integer in [3, 100000]",
+               "found '3000000000'"},
            Bad{"--nodes 1e300", "key '--nodes': expected an integer in [3, 100000]", "found '1e300'"},
            Bad{"--nodes 50000", "at most 200000 nodes over all cables (33333 per cable", "found '50000'"},
-           Bad{"--profiles-every 1e10", "key '--profiles-every': expected an integer in [1, ", "found '1e10'"},
+           Bad{"--profiles-every 1e10", "key '--profiles-every': expected an integer in [1, ",
+               "found '1e10'"},
            Bad{"--profiles-every 0", "key '--profiles-every'", "found '0'"},
            Bad{"--rtol 1", "key '--rtol': expected a relative tolerance in [1e-14, 0.01]", "found '1'"},
            Bad{"--rtol -1", "key '--rtol': expected a relative tolerance in [1e-14, 0.01]", "found '-1'"},

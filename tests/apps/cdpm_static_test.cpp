@@ -1,10 +1,10 @@
 // cdpm_static as a user runs it: exit status, JSON keys, the infeasible verdict, bad input.
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <string>
-#include <sys/wait.h>
 
 #include <catch2/catch.hpp>
 
@@ -36,8 +36,9 @@ TEST_CASE("cdpm_static solves FAST 50 m and prints JSON with the contract keys",
   const Run r = Exec(Data("fast50m.yaml") + " --json");
   INFO(r.out);
   CHECK(r.status == 0);
-  for (const char* key : {"\"pose\"", "\"cables\"", "\"name\"", "\"chord\"", "\"unstretched_length\"",
-                          "\"tension_anchor\"", "\"tension_attachment\"", "\"stiffness\"", "\"feasible\":true"}) {
+  for (const char* key :
+       {"\"pose\"", "\"cables\"", "\"name\"", "\"chord\"", "\"unstretched_length\"", "\"tension_anchor\"",
+        "\"tension_attachment\"", "\"stiffness\"", "\"feasible\":true"}) {
     CHECK_THAT(r.out, Catch::Matchers::Contains(key));
   }
   const Run t = Exec(Data("fast50m.yaml") + " --cable-model straight --pose 2,2,16,0.176,-0.174,3.120");
@@ -79,7 +80,9 @@ TEST_CASE("cdpm_static says that its statics ignores a pulley", "[apps]") {
   REQUIRE(std::system(("mkdir -p " + dir).c_str()) == 0);
   const std::string path = dir + "/pulley.yaml";
   // fast50m.yaml with a pulley on every cable (its drive is a pose path: no relative files).
-  REQUIRE(std::system(("sed 's/^effects:$/effects:\\n  pulley: {radius: 0.1}/' " + Data("fast50m.yaml") + " > " + path).c_str()) == 0);
+  REQUIRE(std::system(("sed 's/^effects:$/effects:\\n  pulley: {radius: 0.1}/' " + Data("fast50m.yaml") +
+                       " > " + path)
+                          .c_str()) == 0);
   const Run r = Exec(path);
   INFO(r.out);
   CHECK(r.status == 0);
@@ -88,16 +91,17 @@ TEST_CASE("cdpm_static says that its statics ignores a pulley", "[apps]") {
   CHECK_THAT(plain.out, !Catch::Matchers::Contains("pulley"));
 }
 
-TEST_CASE("cdpm_static: very stiff cables give the rigid tensions and never feasible beside a non-finite number",
-          "[apps]") {
+TEST_CASE(
+    "cdpm_static: very stiff cables give the rigid tensions and never feasible beside a non-finite number",
+    "[apps]") {
   const std::string dir = std::string(CDPM_BINARY_DIR) + "/cdpm_static_stiff";
   REQUIRE(std::system(("mkdir -p " + dir).c_str()) == 0);
   // data/compare/point4.yaml (10 kg on four 3.6 m cables, EA 5e3 N) with EA replaced; the drive
   // table is copied beside it.
   auto with_ea = [&](const std::string& ea) {
     const std::string path = dir + "/point4_" + ea + ".yaml";
-    const std::string cmd = "sed 's/EA: 5.0e3/EA: " + ea + "/' " + Data("compare/point4.yaml") + " > " + path +
-                            " && cp " + Data("compare/point4_lengths.csv") + " " + dir + "/";
+    const std::string cmd = "sed 's/EA: 5.0e3/EA: " + ea + "/' " + Data("compare/point4.yaml") + " > " +
+                            path + " && cp " + Data("compare/point4_lengths.csv") + " " + dir + "/";
     REQUIRE(std::system(cmd.c_str()) == 0);
     return path;
   };

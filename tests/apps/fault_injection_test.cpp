@@ -131,11 +131,14 @@ TEST_CASE("cdpm_dyn: a full disk exits 3 and leaves no result, not a 0-byte summ
   CHECK(TmpFiles(disk.dir) == 0);
 }
 
-TEST_CASE("cdpm_dyn: stale results go at the start, and SIGTERM mid-run leaves no result and no temporary file", "[apps]") {
+TEST_CASE(
+    "cdpm_dyn: stale results go at the start, and SIGTERM mid-run leaves no result and no temporary file",
+    "[apps]") {
   const cdpm::testing::TempDir tmp("fault_dyn_kill");
   const fs::path out = tmp.path / "out";
   fs::create_directories(out);
-  for (const char* f : {"summary.json", "trajectory.csv", "profiles.csv.tmp", "notes.txt"}) std::ofstream(out / f) << "old";
+  for (const char* f : {"summary.json", "trajectory.csv", "profiles.csv.tmp", "notes.txt"})
+    std::ofstream(out / f) << "old";
   const pid_t pid = ::fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
@@ -190,15 +193,16 @@ TEST_CASE("cdpm_compare: output paths are checked before the diagnosis", "[apps]
 
   fs::create_directories(tmp.path / "d2");  // --write-case naming a directory; the old report goes
   std::ofstream(tmp.path / "d2" / "report.json") << "an earlier report";
-  r = Exec("cdpm_compare", args + " --write-case " + tmp.path.string() + " --out " + (tmp.path / "d2").string());
+  r = Exec("cdpm_compare",
+           args + " --write-case " + tmp.path.string() + " --out " + (tmp.path / "d2").string());
   INFO(r.out);
   CHECK(r.status == 2);
   CHECK_THAT(r.out, Contains("--write-case"));
   CHECK(r.out.find("baseline") == std::string::npos);
   CHECK_FALSE(fs::exists(tmp.path / "d2" / "report.json"));
 
-  r = Exec("cdpm_compare", args + " --write-case " + (tmp.path / "missing" / "fit.yaml").string() + " --out " +
-                               (tmp.path / "d2").string());
+  r = Exec("cdpm_compare", args + " --write-case " + (tmp.path / "missing" / "fit.yaml").string() +
+                               " --out " + (tmp.path / "d2").string());
   CHECK(r.status == 2);
   CHECK_THAT(r.out, Contains("missing directory"));
 
@@ -209,7 +213,8 @@ TEST_CASE("cdpm_compare: output paths are checked before the diagnosis", "[apps]
   CHECK_FALSE(fs::exists(tmp.path / "d2" / "report.json"));
 
   // A complete run writes the report (and the fitted case) and nothing temporary.
-  r = Exec("cdpm_compare", args + " --write-case " + (tmp.path / "fit.yaml").string() + " --out " + (tmp.path / "d3").string());
+  r = Exec("cdpm_compare", args + " --write-case " + (tmp.path / "fit.yaml").string() + " --out " +
+                               (tmp.path / "d3").string());
   INFO(r.out);
   CHECK(r.status == 0);
   CHECK(fs::exists(tmp.path / "d3" / "report.json"));
@@ -249,7 +254,8 @@ TEST_CASE("cdpm_compare: --write-case failing on a full disk writes no report (e
   CHECK(TmpFiles(disk.dir) == 0);
 }
 
-TEST_CASE("cdpm_compare: a measured column on a scale of 1e-300 stops with exit 2, never a verdict", "[apps]") {
+TEST_CASE("cdpm_compare: a measured column on a scale of 1e-300 stops with exit 2, never a verdict",
+          "[apps]") {
   const cdpm::testing::TempDir tmp("fault_compare_scale");
   // point4_measured.csv with T1 (the fifth column) multiplied by 1e-300.
   std::ifstream in(Data("compare/point4_measured.csv"));
@@ -268,8 +274,8 @@ TEST_CASE("cdpm_compare: a measured column on a scale of 1e-300 stops with exit 
   }
   const std::string measured = tmp.Write("scaled.csv", text);
   // The case's drive table is found relative to the case: run on the original case.
-  const Run r = Exec("cdpm_compare", Data("compare/point4.yaml") + " --measured " + measured + " --no-modes --out " +
-                                         (tmp.path / "out").string());
+  const Run r = Exec("cdpm_compare", Data("compare/point4.yaml") + " --measured " + measured +
+                                         " --no-modes --out " + (tmp.path / "out").string());
   INFO(r.out);
   CHECK(r.status == 2);
   CHECK_THAT(r.out, Contains("finite"));

@@ -51,7 +51,8 @@ void CheckDerivatives(CableModel model, const CableSpan& s, double tol) {
   };
   // df/dL: entries below 1e-9 T / L are rounding (the straight cable's are exact zeros).
   cdpm::testing::JacobianCheckOptions opt_L = opt;
-  opt_L.floor_fraction = std::max(1e-3, 1e-9 * sol.tension_B / s.L / std::max(sol.df_B_dL.cwiseAbs().maxCoeff(), 1e-300));
+  opt_L.floor_fraction =
+      std::max(1e-3, 1e-9 * sol.tension_B / s.L / std::max(sol.df_B_dL.cwiseAbs().maxCoeff(), 1e-300));
   const auto dL = cdpm::testing::CheckJacobian(f_of_L, Eigen::VectorXd::Constant(1, s.L), sol.df_B_dL, opt_L);
   INFO(dL);
   CHECK(dL.ok);
@@ -180,7 +181,10 @@ TEST_CASE("tangent stiffness and length sensitivity match finite differences", "
   };
   for (const auto& s : spans) {
     CheckDerivatives(CableModel::kCatenary, s, 1e-6);
-    CheckDerivatives(CableModel::kStraight, s.L < (s.p_B - s.p_A).norm() ? s : Span(s.p_B - s.p_A, 0.99 * (s.p_B - s.p_A).norm(), s.EA, 0.0), 1e-6);
+    CheckDerivatives(
+        CableModel::kStraight,
+        s.L < (s.p_B - s.p_A).norm() ? s : Span(s.p_B - s.p_A, 0.99 * (s.p_B - s.p_A).norm(), s.EA, 0.0),
+        1e-6);
   }
   CheckDerivatives(CableModel::kParabolic, spans[0], 1e-6);
   CheckDerivatives(CableModel::kParabolic, spans[2], 1e-6);
@@ -207,8 +211,8 @@ TEST_CASE("catenary solver is robust over the range a user meets", "[cables]") {
               ++folded;
               continue;
             }
-            INFO("span " << span << " angle " << angle_deg << " L/c " << Lfac << " EA " << EA
-                         << " w " << w << " status " << cdpm::ToString(sol.status));
+            INFO("span " << span << " angle " << angle_deg << " L/c " << Lfac << " EA " << EA << " w " << w
+                         << " status " << cdpm::ToString(sol.status));
             if (sol.status == CableStatus::kNoConvergence && std::abs(Lfac - 1.0) <= 1.5e-6) {
               // Known hard class: free length within 1e-6 of the chord, where the tension
               // is set by a balance of sag and stretch that is extremely ill-conditioned.
@@ -233,7 +237,8 @@ TEST_CASE("catenary solver is robust over the range a user meets", "[cables]") {
     }
   }
   WARN("catenary robustness: " << solved << " of " << total << " solved; " << hard_failures
-                                 << " reported failures with |L/c - 1| <= 1e-6; " << folded << " folded vertical");
+                               << " reported failures with |L/c - 1| <= 1e-6; " << folded
+                               << " folded vertical");
   CHECK(hard_failures <= (total - folded) * 3 / 100);
 }
 

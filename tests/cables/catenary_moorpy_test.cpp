@@ -85,8 +85,7 @@ TEST_CASE("SolveCatenary matches MoorPy's elastic catenary (no seabed contact)",
   // line) and the worst difference is still printed; any failed CHECK fails the test.
   for (const MoorpyRow& r : rows) {
     INFO("csv line " << r.line << ": X=" << r.X << " Z=" << r.Z << " L=" << r.L << " EA=" << r.EA
-                     << " w=" << r.w << "  MoorPy H=" << r.H << " V_A=" << r.V_A
-                     << " V_B=" << r.V_B);
+                     << " w=" << r.w << "  MoorPy H=" << r.H << " V_A=" << r.V_A << " V_B=" << r.V_B);
     cdpm::CableSpan span;
     span.p_A = Eigen::Vector3d::Zero();
     span.p_B = Eigen::Vector3d(r.X, 0.0, r.Z);
@@ -96,8 +95,8 @@ TEST_CASE("SolveCatenary matches MoorPy's elastic catenary (no seabed contact)",
     span.w = r.w;
 
     const cdpm::CableSolution sol = cdpm::SolveCatenary(span);
-    INFO("status " << cdpm::ToString(sol.status) << ", iterations " << sol.iterations
-                   << "; cdpm H=" << sol.H << " V_A=" << sol.V_A << " V_B=" << sol.V_B);
+    INFO("status " << cdpm::ToString(sol.status) << ", iterations " << sol.iterations << "; cdpm H=" << sol.H
+                   << " V_A=" << sol.V_A << " V_B=" << sol.V_B);
     CHECK(sol.status == cdpm::CableStatus::kOk);
     if (sol.status != cdpm::CableStatus::kOk) continue;
     ++n_ok;
@@ -138,8 +137,7 @@ TEST_CASE("SolveCatenary matches MoorPy's elastic catenary (no seabed contact)",
     worst_identity = std::max({worst_identity, d_w, d_fA, d_fB});
   }
 
-  WARN("MoorPy comparison: " << n_ok << " of " << rows.size()
-                             << " rows solved; worst relative difference " << worst
-                             << " (csv line " << worst_line << "), worst identity residual "
+  WARN("MoorPy comparison: " << n_ok << " of " << rows.size() << " rows solved; worst relative difference "
+                             << worst << " (csv line " << worst_line << "), worst identity residual "
                              << worst_identity);
 }

@@ -30,8 +30,11 @@ TEST_CASE("cable drag: derivatives with respect to the flow (node velocity) and 
   for (const Eigen::Vector3d& u : {Eigen::Vector3d(4.0, 1.0, -2.0), Eigen::Vector3d(-0.01, 0.02, 0.005),
                                    Eigen::Vector3d(30.0, -25.0, 3.0)}) {
     INFO("u = " << u.transpose());
-    auto of_u = [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(cdpm::NormalDrag(kRho, kCd, kD, x, t)); };
-    const auto flow = CheckJacobian(of_u, u, cdpm::NormalDragJacobianFlow(kRho, kCd, kD, u, t), {.tolerance = 1e-7});
+    auto of_u = [&](const Eigen::VectorXd& x) {
+      return Eigen::VectorXd(cdpm::NormalDrag(kRho, kCd, kD, x, t));
+    };
+    const auto flow =
+        CheckJacobian(of_u, u, cdpm::NormalDragJacobianFlow(kRho, kCd, kD, u, t), {.tolerance = 1e-7});
     INFO(flow);
     CHECK(flow.ok);
     // A node's velocity enters as u = wind - v: d f / d v = -d f / d u.
@@ -40,11 +43,15 @@ TEST_CASE("cable drag: derivatives with respect to the flow (node velocity) and 
       return Eigen::VectorXd(cdpm::NormalDrag(kRho, kCd, kD, wind - Eigen::Vector3d(v), t));
     };
     const Eigen::Vector3d v = wind - u;
-    const auto vel = CheckJacobian(of_v, v, -cdpm::NormalDragJacobianFlow(kRho, kCd, kD, u, t), {.tolerance = 1e-7});
+    const auto vel =
+        CheckJacobian(of_v, v, -cdpm::NormalDragJacobianFlow(kRho, kCd, kD, u, t), {.tolerance = 1e-7});
     INFO(vel);
     CHECK(vel.ok);
-    auto of_t = [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(cdpm::NormalDrag(kRho, kCd, kD, u, x)); };
-    const auto axis = CheckJacobian(of_t, t, cdpm::NormalDragJacobianAxis(kRho, kCd, kD, u, t), {.tolerance = 1e-7});
+    auto of_t = [&](const Eigen::VectorXd& x) {
+      return Eigen::VectorXd(cdpm::NormalDrag(kRho, kCd, kD, u, x));
+    };
+    const auto axis =
+        CheckJacobian(of_t, t, cdpm::NormalDragJacobianAxis(kRho, kCd, kD, u, t), {.tolerance = 1e-7});
     INFO(axis);
     CHECK(axis.ok);
   }

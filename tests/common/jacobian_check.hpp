@@ -32,7 +32,7 @@ struct JacobianCheckOptions {
 
 struct JacobianCheckResult {
   bool ok = false;
-  double worst_error = 0.0;      ///< largest relative error over the entries
+  double worst_error = 0.0;         ///< largest relative error over the entries
   Eigen::Index row = -1, col = -1;  ///< where it is
   double analytic = 0.0, numeric = 0.0;
   Eigen::MatrixXd J_analytic, J_numeric;
@@ -81,7 +81,8 @@ JacobianCheckResult CheckJacobian(F&& f, const Eigen::VectorXd& x, const Eigen::
     const Eigen::VectorXd fp = f(xp), fm = f(xm);
     const double step = xp(k) - xm(k);  // the step as represented
     r.J_numeric.col(k) = (fp - fm) / step;
-    rounding.col(k) = 16.0 * std::numeric_limits<double>::epsilon() * fp.cwiseAbs().cwiseMax(fm.cwiseAbs()) / step;
+    rounding.col(k) =
+        16.0 * std::numeric_limits<double>::epsilon() * fp.cwiseAbs().cwiseMax(fm.cwiseAbs()) / step;
   }
   if (r.J_numeric.rows() != J.rows() || r.J_numeric.cols() != J.cols() || !J.allFinite() ||
       !r.J_numeric.allFinite()) {

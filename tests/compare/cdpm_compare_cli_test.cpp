@@ -57,8 +57,11 @@ double JsonNumber(const std::string& json, const std::string& key) {
 
 }  // namespace
 
-TEST_CASE("cdpm_compare: time series with hidden damping, --write-case, compare again, cdpm_dyn reproduces it", "[compare]") {
-  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_cli_" + std::to_string(::getpid()));
+TEST_CASE(
+    "cdpm_compare: time series with hidden damping, --write-case, compare again, cdpm_dyn reproduces it",
+    "[compare]") {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cdpm_compare_cli_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const Case base = LoadCase(Data("compare/point4.yaml"));
@@ -68,7 +71,8 @@ TEST_CASE("cdpm_compare: time series with hidden damping, --write-case, compare 
   REQUIRE(tr.outcome.ok());
   const std::vector<std::string> cols = {"x", "y", "z", "T1", "T2", "T3", "T4"};
   const Eigen::VectorXd sigma = (Eigen::VectorXd(7) << 2e-4, 2e-4, 2e-4, 0.05, 0.05, 0.05, 0.05).finished();
-  const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
+  const Eigen::VectorXd t =
+      Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
   Eigen::MatrixXd m(t.size(), 8);
   m.col(0) = t;
   m.rightCols(7) = SensorReadings(truth, tr, t, cols);
@@ -89,9 +93,10 @@ TEST_CASE("cdpm_compare: time series with hidden damping, --write-case, compare 
   INFO(r.out);
   REQUIRE(r.status == 0);
   const std::string report = Slurp((dir / "before" / "report.json").string());
-  for (const char* key : {"\"cdpm-report/1\"", "\"baseline\"", "\"channels\"", "\"rms\"", "\"nrms\"",
-                          "\"ranking\"", "\"stderr\"", "\"error_after\"", "\"significant\"", "\"alternatives\"", "\"steps\"",
-                          "\"windows\"", "\"bands\"", "\"modes\"", "\"timeline\""}) {
+  for (const char* key :
+       {"\"cdpm-report/1\"", "\"baseline\"", "\"channels\"", "\"rms\"", "\"nrms\"", "\"ranking\"",
+        "\"stderr\"", "\"error_after\"", "\"significant\"", "\"alternatives\"", "\"steps\"", "\"windows\"",
+        "\"bands\"", "\"modes\"", "\"timeline\""}) {
     INFO(key);
     CHECK(report.find(key) != std::string::npos);
   }
@@ -125,7 +130,9 @@ TEST_CASE("cdpm_compare: time series with hidden damping, --write-case, compare 
     REQUIRE(c >= 0);
     for (Eigen::Index i = 0; i < m.rows(); ++i) {
       if (std::isnan(m(i, static_cast<Eigen::Index>(k) + 1))) continue;
-      s2 += std::pow((dyn.values(i, c) - m(i, static_cast<Eigen::Index>(k) + 1)) / sigma(static_cast<Eigen::Index>(k)), 2);
+      s2 += std::pow(
+          (dyn.values(i, c) - m(i, static_cast<Eigen::Index>(k) + 1)) / sigma(static_cast<Eigen::Index>(k)),
+          2);
       ++cells;
     }
   }
@@ -134,14 +141,16 @@ TEST_CASE("cdpm_compare: time series with hidden damping, --write-case, compare 
 }
 
 TEST_CASE("cdpm_compare: bad time series and options are named", "[compare]") {
-  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_bad_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cdpm_compare_bad_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string bad = (dir / "bad.csv").string();
   {
     std::ofstream f(bad);
     f << "t,x,Q7\n0,0,0\n0.1,0,0\n0.2,0,0\n0.3,0,0\n";
   }
-  Run r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --out " + (dir / "o").string());
+  Run r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --out " +
+               (dir / "o").string());
   CHECK(r.status == 2);
   CHECK(r.out.find("bad.csv") != std::string::npos);
   CHECK(r.out.find("Q7") != std::string::npos);
@@ -150,15 +159,16 @@ TEST_CASE("cdpm_compare: bad time series and options are named", "[compare]") {
     std::ofstream f(bad);
     f << "t,x\n0,0\n0.2,0\n0.1,0\n0.3,0\n";
   }
-  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --out " + (dir / "o").string());
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --out " +
+           (dir / "o").string());
   CHECK(r.status == 2);
   CHECK(r.out.find("bad.csv:4") != std::string::npos);
-  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --candidates '' --out " +
-           (dir / "o").string());
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad +
+           " --candidates '' --out " + (dir / "o").string());
   CHECK(r.status == 2);
   CHECK(r.out.find("key '--candidates'") != std::string::npos);
-  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad + " --threads 4294967297 --out " +
-           (dir / "o").string());
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad +
+           " --threads 4294967297 --out " + (dir / "o").string());
   CHECK(r.status == 2);
   CHECK(r.out.find("found '4294967297'") != std::string::npos);
   r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --modes");
@@ -171,22 +181,26 @@ TEST_CASE("cdpm_compare: a table whose times are 1e-9 s apart is diagnosed, not 
   // point4_measured.csv with its times scaled by 1e-7 (0.01 s -> 1e-9 s): the input
   // cross-correlation asked for 0.5 s / 1e-9 s = 5e8 lags and ran on for more than 600 s; the
   // lags are now bounded by the record (500 samples), so it is a second's work.
-  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_fine_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cdpm_compare_fine_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   CsvTable m = ReadCsv(Data("compare/point4_measured.csv"));
   m.values.col(0) *= 1e-7;
   const std::string fine = (dir / "fine.csv").string();
   WriteCsvAtomically(fine, m.columns, m.values);
-  const Run r = Exec("timeout 120 " + Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + fine +
-                     " --no-modes --candidates sensor_bias --out " + (dir / "o").string());
+  const Run r =
+      Exec("timeout 120 " + Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + fine +
+           " --no-modes --candidates sensor_bias --out " + (dir / "o").string());
   INFO(r.out);
   CHECK(r.status == 0);
   CHECK(std::filesystem::exists(dir / "o" / "report.json"));
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("write-case: every dynamic candidate kind is written so that the reader gives it back", "[compare]") {
-  const auto dir = std::filesystem::temp_directory_path() / ("cdpm_compare_write_" + std::to_string(::getpid()));
+TEST_CASE("write-case: every dynamic candidate kind is written so that the reader gives it back",
+          "[compare]") {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cdpm_compare_write_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string out = (dir / "w.yaml").string();
   WriteCaseWithChanges(Data("compare/point4.yaml"),

@@ -25,7 +25,8 @@ std::string Data(const std::string& name) { return std::string(CDPM_DATA_DIR) + 
 const std::vector<std::string> kChannels = {"x", "y", "z", "T1", "T2", "T3", "T4"};
 // Noise: 0.2 mm on the position, 0.05 N on the load cells (about 0.15 % of the tension).
 const Eigen::VectorXd& Sigma() {
-  static const Eigen::VectorXd s = (Eigen::VectorXd(7) << 2e-4, 2e-4, 2e-4, 0.05, 0.05, 0.05, 0.05).finished();
+  static const Eigen::VectorXd s =
+      (Eigen::VectorXd(7) << 2e-4, 2e-4, 2e-4, 0.05, 0.05, 0.05, 0.05).finished();
   return s;
 }
 
@@ -69,12 +70,12 @@ DynamicDiagnosis Run(const DynamicTable& t, bool modes = false) {
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (size_t k = 0; k < std::min<size_t>(6, d.ranking.size()); ++k) {
     const CandidateFit& f = d.ranking[k];
-    UNSCOPED_INFO(f.name << "." << f.parameter << ": " << f.value << " +- " << f.stderr_ << ", dchi2 " << f.delta_chi2
-                         << ", error after " << f.error_after << ", conf " << f.confounding << " (" << f.confounded_with
-                         << ")");
+    UNSCOPED_INFO(f.name << "." << f.parameter << ": " << f.value << " +- " << f.stderr_ << ", dchi2 "
+                         << f.delta_chi2 << ", error after " << f.error_after << ", conf " << f.confounding
+                         << " (" << f.confounded_with << ")");
   }
-  UNSCOPED_INFO("verdict " << d.verdict << ", error " << d.error << ", threshold " << d.significance_threshold << ", "
-                           << d.model_evaluations << " runs in " << sec << " s");
+  UNSCOPED_INFO("verdict " << d.verdict << ", error " << d.error << ", threshold " << d.significance_threshold
+                           << ", " << d.model_evaluations << " runs in " << sec << " s");
   return d;
 }
 
@@ -99,8 +100,8 @@ void CheckFound(const Hidden& h, unsigned seed) {
   // 3-10x the smallest detectable size: the value whose linear chi^2 drop, (x / se)^2,
   // reaches the significance threshold.
   const double smallest = std::sqrt(d.significance_threshold) * f.stderr_;
-  INFO("smallest detectable " << smallest << ", truth / smallest " << h.truth / smallest << ", error " << d.error
-                              << " -> " << f.error_after);
+  INFO("smallest detectable " << smallest << ", truth / smallest " << h.truth / smallest << ", error "
+                              << d.error << " -> " << f.error_after);
   CHECK(std::abs(h.truth) / smallest > 3.0);
   CHECK(std::abs(h.truth) / smallest < 10.0);
   CHECK(d.error > f.error_after);
@@ -136,12 +137,30 @@ TEST_CASE("dynamic diagnosis: estimated noise is the generating sigma", "[compar
 
 TEST_CASE("dynamic diagnosis finds each hidden effect", "[compare]") {
   const std::vector<Hidden> hidden = {
-      {"cable_damping", "coefficient", 0.07, [](Case& c) { c.effects.cable.cable_damping = {true, 0.07}; }},
-      {"external_wrench", "force_x", 0.025, [](Case& c) { c.effects.external_wrench = {true, {0.025, 0.0, 0.0}, {0, 0, 0}}; }},
-      {"length_offset", "L2", 4.5e-5, [](Case& c) { c.effects.length_offset = {{1, 4.5e-5}}; }},
-      {"sensor_bias", "T3", 0.04, [](Case& c) { c.effects.sensor_bias = {{"T3", 0.04}}; }},
-      {"sensor_latency", "seconds", 2e-4, [](Case& c) { c.effects.sensor_latency = {true, 2e-4}; }},
-      {"pulley", "radius", 0.022, [](Case& c) { c.effects.cable.pulley = {true, 0.022, std::nullopt}; }},
+      {"cable_damping", "coefficient", 0.07,
+       [](Case& c) {
+         c.effects.cable.cable_damping = {true, 0.07};
+       }},
+      {"external_wrench", "force_x", 0.025,
+       [](Case& c) {
+         c.effects.external_wrench = {true, {0.025, 0.0, 0.0}, {0, 0, 0}};
+       }},
+      {"length_offset", "L2", 4.5e-5,
+       [](Case& c) {
+         c.effects.length_offset = {{1, 4.5e-5}};
+       }},
+      {"sensor_bias", "T3", 0.04,
+       [](Case& c) {
+         c.effects.sensor_bias = {{"T3", 0.04}};
+       }},
+      {"sensor_latency", "seconds", 2e-4,
+       [](Case& c) {
+         c.effects.sensor_latency = {true, 2e-4};
+       }},
+      {"pulley", "radius", 0.022,
+       [](Case& c) {
+         c.effects.cable.pulley = {true, 0.022, std::nullopt};
+       }},
       {"aero_drag", "air_density", 1.0,
        [](Case& c) {
          c.effects.cable.aero_drag.listed = true;
@@ -187,8 +206,9 @@ TEST_CASE("dynamic diagnosis: extra length against an EA change is ambiguous", "
   truth.effects.cable.extra_length = {true, 2.5e-4};
   const DynamicDiagnosis d = Run(Measure(truth, 51));
   CHECK(d.verdict == "ambiguous");
-  const bool both = std::find(d.alternatives.begin(), d.alternatives.end(), "extra_length") != d.alternatives.end() &&
-                    std::find(d.alternatives.begin(), d.alternatives.end(), "EA") != d.alternatives.end();
+  const bool both =
+      std::find(d.alternatives.begin(), d.alternatives.end(), "extra_length") != d.alternatives.end() &&
+      std::find(d.alternatives.begin(), d.alternatives.end(), "EA") != d.alternatives.end();
   CHECK(both);
   const CandidateFit* f = Find(d, "extra_length", "length");
   REQUIRE(f != nullptr);
@@ -234,7 +254,8 @@ TEST_CASE("modal analysis: hanging mass axial frequency and Kelvin-Voigt damping
   c.effects.cable.cable_damping = {true, damping};
   const double cw = std::sqrt(EA / rho), ratio = rho * L / M;
   double x = 0.5;
-  for (int it = 0; it < 100; ++it) x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
+  for (int it = 0; it < 100; ++it)
+    x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
   const double f_exact = x * cw / L / (2.0 * M_PI);
   const ModalAnalysis m = CalcModes(c);
   INFO(m.message);
@@ -252,5 +273,6 @@ TEST_CASE("modal analysis: hanging mass axial frequency and Kelvin-Voigt damping
 }
 
 TEST_CASE("dynamic tables: bad columns and times are named", "[compare]") {
-  CHECK_THROWS_WITH(ReadDynamicTable(Data("compare/point4_lengths.csv"), Base()), Catch::Matchers::Contains("at least one measured column"));
+  CHECK_THROWS_WITH(ReadDynamicTable(Data("compare/point4_lengths.csv"), Base()),
+                    Catch::Matchers::Contains("at least one measured column"));
 }

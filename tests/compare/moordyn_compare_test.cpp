@@ -26,11 +26,11 @@ DynamicDiagnosis Diagnose(const std::string& file) {
   DynamicDiagnosis d = DiagnoseDynamic(c, t, DynamicNoise(t, {}), o);
   for (size_t k = 0; k < std::min<size_t>(4, d.ranking.size()); ++k) {
     const CandidateFit& f = d.ranking[k];
-    UNSCOPED_INFO(f.name << "." << f.parameter << ": " << f.value << " +- " << f.stderr_ << ", dchi2 " << f.delta_chi2
-                         << ", error after " << f.error_after);
+    UNSCOPED_INFO(f.name << "." << f.parameter << ": " << f.value << " +- " << f.stderr_ << ", dchi2 "
+                         << f.delta_chi2 << ", error after " << f.error_after);
   }
-  UNSCOPED_INFO(file << ": verdict " << d.verdict << ", error " << d.error << ", " << d.model_evaluations << " runs, "
-                     << d.seconds << " s");
+  UNSCOPED_INFO(file << ": verdict " << d.verdict << ", error " << d.error << ", " << d.model_evaluations
+                     << " runs, " << d.seconds << " s");
   return d;
 }
 

@@ -60,8 +60,9 @@ TEST_CASE("static diagnosis finds a hidden geometric stiffness, and nothing in n
   StaticTable data = Noisy(Survey(truth), sigma, 2);
   d = DiagnoseStatic(base, data, sigma);
   REQUIRE_FALSE(d.ranking.empty());
-  INFO("hidden geometric 0.8: verdict " << d.verdict << ", fit " << d.ranking[0].value << " +- " << d.ranking[0].stderr_
-                                        << ", error " << d.error << " -> " << d.ranking[0].error_after);
+  INFO("hidden geometric 0.8: verdict " << d.verdict << ", fit " << d.ranking[0].value << " +- "
+                                        << d.ranking[0].stderr_ << ", error " << d.error << " -> "
+                                        << d.ranking[0].error_after);
   CHECK(d.verdict == "geometric_stiffness");
   CHECK(std::abs(d.ranking[0].value - 0.8) < 3.0 * d.ranking[0].stderr_);
   CHECK(d.ranking[0].error_after < 1.2);
@@ -86,20 +87,25 @@ TEST_CASE("static diagnosis: extra length against an EA change is reported as am
   const Eigen::VectorXd sigma = Eigen::VectorXd::Constant(1, 3.0);
   t = Noisy(t, sigma, 3);
   const StaticDiagnosis d = DiagnoseStatic(base, t, sigma);
-  for (const auto& f : d.ranking) INFO(f.name << " dchi2 " << f.delta_chi2 << " value " << f.value << " conf " << f.confounding);
-  INFO("verdict " << d.verdict << " " << d.ranking[0].name << " " << d.ranking[0].delta_chi2 << " " << d.ranking[1].name << " " << d.ranking[1].delta_chi2);
+  for (const auto& f : d.ranking)
+    INFO(f.name << " dchi2 " << f.delta_chi2 << " value " << f.value << " conf " << f.confounding);
+  INFO("verdict " << d.verdict << " " << d.ranking[0].name << " " << d.ranking[0].delta_chi2 << " "
+                  << d.ranking[1].name << " " << d.ranking[1].delta_chi2);
   CHECK(d.verdict == "ambiguous");
-  const bool has_both = std::find(d.alternatives.begin(), d.alternatives.end(), "extra_length") != d.alternatives.end() &&
-                        std::find(d.alternatives.begin(), d.alternatives.end(), "EA") != d.alternatives.end();
+  const bool has_both =
+      std::find(d.alternatives.begin(), d.alternatives.end(), "extra_length") != d.alternatives.end() &&
+      std::find(d.alternatives.begin(), d.alternatives.end(), "EA") != d.alternatives.end();
   CHECK(has_both);
 }
 
 TEST_CASE("static tables: bad columns are named", "[compare]") {
   const Case base = LoadCase(Data("fast4_model.yaml"));
-  CHECK_THROWS_WITH(ReadStaticTable(Data("fast4_model.yaml"), base), Catch::Matchers::Contains("fast4_model.yaml"));
+  CHECK_THROWS_WITH(ReadStaticTable(Data("fast4_model.yaml"), base),
+                    Catch::Matchers::Contains("fast4_model.yaml"));
 }
 
-TEST_CASE("where a static model fails: the residual's correlation with pose, tension and inclination", "[compare]") {
+TEST_CASE("where a static model fails: the residual's correlation with pose, tension and inclination",
+          "[compare]") {
   const Case c = LoadCase(Data("fast4_model.yaml"));
   SECTION("a residual that grows along x is attributed to x, not to z") {
     StaticTable t = Survey(c);
@@ -107,7 +113,8 @@ TEST_CASE("where a static model fails: the residual's correlation with pose, ten
     const Eigen::MatrixXd model = t.values;
     t = Noisy(t, sigma, 7);
     for (Eigen::Index i = 0; i < t.values.rows(); ++i)
-      for (Eigen::Index k = 0; k < t.values.cols(); ++k) t.values(i, k) += 5.0 * sigma(k) * t.poses[static_cast<size_t>(i)](0) / 0.12;
+      for (Eigen::Index k = 0; k < t.values.cols(); ++k)
+        t.values(i, k) += 5.0 * sigma(k) * t.poses[static_cast<size_t>(i)](0) / 0.12;
     const StaticWhere w = WhereStaticFails(c, t, model, sigma);
     REQUIRE(w.variables.size() == 6);  // x y z T_max T_min inclination_max
     INFO("r(x) " << w.correlation(0) << " r(z) " << w.correlation(2) << " strongest " << w.strongest);
@@ -120,8 +127,8 @@ TEST_CASE("where a static model fails: the residual's correlation with pose, ten
     const Eigen::VectorXd sigma = ChannelNoise(t, {});
     const StaticWhere w = WhereStaticFails(c, t, PredictStatic(c, t), sigma);
     INFO("r(z) " << w.correlation(2) << " strongest " << w.strongest);
-    CHECK(w.correlation(2) > 0.8);          // measured / model runs from 0.82 (z = 0.35 m) to 1.18 (0.55 m)
-    CHECK(std::isnan(w.correlation(0)));    // x does not vary along the table
+    CHECK(w.correlation(2) > 0.8);        // measured / model runs from 0.82 (z = 0.35 m) to 1.18 (0.55 m)
+    CHECK(std::isnan(w.correlation(0)));  // x does not vary along the table
   }
 }
 
@@ -168,12 +175,15 @@ TEST_CASE("static diagnosis: rows whose statics fail are left out by number, nev
       FAIL("no error for a table whose statics mostly fail");
     } catch (const Error& e) {
       CHECK(e.category() == ErrorCategory::kSolverFailure);
-      CHECK_THAT(e.what(), Catch::Matchers::Contains("of 16 rows") && Catch::Matchers::Contains("row 1 (line 2)"));
+      CHECK_THAT(e.what(),
+                 Catch::Matchers::Contains("of 16 rows") && Catch::Matchers::Contains("row 1 (line 2)"));
     }
   }
 }
 
-TEST_CASE("static diagnosis: residuals that overflow or a zero noise estimate are bad input, not an error of inf", "[compare]") {
+TEST_CASE(
+    "static diagnosis: residuals that overflow or a zero noise estimate are bad input, not an error of inf",
+    "[compare]") {
   const Case base = LoadCase(Data("fast4_model.yaml"));
   const Eigen::Vector3d sigma(2.0, 2.0, 0.002);
   StaticTable t = Noisy(Survey(base), sigma, 3);

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <string>
 
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include "cdpm/compare/dynamic_compare.hpp"
 #include "cdpm/compare/static_compare.hpp"

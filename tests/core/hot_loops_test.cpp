@@ -94,9 +94,11 @@ TEST_CASE("SolveCatenary does not allocate", "[core]") {
 
 TEST_CASE("a workspace pose does not allocate, for every cable model", "[core]") {
   const cdpm::Case c = cdpm::LoadCase(Data("fast4.yaml"));
-  const cdpm::PoseSampler sampler(c.workspace, c.end_effector.pose, 1L << 20, 1, cdpm::SamplingMethod::kRandom);
-  for (const cdpm::WorkspaceModel m : {cdpm::WorkspaceModel::kStraight, cdpm::WorkspaceModel::kStraightPayload,
-                                       cdpm::WorkspaceModel::kParabolic, cdpm::WorkspaceModel::kCatenary}) {
+  const cdpm::PoseSampler sampler(c.workspace, c.end_effector.pose, 1L << 20, 1,
+                                  cdpm::SamplingMethod::kRandom);
+  for (const cdpm::WorkspaceModel m :
+       {cdpm::WorkspaceModel::kStraight, cdpm::WorkspaceModel::kStraightPayload,
+        cdpm::WorkspaceModel::kParabolic, cdpm::WorkspaceModel::kCatenary}) {
     INFO(cdpm::ToString(m));
     const cdpm::PoseEvaluator ev(c, m, true);
     cdpm::PoseResult r;

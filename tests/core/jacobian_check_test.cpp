@@ -20,7 +20,7 @@ Eigen::VectorXd F(const Eigen::VectorXd& x) {
 Eigen::MatrixXd J(const Eigen::VectorXd& x) {
   Eigen::MatrixXd j(3, 3);
   j << 2 * x(0) * x(1), x(0) * x(0), 0,  //
-      0, std::cos(x(1)), 1e4,             //
+      0, std::cos(x(1)), 1e4,            //
       std::exp(x(0)) / x(2), 0, -std::exp(x(0)) / (x(2) * x(2));
   return j;
 }

@@ -25,10 +25,10 @@
 namespace {
 
 struct Names {
-  std::set<std::string> yaml_paths;  ///< key paths of the ```yaml blocks
-  std::set<std::string> json_keys;   ///< keys of the ```json blocks
-  std::set<std::string> csv_columns; ///< columns of the plain ``` blocks
-  std::set<std::string> backticked;  ///< names inside `...` outside the fenced blocks
+  std::set<std::string> yaml_paths;   ///< key paths of the ```yaml blocks
+  std::set<std::string> json_keys;    ///< keys of the ```json blocks
+  std::set<std::string> csv_columns;  ///< columns of the plain ``` blocks
+  std::set<std::string> backticked;   ///< names inside `...` outside the fenced blocks
 
   /// Everything that counts as a name when the contract's backticked names are looked up.
   std::set<std::string> All() const {
@@ -56,8 +56,8 @@ void AddSpanNames(const std::string& span, std::set<std::string>& out) {
   std::string token;
   auto flush = [&] {
     while (!token.empty() && token.back() == '.') token.pop_back();
-    if (!token.empty() && (std::isalpha(static_cast<unsigned char>(token[0])) || token[0] == '_' ||
-                           token[0] == '-')) {
+    if (!token.empty() &&
+        (std::isalpha(static_cast<unsigned char>(token[0])) || token[0] == '_' || token[0] == '-')) {
       out.insert(token);
     }
     token.clear();

@@ -84,17 +84,15 @@ Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, d
     };
   }
   const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
-  r.outcome = cdpm::Integrate(
-      [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
-        return sys.EvalRhs(t, y, yd, ws);
-      },
-      0.0, y0, times,
-      [&](double t, const Eigen::VectorXd& y) {
-        r.t.push_back(t);
-        r.y.push_back(y);
-        return true;
-      },
-      opt, &P);
+  r.outcome = cdpm::Integrate([&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                  Eigen::Ref<Eigen::VectorXd> yd) { return sys.EvalRhs(t, y, yd, ws); },
+                              0.0, y0, times,
+                              [&](double t, const Eigen::VectorXd& y) {
+                                r.t.push_back(t);
+                                r.y.push_back(y);
+                                return true;
+                              },
+                              opt, &P);
   return r;
 }
 
@@ -102,7 +100,8 @@ Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, d
 double Period(const std::vector<double>& t, const std::vector<double>& s) {
   std::vector<double> up;
   for (size_t k = 1; k < s.size(); ++k) {
-    if (s[k - 1] < 0.0 && s[k] >= 0.0) up.push_back(t[k - 1] + (t[k] - t[k - 1]) * (-s[k - 1]) / (s[k] - s[k - 1]));
+    if (s[k - 1] < 0.0 && s[k] >= 0.0)
+      up.push_back(t[k - 1] + (t[k] - t[k - 1]) * (-s[k - 1]) / (s[k] - s[k - 1]));
   }
   REQUIRE(up.size() >= 3);
   return (up.back() - up.front()) / static_cast<double>(up.size() - 1);
@@ -121,7 +120,8 @@ TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]")
     const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
     bool ok = false;
     std::string msg;
-    const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+    const Eigen::VectorXd y0 =
+        cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
     INFO(msg);
     REQUIRE(ok);
     // Implicit methods over 10 s; the explicit ones, held to the axial modes' stability limit,
@@ -137,7 +137,8 @@ TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]")
   }
 }
 
-TEST_CASE("the discrete equilibrium is found at fine discretisations too (FAST 50 m, 81 and 161 nodes)", "[dynamics]") {
+TEST_CASE("the discrete equilibrium is found at fine discretisations too (FAST 50 m, 81 and 161 nodes)",
+          "[dynamics]") {
   // Regression: at 81 lumped nodes the wrench balance stalled at 1.1e-10 of the weight (the
   // inner solves' noise summed along the chain) and the start was refused.
   const Case c = LoadCase(Data("fast50m.yaml"));
@@ -150,7 +151,8 @@ TEST_CASE("the discrete equilibrium is found at fine discretisations too (FAST 5
       CableSystem::Workspace ws = sys.MakeWorkspace();
       bool ok = false;
       std::string msg;
-      const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+      const Eigen::VectorXd y0 = cdpm::test::SolvedState(
+          sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
       INFO(ToString(scheme) << ", " << nodes << " nodes: " << msg);
       REQUIRE(ok);
       // At rest there: the body's acceleration is a tiny fraction of g.
@@ -193,7 +195,8 @@ void CheckTautStringModes(IntegratorKind kind) {
     for (int k = 1; k <= 3; ++k) {
       Eigen::VectorXd y0 = yeq;
       const int n = sys.nodes(0) - 1;
-      for (int i = 1; i < n; ++i) y0(sys.node_offset(0) + 6 * (i - 1) + 1) = 1e-4 * std::sin(k * M_PI * i / n);
+      for (int i = 1; i < n; ++i)
+        y0(sys.node_offset(0) + 6 * (i - 1) + 1) = 1e-4 * std::sin(k * M_PI * i / n);
       const double f_exact = k / (2.0 * chord) * std::sqrt(T / rho_stretched);
       // The implicit methods at rtol 1e-7 (1 % on a period needs far less; at 1e-9 cvode_bdf
       // takes 1.5 s here).
@@ -203,7 +206,8 @@ void CheckTautStringModes(IntegratorKind kind) {
       std::vector<double> s;
       for (const auto& y : r.y) {
         double proj = 0.0;
-        for (int i = 1; i < n; ++i) proj += y(sys.node_offset(0) + 6 * (i - 1) + 1) * std::sin(k * M_PI * i / n);
+        for (int i = 1; i < n; ++i)
+          proj += y(sys.node_offset(0) + 6 * (i - 1) + 1) * std::sin(k * M_PI * i / n);
         s.push_back(proj);
       }
       const double f = 1.0 / Period(r.t, s);
@@ -233,7 +237,8 @@ double HangingMassFrequencyError(Scheme scheme, int nodes) {
   const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8;
   const double cw = std::sqrt(EA / rho), ratio = rho * L / M;
   double x = 0.5;
-  for (int it = 0; it < 100; ++it) x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
+  for (int it = 0; it < 100; ++it)
+    x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
   const double f_exact = x * cw / L / (2.0 * M_PI);
   const Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L * 1.003}, M, {0, 0, -g}, nodes, scheme);
   DynamicOptions o;
@@ -261,7 +266,8 @@ TEST_CASE("hanging mass: axial frequency with the cable's mass within 1 %", "[dy
   }
 }
 
-TEST_CASE("hanging mass: the frequency converges under refinement, the lumped scheme at second order", "[dynamics]") {
+TEST_CASE("hanging mass: the frequency converges under refinement, the lumped scheme at second order",
+          "[dynamics]") {
   for (Scheme scheme : {Scheme::kLumped, Scheme::kDu2012}) {
     const double e11 = HangingMassFrequencyError(scheme, 11), e21 = HangingMassFrequencyError(scheme, 21),
                  e41 = HangingMassFrequencyError(scheme, 41);
@@ -282,7 +288,8 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
   // corrected through the exact equation as above).
   const double cw = std::sqrt(EA / rho), ratio = rho * L / M;
   double x = 0.1;
-  for (int it = 0; it < 100; ++it) x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
+  for (int it = 0; it < 100; ++it)
+    x -= (x * std::tan(x) - ratio) / (std::tan(x) + x / std::pow(std::cos(x), 2));
   const double w = x * cw / L;
   const double zeta_target = 0.02, coeff = 2.0 * zeta_target * EA / w;
   Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 21, Scheme::kLumped);
@@ -290,7 +297,8 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
   const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
   bool ok = false;
   std::string msg;
-  Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
+  Eigen::VectorXd y0 =
+      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
   REQUIRE(ok);
   const double z_eq = sys.BodyPose(y0).p_W.z();
   Vector6d off = Vector6d::Zero();
@@ -302,12 +310,14 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
   // Logarithmic decrement over the peaks of the displacement.
   std::vector<double> peaks;
   for (size_t k = 1; k + 1 < r.y.size(); ++k) {
-    const double a = std::abs(sys.BodyPose(r.y[k - 1]).p_W.z() - z_eq), b = std::abs(sys.BodyPose(r.y[k]).p_W.z() - z_eq),
+    const double a = std::abs(sys.BodyPose(r.y[k - 1]).p_W.z() - z_eq),
+                 b = std::abs(sys.BodyPose(r.y[k]).p_W.z() - z_eq),
                  d = std::abs(sys.BodyPose(r.y[k + 1]).p_W.z() - z_eq);
     if (b > a && b >= d && b > 1e-6) peaks.push_back(b);
   }
   REQUIRE(peaks.size() >= 6);
-  const double delta = std::log(peaks[1] / peaks[peaks.size() - 1]) / static_cast<double>(peaks.size() - 2) * 2.0;
+  const double delta =
+      std::log(peaks[1] / peaks[peaks.size() - 1]) / static_cast<double>(peaks.size() - 2) * 2.0;
   const double zeta = delta / std::sqrt(4.0 * M_PI * M_PI + delta * delta);
   INFO("measured zeta " << zeta << " vs c w / (2 EA) = " << zeta_target);
   CHECK(std::abs(zeta / zeta_target - 1.0) < 0.05);
@@ -325,15 +335,18 @@ void CheckEnergyConserved(IntegratorKind kind) {
   CableSystem::Workspace ws = sys.MakeWorkspace();
   bool ok = false;
   std::string msg;
-  Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>())), &ok, &msg);
+  Eigen::VectorXd y0 = cdpm::test::SolvedState(
+      sys.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>())), &ok, &msg);
   REQUIRE(ok);
   const double E_eq = sys.Energy(0.0, y0, ws);
   // Released from the equilibrium under a sideways force: a smooth start (every cable on its
   // own equilibrium shape), so the run resolves the motion rather than node-scale waves.
   Case pushed = c;
   pushed.effects.external_wrench = {true, Eigen::Vector3d(1.0, 0.5, 0.0), Eigen::Vector3d::Zero()};
-  const CableSystem sys_pushed(pushed, MakeLengthSchedule(pushed, InitialLengths(c, CableModel::kCatenary)), o);
-  y0 = cdpm::test::SolvedState(sys_pushed.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>())), &ok, &msg);
+  const CableSystem sys_pushed(pushed, MakeLengthSchedule(pushed, InitialLengths(c, CableModel::kCatenary)),
+                               o);
+  y0 = cdpm::test::SolvedState(
+      sys_pushed.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>())), &ok, &msg);
   REQUIRE(ok);
   const double E0 = sys.Energy(0.0, y0, ws);
   // The implicit methods over 2 s: they resolve the axial modes as ERK does, at a higher cost
@@ -341,8 +354,10 @@ void CheckEnergyConserved(IntegratorKind kind) {
   const Run r = Integrate(sys, y0, testing::Implicit(kind) ? 2.0 : 20.0, 0.05, kind, 1e-8, 1e-11);
   REQUIRE(r.outcome.ok());
   double worst = 0.0;
-  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k], ws) - E0));
-  INFO("energy put in by the offset " << E0 - E_eq << " J, worst change " << worst << " J; total " << E0 << " J");
+  for (size_t k = 0; k < r.y.size(); ++k)
+    worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k], ws) - E0));
+  INFO("energy put in by the offset " << E0 - E_eq << " J, worst change " << worst << " J; total " << E0
+                                      << " J");
   CHECK(worst < 1e-3 * std::abs(E0));
   CHECK(worst < 1e-3 * (E0 - E_eq));  // stricter: 0.1 % of the vibration energy itself
 }
@@ -370,7 +385,8 @@ TEST_CASE("energy is conserved with a turning rigid body whose lumped end masses
   const CableSystem light(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
   bool ok = false;
   std::string msg;
-  Eigen::VectorXd y0 = cdpm::test::SolvedState(light.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+  Eigen::VectorXd y0 =
+      cdpm::test::SolvedState(light.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
   INFO(msg);
   REQUIRE(ok);
   Case heavy = c;
@@ -390,8 +406,10 @@ TEST_CASE("energy is conserved with a turning rigid body whose lumped end masses
   INFO(r.outcome.message);
   REQUIRE(r.outcome.ok());
   double worst = 0.0;
-  for (size_t k = 0; k < r.y.size(); ++k) worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k], ws) - E0));
-  INFO("worst energy change " << worst << " J; the body's own rotational energy at t = 0 " << E_kin_body << " J");
+  for (size_t k = 0; k < r.y.size(); ++k)
+    worst = std::max(worst, std::abs(sys.Energy(r.t[k], r.y[k], ws) - E0));
+  INFO("worst energy change " << worst << " J; the body's own rotational energy at t = 0 " << E_kin_body
+                              << " J");
   CHECK(worst < 1e-7 * E_kin_body);  // integration error: 1.9e-9 J at rtol 1e-12, 3.7e-7 at 1e-10
 }
 
@@ -468,8 +486,9 @@ TEST_CASE("aero_drag: a steady wind holds a hanging mass at the drag angle", "[d
   const double F = 0.5 * rho_air * cda * wind * wind;
   // The equilibrium solver is a Newton method: it is given a guess near the answer.
   const double th = std::atan(F / (M * g));
-  const Eigen::VectorXd y =
-      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({10.003 * std::sin(th), 0, -10.003 * std::cos(th)})), &ok, &msg);
+  const Eigen::VectorXd y = cdpm::test::SolvedState(
+      sys.SolveEquilibrium(0.0, Pose::FromPosition({10.003 * std::sin(th), 0, -10.003 * std::cos(th)})), &ok,
+      &msg);
   INFO(msg);
   REQUIRE(ok);
   const Eigen::Vector3d p = sys.BodyPose(y).p_W;
@@ -496,7 +515,8 @@ TEST_CASE("extra_length: the axial frequency follows the series compliance EA / 
     const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
     bool ok = false;
     std::string msg;
-    Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
+    Eigen::VectorXd y0 =
+        cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
     REQUIRE(ok);
     const double z_eq = sys.BodyPose(y0).p_W.z();
     // Static: the free span gains l T / EA of length (the statics' extra_length rule).
@@ -525,7 +545,8 @@ TEST_CASE("transport_terms: no effect at fixed lengths, an effect while reeling"
     const CableSystem sys(k, MakeLengthSchedule(k, L0));
     bool ok = false;
     std::string msg;
-    Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(k.end_effector.pose)), &ok, &msg);
+    Eigen::VectorXd y0 =
+        cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(k.end_effector.pose)), &ok, &msg);
     REQUIRE(ok);
     Vector6d off = Vector6d::Zero();
     off(0) = 0.005;  // moving, so that the fixed-length run has dynamics to leave unchanged

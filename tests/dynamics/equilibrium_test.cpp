@@ -34,13 +34,15 @@ Case LongCable(Scheme scheme) {
       "end_effector: {type: point_mass, mass: 10.0, pose: [3.0, 0.0, 0.0]}\n"
       "cable_types: {rope: {EA: 5.0e4, rho: 0.1}}\n"
       "cables:\n  - {name: c1, type: rope, anchor: [0, 0, 0], length: 30.0}\n"
-      "discretization: {nodes: 11, scheme: " + std::string(ToString(scheme)) + "}\n";
+      "discretization: {nodes: 11, scheme: " +
+      std::string(ToString(scheme)) + "}\n";
   return ParseCase(yaml, "long_cable.yaml", ".");
 }
 
 }  // namespace
 
-TEST_CASE("equilibrium with thousands of nodes per cable: banded storage, linear in the nodes", "[dynamics]") {
+TEST_CASE("equilibrium with thousands of nodes per cable: banded storage, linear in the nodes",
+          "[dynamics]") {
   // Four 3.6 m cables at 2000 nodes each: 48 000 states. A dense Newton matrix per cable would
   // be (3 x 1998)^2 doubles = 290 MB each (with the former dense scratch, twice that); the band
   // is 3 x 1998 x (3 bw + 1) doubles, 1.2 MB for du2012.
@@ -61,7 +63,8 @@ TEST_CASE("equilibrium with thousands of nodes per cable: banded storage, linear
     CHECK(BodyAcceleration(sys, eq.y) < 1e-6 * 9.81);
     // The same body pose as at 5 nodes within the discretisation's effect on the sag (~mm).
     const CableSystem coarse(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)));
-    const EquilibriumResult eq5 = coarse.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>()));
+    const EquilibriumResult eq5 =
+        coarse.SolveEquilibrium(0.0, Pose::FromPosition(c.end_effector.pose.head<3>()));
     REQUIRE(eq5.ok());
     CHECK((sys.BodyPose(eq.y).p_W - coarse.BodyPose(eq5.y).p_W).norm() < 5e-3);
   }
@@ -111,7 +114,8 @@ TEST_CASE("equilibrium of one 30 m cable over a 3 m chord: the mass hangs below 
   }
 }
 
-TEST_CASE("an equilibrium the solver cannot find is a solver failure with its cause, not bad input", "[dynamics]") {
+TEST_CASE("an equilibrium the solver cannot find is a solver failure with its cause, not bad input",
+          "[dynamics]") {
   // Starved of iterations the t = 0 solve fails: Simulate reports it in the outcome (cdpm_dyn:
   // exit 1, failed.json) instead of throwing cdpm::Error (exit 2).
   const Case c = LoadCase(Data("compare/point4.yaml"));
@@ -146,8 +150,9 @@ TEST_CASE("the equilibrium's work is bounded: a spent budget is reported, not gr
   CHECK(ok.stats.continuation_steps == 0);
 }
 
-TEST_CASE("FAST 50 m, lumped, driven by a length table q1 -> q3: the static reference is found with bounded work",
-          "[dynamics]") {
+TEST_CASE(
+    "FAST 50 m, lumped, driven by a length table q1 -> q3: the static reference is found with bounded work",
+    "[dynamics]") {
   // The shape of issue 11's hang, shortened: lengths from catenary inverse statics along
   // q1 -> q3 with cosine velocity ramps, at 100 Hz, then held; scheme lumped, 21 nodes. Every
   // reference solve must converge, each within a tenth of the default budget.

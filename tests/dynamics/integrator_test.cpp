@@ -224,8 +224,8 @@ TEST_CASE("implicit methods need far fewer RHS evaluations than ERK on a stiff s
   };
   const VectorXd y0 = (VectorXd(2) << 2.0, 0.0).finished();  // = (1, 1) + (1, -1)
   auto exact = [&](double t) {
-    return VectorXd((VectorXd(2) << std::exp(l1 * t) + std::exp(l2 * t), std::exp(l1 * t) - std::exp(l2 * t))
-                        .finished());
+    return VectorXd(
+        (VectorXd(2) << std::exp(l1 * t) + std::exp(l2 * t), std::exp(l1 * t) - std::exp(l2 * t)).finished());
   };
   const std::vector<double> times = Grid(0.0, 10.0, 100);
   const Eigen::SparseMatrix<double> pattern = Dense(2);
@@ -424,12 +424,13 @@ void CheckAgainstDense(const Eigen::SparseMatrix<double>& pattern, std::mt19937&
   if (expected_colours > 0) CHECK(jac.num_colours() == expected_colours);
   std::vector<double> values(static_cast<std::size_t>(jac.nnz()));
   int calls = 0;
-  REQUIRE(jac.Fill(y, f0,
-                   [&](const Ref<const VectorXd>& yp, Ref<VectorXd> fp) {
-                     ++calls;
-                     return f(yp, fp);
-                   },
-                   values.data()));
+  REQUIRE(jac.Fill(
+      y, f0,
+      [&](const Ref<const VectorXd>& yp, Ref<VectorXd> fp) {
+        ++calls;
+        return f(yp, fp);
+      },
+      values.data()));
   CHECK(calls == jac.num_colours());  // one RHS evaluation per colour
 
   const Eigen::MatrixXd J = Eigen::MatrixXd(jac.ToSparse(values.data()));
@@ -747,8 +748,8 @@ TEST_CASE("a solution that blows up in finite time ends at the singularity with 
     return true;
   };
   const Eigen::SparseMatrix<double> pattern = Dense(1);
-  const Run r = Integrate(f, 0.0, VectorXd::Ones(1), Grid(0.0, 2.0, 200), Options(kind, 1e-8, 1e-10, 1e-3),
-                          &pattern);
+  const Run r =
+      Integrate(f, 0.0, VectorXd::Ones(1), Grid(0.0, 2.0, 200), Options(kind, 1e-8, 1e-10, 1e-3), &pattern);
   INFO(r.outcome.message << " [" << cdpm::ToString(r.outcome.reason) << "]");
   CHECK_FALSE(r.outcome.ok());
   CHECK(r.outcome.reason == (Adaptive(kind) ? Reason::kStepTooSmall : Reason::kNonFinite));
@@ -840,9 +841,9 @@ TEST_CASE("no heap allocation between right-hand side calls once a run is set up
       }
       return true;
     };
-    const IntegrationOutcome o =
-        cdpm::Integrate(f, 0.0, y0, times, [](double, const VectorXd&) { return true; },
-                        Options(kind, 1e-6, 1e-9, 1e-4), &pattern);
+    const IntegrationOutcome o = cdpm::Integrate(
+        f, 0.0, y0, times, [](double, const VectorXd&) { return true; }, Options(kind, 1e-6, 1e-9, 1e-4),
+        &pattern);
     INFO(cdpm::ToString(kind) << ": " << o.message << " rhs " << o.stats.rhs_evals << " jac "
                               << o.stats.jac_evals);
     REQUIRE(o.ok());
@@ -866,11 +867,13 @@ TEST_CASE("the coupled system's RHS and analytic Jacobian do not allocate", "[dy
     cdpm::DynamicOptions o;
     o.nodes = 9;
     o.scheme = scheme;
-    const cdpm::CableSystem sys(c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
+    const cdpm::CableSystem sys(
+        c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
     cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();
     bool ok = false;
     std::string msg;
-    VectorXd y = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+    VectorXd y = cdpm::test::SolvedState(
+        sys.SolveEquilibrium(0.0, cdpm::Pose::FromVector(c.end_effector.pose)), &ok, &msg);
     REQUIRE(ok);
     for (int j = 0; j < sys.num_cables(); ++j) y(sys.node_offset(j) + 3) = 0.01;  // moving nodes
     VectorXd f(sys.size());

@@ -30,9 +30,12 @@ double WorstRowError(const CableSystem& sys, double t, const Eigen::VectorXd& y)
   std::vector<double> v_fd(static_cast<size_t>(fd.nnz())), v_an(static_cast<size_t>(fd.nnz()));
   Eigen::VectorXd f0(sys.size());
   REQUIRE(sys.EvalRhs(t, y, f0, ws));
-  REQUIRE(fd.Fill(y, f0, [&](const Eigen::Ref<const Eigen::VectorXd>& yy, Eigen::Ref<Eigen::VectorXd> ff) {
-    return sys.EvalRhs(t, yy, ff, ws);
-  }, v_fd.data()));
+  REQUIRE(fd.Fill(
+      y, f0,
+      [&](const Eigen::Ref<const Eigen::VectorXd>& yy, Eigen::Ref<Eigen::VectorXd> ff) {
+        return sys.EvalRhs(t, yy, ff, ws);
+      },
+      v_fd.data()));
   REQUIRE(sys.EvalJacobian(t, y, v_an.data(), ws));
   const Eigen::SparseMatrix<double> Jfd = fd.ToSparse(v_fd.data()), Jan = fd.ToSparse(v_an.data());
   const Eigen::MatrixXd D = Eigen::MatrixXd(Jan - Jfd), F = Eigen::MatrixXd(Jfd);  // small test sizes
@@ -49,8 +52,9 @@ double WorstRowError(const CableSystem& sys, double t, const Eigen::VectorXd& y)
   return worst;
 }
 
-// A state away from equilibrium: nodes displaced by ~0.1 mm and moving at ~0.01 m/s (the cables stay taut: FD across the tension-only kink would not be a derivative), the body
-// displaced, turning and its quaternion slightly off unit length.
+// A state away from equilibrium: nodes displaced by ~0.1 mm and moving at ~0.01 m/s (the cables stay taut: FD
+// across the tension-only kink would not be a derivative), the body displaced, turning and its quaternion
+// slightly off unit length.
 Eigen::VectorXd Perturbed(const CableSystem& sys, Eigen::VectorXd y, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -98,7 +102,8 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (FAST 50 m, both s
       Vector6d q1, q2;  // the case's waypoints: q(3 s) = q1 + 0.3 (q2 - q1)
       q1 << 1.0, 1.0, 15.0, 0.0816, -0.0813, 3.108;
       q2 << 2.0, 2.0, 16.0, 0.176, -0.174, 3.120;
-      const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(3.0, Pose::FromVector(q1 + 0.3 * (q2 - q1))), &ok, &msg);
+      const Eigen::VectorXd y0 = cdpm::test::SolvedState(
+          sys.SolveEquilibrium(3.0, Pose::FromVector(q1 + 0.3 * (q2 - q1))), &ok, &msg);
       INFO(msg);
       REQUIRE(ok);
       for (unsigned seed : {1u, 2u}) {
@@ -126,7 +131,8 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (point mass on one
       const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
       bool ok = false;
       std::string msg;
-      const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0.0, 0.0, -10.003})), &ok, &msg);
+      const Eigen::VectorXd y0 = cdpm::test::SolvedState(
+          sys.SolveEquilibrium(0.0, Pose::FromPosition({0.0, 0.0, -10.003})), &ok, &msg);
       INFO(msg);
       REQUIRE(ok);
       CHECK(WorstRowError(sys, 0.0, Perturbed(sys, y0, 3u)) < 1e-5);
@@ -186,7 +192,8 @@ TEST_CASE("Du Eq. 16 blocks reproduce Eq. 15 and the tangent of a single cable",
   }
 }
 
-TEST_CASE("analytic Jacobian equals the finite-difference one where the lumped end masses dominate the body", "[dynamics]") {
+TEST_CASE("analytic Jacobian equals the finite-difference one where the lumped end masses dominate the body",
+          "[dynamics]") {
   // FAST 50 m's geometry with cables 50x heavier and a body 100x lighter: the six half segments
   // (~1 kg each at 9 nodes) outweigh the 1.2 kg body, and the body turns fast (|omega| ~ 4 rad/s),
   // so the coupled 6x6 mass matrix and the centripetal terms m w x (w x d) are a large part of
@@ -204,7 +211,8 @@ TEST_CASE("analytic Jacobian equals the finite-difference one where the lumped e
   const CableSystem sys_heavy(heavy, MakeLengthSchedule(heavy, InitialLengths(c, CableModel::kCatenary)), o);
   bool ok = false;
   std::string msg;
-  const Eigen::VectorXd y0 = cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+  const Eigen::VectorXd y0 =
+      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
   INFO(msg);
   REQUIRE(ok);
   Eigen::VectorXd y = Perturbed(sys, y0, 3u);

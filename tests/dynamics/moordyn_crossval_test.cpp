@@ -16,8 +16,8 @@
 
 #include <catch2/catch.hpp>
 
-#include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/core/error.hpp"
+#include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/csv.hpp"
 
@@ -37,7 +37,8 @@ struct Diff {
 
 // Largest differences between cdpm's run and MoorDyn's columns (suffix "" or "_damped").
 Diff Compare(const Trajectory& tr, const CsvTable& md, const std::string& suffix) {
-  const int cz = md.ColumnIndex("z" + suffix), cT = md.ColumnIndex("T1" + suffix), cP = md.ColumnIndex("P1" + suffix);
+  const int cz = md.ColumnIndex("z" + suffix), cT = md.ColumnIndex("T1" + suffix),
+            cP = md.ColumnIndex("P1" + suffix);
   REQUIRE(cz >= 0);
   REQUIRE(cT >= 0);
   REQUIRE(cP >= 0);
@@ -97,7 +98,8 @@ TEST_CASE("single cable paid out: cdpm du2012 follows MoorDyn's trajectory and t
 // peak for 0.76 kN (du2012, h = 1.1e-3 s, MoorDyn's step at its default CFL 0.5, where MoorDyn
 // itself stops with an error). cdpm must refuse such a step instead, and give the right answer
 // at MoorDyn's RK4 step for CFL 0.15 (3.3e-4 s).
-TEST_CASE("single cable: rk4 beyond its stability limit is refused, within it agrees with MoorDyn", "[dynamics]") {
+TEST_CASE("single cable: rk4 beyond its stability limit is refused, within it agrees with MoorDyn",
+          "[dynamics]") {
   const CsvTable md = ReadCsv(Data("reference/moordyn/single_moordyn80.csv"));
   const Case c = LoadCase(Data("reference/moordyn/compare/case.yaml"));
   SimulationSettings s = SimulationSettingsFromCase(c);

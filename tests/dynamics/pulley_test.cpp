@@ -32,11 +32,16 @@ Case HangingOverPulley(const std::string& pulley, const Eigen::Vector3d& force, 
   const Eigen::Vector3d B_ref = 10.0 * Eigen::Vector3d(std::sin(30 * kDeg), 0.0, -std::cos(30 * kDeg));
   std::string yaml =
       "format: cdpm-case/1\nname: pulley\ngravity: [0, 0, 0]\n"
-      "end_effector:\n  type: point_mass\n  mass: 10.0\n  pose: " + Vec(B_ref) + "\n"
+      "end_effector:\n  type: point_mass\n  mass: 10.0\n  pose: " +
+      Vec(B_ref) +
+      "\n"
       "cable_types:\n  t:\n    EA: 1.0e6\n    rho: 0.01\n"
       "cables:\n  - name: c1\n    type: t\n    anchor: [0, 0, 0]\n    length: 10.0\n"
-      "discretization:\n  nodes: 11\n  scheme: " + std::string(ToString(scheme)) + "\n"
-      "effects:\n  external_wrench: {force: " + Vec(force) + ", torque: [0, 0, 0]}\n";
+      "discretization:\n  nodes: 11\n  scheme: " +
+      std::string(ToString(scheme)) +
+      "\n"
+      "effects:\n  external_wrench: {force: " +
+      Vec(force) + ", torque: [0, 0, 0]}\n";
   if (!pulley.empty()) yaml += "  pulley: " + pulley + "\n";
   return ParseCase(yaml, "pulley.yaml", ".");
 }
@@ -57,7 +62,8 @@ Residual AtRest(const Case& c, const Eigen::Vector3d& T_exit, const Eigen::Vecto
   REQUIRE(sys.EvalRhs(0.0, y, f, ws));
   Residual r;
   const double scale = tension / (c.type_of(0).rho * 10.0 / n);
-  for (int i = 1; i < n; ++i) r.node = std::max(r.node, f.segment<3>(sys.node_offset(0) + 6 * (i - 1) + 3).norm() / scale);
+  for (int i = 1; i < n; ++i)
+    r.node = std::max(r.node, f.segment<3>(sys.node_offset(0) + 6 * (i - 1) + 3).norm() / scale);
   r.body = f.segment<3>(sys.body_offset() + 3).norm();
   return r;
 }

@@ -75,8 +75,9 @@ TEST_CASE("a pose path is sampled only up to the end of the run", "[dynamics]") 
     CHECK(sched.t_last() >= 0.2);
     // The whole path exceeds the documented limit: a clear error, before any allocation.
     if (t_last > kMaxPathSamples * kPathSampling) {
-      CHECK_THROWS_WITH(MakeLengthSchedule(c, L0), Catch::Matchers::Contains("drive.pose_path") &&
-                                                       Catch::Matchers::Contains(std::to_string(kMaxPathSamples)));
+      CHECK_THROWS_WITH(MakeLengthSchedule(c, L0),
+                        Catch::Matchers::Contains("drive.pose_path") &&
+                            Catch::Matchers::Contains(std::to_string(kMaxPathSamples)));
     }
   }
   // Cut or not, the lengths up to the end are the same (the knots are those of the whole path).
@@ -86,7 +87,8 @@ TEST_CASE("a pose path is sampled only up to the end of the run", "[dynamics]") 
   CHECK(whole.num_knots() == 101);
   CHECK(cut.num_knots() == 29);
   double worst = 0.0;
-  for (double t = 0.0; t <= 0.5; t += 0.001) worst = std::max(worst, (whole.At(t) - cut.At(t)).cwiseAbs().maxCoeff());
+  for (double t = 0.0; t <= 0.5; t += 0.001)
+    worst = std::max(worst, (whole.At(t) - cut.At(t)).cwiseAbs().maxCoeff());
   CHECK(worst == 0.0);
   // And a run of 0.2 s on a path to 1e7 s works (and needs only its 14 samples).
   const Case far = PointPath(1e7);

@@ -36,8 +36,8 @@ struct Eval {
 // Evaluates every point `rounds` times (long enough for two threads to overlap); with `ref`,
 // counts the evaluations of every round that differ from it in any bit.
 std::vector<Eval> EvaluateAll(const CableSystem& sys, const std::vector<Eigen::VectorXd>& ys,
-                              const std::vector<double>& ts, int rounds, const std::vector<Eval>* ref = nullptr,
-                              int* mismatches = nullptr) {
+                              const std::vector<double>& ts, int rounds,
+                              const std::vector<Eval>* ref = nullptr, int* mismatches = nullptr) {
   CableSystem::Workspace ws = sys.MakeWorkspace();
   const auto nnz = static_cast<std::size_t>(sys.JacobianPattern().nonZeros());
   std::vector<Eval> out(ys.size());

@@ -24,7 +24,9 @@ const std::vector<Eigen::Vector3d> kRotations = {
 TEST_CASE("geometry: a body point moves with the twist as [I, -[R d x]]", "[geometry]") {
   const Pose pose = Pose::FromVector((Vector6d() << 1.0, 1.0, 15.0, 0.0816, -0.0813, 3.108).finished());
   const Eigen::Vector3d d_B(-0.007, -0.206, 0.406);
-  auto point = [&](const Eigen::VectorXd& twist) { return Eigen::VectorXd(pose.Perturbed(twist).Transform(d_B)); };
+  auto point = [&](const Eigen::VectorXd& twist) {
+    return Eigen::VectorXd(pose.Perturbed(twist).Transform(d_B));
+  };
   Eigen::MatrixXd J(3, 6);
   J << Eigen::Matrix3d::Identity(), -Skew(pose.R_WB * d_B);
   const auto r = CheckJacobian(point, Eigen::VectorXd::Zero(6), J, {.tolerance = 1e-7});

@@ -188,13 +188,15 @@ TEST_CASE("stale outputs: only the tool's own names and patterns are removed", "
     tmp.Write(f, "old");
   fs::create_directories(tmp.path / "poses_dir.csv");  // a directory of a matching name stays
   RemoveStaleOutputs(tmp.path.string(), {"summary.json", "designs.csv", "failed.json"}, {"poses_"}, ".csv");
-  for (const char* gone : {"summary.json", "summary.json.tmp", "designs.csv", "poses_straight.csv", "poses_catenary.csv.tmp"})
+  for (const char* gone :
+       {"summary.json", "summary.json.tmp", "designs.csv", "poses_straight.csv", "poses_catenary.csv.tmp"})
     CHECK_FALSE(fs::exists(tmp.path / gone));
   for (const char* kept : {"poses_notes.txt", "notes.txt", "my_summary.json", "poses_dir.csv"})
     CHECK(fs::exists(tmp.path / kept));
 }
 
-TEST_CASE("SIGTERM while a file is being written: the temporary file is removed, the process dies of it", "[io]") {
+TEST_CASE("SIGTERM while a file is being written: the temporary file is removed, the process dies of it",
+          "[io]") {
   const cdpm::testing::TempDir tmp("atomic_signal");
   const fs::path p = tmp.path / "trajectory.csv";
   const fs::path done = tmp.path / "trajectory_done.csv";

@@ -8,13 +8,13 @@
 #include <numbers>
 #include <string>
 
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include "cdpm/core/error.hpp"
 #include "cdpm/dynamics/integrator.hpp"
-#include "test_support.hpp"
 #include "cdpm/io/case_reader.hpp"
+#include "test_support.hpp"
 
 namespace {
 
@@ -101,10 +101,9 @@ cdpm::Case Parse(const std::string& text, const std::string& base_dir = ".") {
 }
 
 /// The error names the file and line ("base.yaml:12:") and the key path.
-#define REQUIRE_CASE_ERROR(text, key, line)                                             \
-  REQUIRE_THROWS_WITH(Parse(text),                                                      \
-                      Contains(std::string(kFile) + ":" + std::to_string(line) + ": ") && \
-                          Contains(std::string("key '") + (key) + "'"))
+#define REQUIRE_CASE_ERROR(text, key, line)                                                            \
+  REQUIRE_THROWS_WITH(Parse(text), Contains(std::string(kFile) + ":" + std::to_string(line) + ": ") && \
+                                       Contains(std::string("key '") + (key) + "'"))
 
 using cdpm::testing::TempDir;
 
@@ -258,7 +257,7 @@ TEST_CASE("bundled case fast50m.yaml: Du et al. Tables 2-3 with the cases.md pai
   CHECK(c.type_of(0).EA == 2.39e6);
   CHECK(c.type_of(5).rho == 0.14);
   // cases.md section 2: cable j's anchor is Table 3 row j, its attachment the row given there.
-  const Eigen::Vector3d anchors[] = {V(-24.853, 0.016, 20.987), V(-12.474, -21.492, 21.012),
+  const Eigen::Vector3d anchors[] = {V(-24.853, 0.016, 20.987),  V(-12.474, -21.492, 21.012),
                                      V(12.375, -21.519, 20.984), V(24.777, 0.006, 20.986),
                                      V(12.368, 21.490, 20.990),  V(-12.449, 21.500, 20.986)};
   const Eigen::Vector3d attachments[] = {V(-0.007, -0.206, 0.406), V(0.091, 0.517, -0.140),
@@ -342,8 +341,8 @@ TEST_CASE("bundled case planar2.yaml: Du et al. Table 1", "[io]") {
   REQUIRE(c.drive.sine.size() == 1);
   const cdpm::SineDrive& s = c.drive.sine[0];
   CHECK(s.cable == 1);
-  CHECK(s.amplitude == -0.15);                                   // pulling D shortens BC
-  CHECK(2.0 * s.frequency == Approx(0.8).epsilon(1e-15));        // sin(0.8 pi t)
+  CHECK(s.amplitude == -0.15);                             // pulling D shortens BC
+  CHECK(2.0 * s.frequency == Approx(0.8).epsilon(1e-15));  // sin(0.8 pi t)
   CHECK(s.phase == 0.0);
   CHECK(c.simulation.t_end == 5.0);
 }
@@ -428,23 +427,21 @@ TEST_CASE("unknown keys are errors", "[io]") {
     REQUIRE_CASE_ERROR(text, "cables[1].lenght", LineOf(text, "lenght"));
   }
   SECTION("an effect that is not a cable property, under a cable type") {
-    const std::string text = Replace(kBase, "    diameter: 0.004\n",
-                                     "    effects:\n      sensor_latency: {seconds: 0.1}\n");
-    REQUIRE_CASE_ERROR(text, "cable_types.steel.effects.sensor_latency",
-                       LineOf(text, "sensor_latency"));
+    const std::string text =
+        Replace(kBase, "    diameter: 0.004\n", "    effects:\n      sensor_latency: {seconds: 0.1}\n");
+    REQUIRE_CASE_ERROR(text, "cable_types.steel.effects.sensor_latency", LineOf(text, "sensor_latency"));
     REQUIRE_THROWS_WITH(Parse(text), Contains("not a cable property (give it under effects)"));
   }
   SECTION("body_cda is the end-effector's, not a cable type's") {
-    const std::string text =
-        Replace(kBase, "    diameter: 0.004\n",
-                "    diameter: 0.004\n    effects:\n      aero_drag: {air_density: 1, body_cda: [1, 1, 1]}\n");
-    REQUIRE_CASE_ERROR(text, "cable_types.steel.effects.aero_drag.body_cda",
-                       LineOf(text, "body_cda"));
+    const std::string text = Replace(
+        kBase, "    diameter: 0.004\n",
+        "    diameter: 0.004\n    effects:\n      aero_drag: {air_density: 1, body_cda: [1, 1, 1]}\n");
+    REQUIRE_CASE_ERROR(text, "cable_types.steel.effects.aero_drag.body_cda", LineOf(text, "body_cda"));
   }
   SECTION("a key the workspace region type does not use") {
-    const std::string text =
-        kBase + "workspace:\n  region:\n    type: box\n    center: [0, 0, 1]\n"
-                "    size: [1, 1, 1]\n    radius: 2\n";
+    const std::string text = kBase +
+                             "workspace:\n  region:\n    type: box\n    center: [0, 0, 1]\n"
+                             "    size: [1, 1, 1]\n    radius: 2\n";
     REQUIRE_CASE_ERROR(text, "workspace.region.radius", LineOf(text, "radius"));
   }
   SECTION("a duplicate key") {
@@ -481,8 +478,8 @@ TEST_CASE("wrong types are errors", "[io]") {
   }
   SECTION("two YAML documents in one file") {
     const std::string text = kBase + "---\nformat: cdpm-case/1\n";
-    REQUIRE_THROWS_WITH(Parse(text), Contains(std::string(kFile) + ":") &&
-                                         Contains("expected one YAML document"));
+    REQUIRE_THROWS_WITH(Parse(text),
+                        Contains(std::string(kFile) + ":") && Contains("expected one YAML document"));
   }
   SECTION("not YAML at all") {
     const std::string text = Replace(kBase, "gravity: [0, 0, -9.8]", "gravity: [0, 0, -9.8");
@@ -560,14 +557,13 @@ TEST_CASE("non-physical values are errors, with the line of the key", "[io]") {
     REQUIRE_CASE_ERROR(text, "cables[1].anchor", LineOf(text, "[0, 0.5, 0]}"));
   }
   SECTION("inertia not positive definite") {
-    const std::string text =
-        Replace(kBase, "[1.0, 1.0, 1.5]", "[1.0, 1.0, 1.5, 2.0, 0.0, 0.0]");
+    const std::string text = Replace(kBase, "[1.0, 1.0, 1.5]", "[1.0, 1.0, 1.5, 2.0, 0.0, 0.0]");
     REQUIRE_CASE_ERROR(text, "end_effector.inertia", LineOf(text, "inertia:"));
     REQUIRE_THROWS_WITH(Parse(text), Contains("positive definite"));
   }
   SECTION("a weight factor above 1") {
-    const std::string text = Replace(kBase, "  cable_damping: {coefficient: 5.0}\n",
-                                     "  cable_sag:\n    weight_factor: 1.5\n");
+    const std::string text =
+        Replace(kBase, "  cable_damping: {coefficient: 5.0}\n", "  cable_sag:\n    weight_factor: 1.5\n");
     REQUIRE_CASE_ERROR(text, "effects.cable_sag.weight_factor", LineOf(text, "weight_factor"));
   }
   SECTION("a negative damping coefficient") {
@@ -580,8 +576,8 @@ TEST_CASE("non-physical values are errors, with the line of the key", "[io]") {
     REQUIRE_CASE_ERROR(text, "effects.length_offset.L5", LineOf(text, "L5"));
   }
   SECTION("a length offset key that is not Lj") {
-    const std::string text = Replace(kBase, "  cable_damping: {coefficient: 5.0}\n",
-                                     "  length_offset: {L0: 0.01}\n");
+    const std::string text =
+        Replace(kBase, "  cable_damping: {coefficient: 5.0}\n", "  length_offset: {L0: 0.01}\n");
     REQUIRE_CASE_ERROR(text, "effects.length_offset.L0", LineOf(text, "L0"));
   }
   SECTION("a sensor bias for a column that is not measured") {
@@ -594,9 +590,9 @@ TEST_CASE("non-physical values are errors, with the line of the key", "[io]") {
     REQUIRE_CASE_ERROR(text, "simulation.rtol", LineOf(text, "rtol"));
   }
   SECTION("pose path times not strictly increasing") {
-    const std::string text =
-        kBase + "drive:\n  pose_path:\n    waypoints:\n      - [0, [0, 0, 1, 0, 0, 0]]\n"
-                "      - [0, [0, 0, 1.1, 0, 0, 0]]\n";
+    const std::string text = kBase +
+                             "drive:\n  pose_path:\n    waypoints:\n      - [0, [0, 0, 1, 0, 0, 0]]\n"
+                             "      - [0, [0, 0, 1.1, 0, 0, 0]]\n";
     REQUIRE_CASE_ERROR(text, "drive.pose_path.waypoints[1]", LineOf(text, "[0, [0, 0, 1.1"));
   }
 }
@@ -644,8 +640,9 @@ TEST_CASE("unknown enum values are errors", "[io]") {
     REQUIRE_CASE_ERROR(text, "discretization.scheme", LineOf(text, "scheme"));
   }
   SECTION("pose path statics") {
-    const std::string text = kBase + "drive:\n  pose_path:\n    waypoints: [[0, [0, 0, 1, 0, 0, 0]], "
-                                     "[1, [0, 0, 1.1, 0, 0, 0]]]\n    statics: curvy\n";
+    const std::string text = kBase +
+                             "drive:\n  pose_path:\n    waypoints: [[0, [0, 0, 1, 0, 0, 0]], "
+                             "[1, [0, 0, 1.1, 0, 0, 0]]]\n    statics: curvy\n";
     REQUIRE_CASE_ERROR(text, "drive.pose_path.statics", LineOf(text, "curvy"));
   }
   SECTION("a cable type that does not exist") {
@@ -654,8 +651,7 @@ TEST_CASE("unknown enum values are errors", "[io]") {
     REQUIRE_CASE_ERROR(text, "cables[2].type", LineOf(text, "stainless"));
   }
   SECTION("a sine drive on a cable that does not exist") {
-    const std::string text =
-        kBase + "drive:\n  sine:\n    - {cable: c9, amplitude: 0.1, frequency: 1}\n";
+    const std::string text = kBase + "drive:\n  sine:\n    - {cable: c9, amplitude: 0.1, frequency: 1}\n";
     REQUIRE_CASE_ERROR(text, "drive.sine[0].cable", LineOf(text, "c9"));
   }
   SECTION("the format version") {
@@ -694,7 +690,8 @@ TEST_CASE("point-mass cases reject rigid-body keys", "[io]") {
     REQUIRE_CASE_ERROR(text, "end_effector.inertia", LineOf(text, "inertia"));
   }
   SECTION("a nonzero attachment") {
-    const std::string text = Replace(kPointBase, "anchor: [-1, 1, 0]}", "anchor: [-1, 1, 0], attachment: [0, 0.1, 0]}");
+    const std::string text =
+        Replace(kPointBase, "anchor: [-1, 1, 0]}", "anchor: [-1, 1, 0], attachment: [0, 0.1, 0]}");
     REQUIRE_CASE_ERROR(text, "cables[0].attachment", LineOf(text, "attachment"));
   }
 }

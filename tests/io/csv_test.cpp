@@ -8,12 +8,12 @@
 #include <random>
 #include <string>
 
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include "cdpm/core/error.hpp"
-#include "test_support.hpp"
 #include "cdpm/io/csv.hpp"
+#include "test_support.hpp"
 
 namespace {
 
@@ -41,9 +41,9 @@ TEST_CASE("ParseCsv reads a header and rows and empty cells are missing samples"
 
 TEST_CASE("ParseCsv errors name the file, the line and the column", "[io]") {
   SECTION("non-numeric cell") {
-    REQUIRE_THROWS_WITH(cdpm::ParseCsv("t,L1\n0,1\n1,one\n", "a.csv"),
-                        Contains("a.csv:3: key 'L1': expected a finite number") &&
-                            Contains("column 2, found 'one'"));
+    REQUIRE_THROWS_WITH(
+        cdpm::ParseCsv("t,L1\n0,1\n1,one\n", "a.csv"),
+        Contains("a.csv:3: key 'L1': expected a finite number") && Contains("column 2, found 'one'"));
   }
   SECTION("non-finite cell") {
     REQUIRE_THROWS_WITH(cdpm::ParseCsv("t,L1\n0,nan\n", "a.csv"), Contains("a.csv:2: key 'L1'"));

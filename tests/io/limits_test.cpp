@@ -117,8 +117,9 @@ TEST_CASE("the nodes over all cables and the number of cables are bounded", "[io
 }
 
 TEST_CASE("a pose path longer than the documented span is an error before any statics", "[io]") {
-  const std::string text = kCase + "drive:\n  pose_path:\n    waypoints:\n      - [0, [0, 0.5, 0]]\n"
-                                   "      - [1.0e7, [0, 0.6, 0]]\n";
+  const std::string text = kCase +
+                           "drive:\n  pose_path:\n    waypoints:\n      - [0, [0, 0.5, 0]]\n"
+                           "      - [1.0e7, [0, 0.6, 0]]\n";
   const std::string message = ErrorOf(text);
   CHECK_THAT(message, Contains("key 'drive.pose_path.waypoints[1]'"));
   CHECK_THAT(message, Contains("at most 20000 s"));
@@ -126,14 +127,16 @@ TEST_CASE("a pose path longer than the documented span is an error before any st
 }
 
 TEST_CASE("workspace samples and the sweep grid are bounded", "[io]") {
-  const std::string ws = kCase + "workspace:\n  region: {type: box, center: [0, 0.5, 0], size: [0.1, 0.1, 0.1]}\n";
+  const std::string ws =
+      kCase + "workspace:\n  region: {type: box, center: [0, 0.5, 0], size: [0.1, 0.1, 0.1]}\n";
   CHECK_NOTHROW(Parse(ws));
   std::string message = ErrorOf(ws + "  samples: 9223372036854775807\n");
   CHECK_THAT(message, Contains("key 'workspace.samples'"));
   CHECK_THAT(message, Contains("found 9223372036854775807"));
   // 10000 x 10000 designs: each axis is allowed, the grid is not.
-  message = ErrorOf(ws + "  sweep:\n    mass: {from: 1, to: 2, steps: 10000}\n"
-                         "    cable_diameter: {from: 0.001, to: 0.002, steps: 10000}\n");
+  message = ErrorOf(ws +
+                    "  sweep:\n    mass: {from: 1, to: 2, steps: 10000}\n"
+                    "    cable_diameter: {from: 0.001, to: 0.002, steps: 10000}\n");
   CHECK_THAT(message, Contains("key 'workspace.sweep'"));
   CHECK_THAT(message, Contains("at most 10000 designs"));
   CHECK_THAT(message, Contains("found 10000 x 10000"));
@@ -188,7 +191,9 @@ TEST_CASE("case files: size cap, no directories or devices, no NUL bytes, nestin
   CHECK_THAT(ErrorOf("# only a comment\n"), Contains("found an empty file"));
   // A stray comma where a document starts: yaml-cpp 0.7's LoadAll looped for ever on it (found by
   // tests/fuzz/fuzz_case: a case file whose "gravity" key had become ",\xffavity").
-  for (const char* text : {",\n", "---\n,\n", "# c\n  ,\n", "- 1\n,\n", ",\xff" "avity: [0, 0, -9.8]\n"}) {
+  for (const char* text : {",\n", "---\n,\n", "# c\n  ,\n", "- 1\n,\n",
+                           ",\xff"
+                           "avity: [0, 0, -9.8]\n"}) {
     INFO(text);
     message = ErrorOf(text);
     CHECK_THAT(message, Contains("expected valid YAML"));
@@ -225,7 +230,10 @@ TEST_CASE("CSV tables: size limits before allocation, NUL bytes, whole-column er
   // A NUL byte.
   message.clear();
   try {
-    cdpm::ParseCsv(std::string("t,L1\n0,1\n1,\0" "2\n", 14), "nul.csv");
+    cdpm::ParseCsv(std::string("t,L1\n0,1\n1,\0"
+                               "2\n",
+                               14),
+                   "nul.csv");
   } catch (const cdpm::Error& e) {
     message = e.what();
   }
@@ -283,7 +291,8 @@ TEST_CASE("measurement tables: whole-column errors name the line, sizes are boun
   CHECK_THAT(message, Contains("at most 1000000 model output samples"));
   // A static channel with too few values for its noise estimate: at the header line.
   try {
-    const cdpm::StaticTable st = cdpm::StaticTableFromCsv(cdpm::ParseCsv("x,y,z,T1\n0,0.5,0,1\n0,0.6,0,\n", "s.csv"), c);
+    const cdpm::StaticTable st =
+        cdpm::StaticTableFromCsv(cdpm::ParseCsv("x,y,z,T1\n0,0.5,0,1\n0,0.6,0,\n", "s.csv"), c);
     cdpm::ChannelNoise(st, {});
     message.clear();
   } catch (const cdpm::Error& e) {

@@ -56,9 +56,9 @@ cdpm::Case MakePointMassCase() {
 }
 
 /// The message of a hand-built case names the file, no line, and the key path.
-#define REQUIRE_INVALID(c, key)                                                   \
-  REQUIRE_THROWS_WITH(cdpm::Validate(c), StartsWith(std::string(kPath) + ": ") && \
-                                             Contains(std::string("key '") + (key) + "'"))
+#define REQUIRE_INVALID(c, key)          \
+  REQUIRE_THROWS_WITH(cdpm::Validate(c), \
+                      StartsWith(std::string(kPath) + ": ") && Contains(std::string("key '") + (key) + "'"))
 
 }  // namespace
 

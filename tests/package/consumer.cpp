@@ -7,8 +7,8 @@
 int main(int argc, char** argv) {
   if (argc != 2) return 2;
   const cdpm::Case c = cdpm::LoadCase(std::string(argv[1]) + "/fast50m.yaml");
-  const cdpm::StaticsResult r = cdpm::SolveInverseStatics(
-      c, cdpm::StaticSettingsFromCase(c), cdpm::Pose::FromVector(c.end_effector.pose));
+  const cdpm::StaticsResult r = cdpm::SolveInverseStatics(c, cdpm::StaticSettingsFromCase(c),
+                                                          cdpm::Pose::FromVector(c.end_effector.pose));
   std::printf("consumer: %s, L1 = %.6f m\n", cdpm::ToString(r.status), r.ok() ? r.lengths(0) : 0.0);
   return r.ok() ? 0 : 1;
 }

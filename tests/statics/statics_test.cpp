@@ -121,8 +121,8 @@ TEST_CASE("round trip pose -> lengths -> pose within 1e-9 m and 1e-9 rad", "[sta
     const Pose pose = Pose::FromPosition(Eigen::Vector3d(40.0, -25.0, 190.0));
     const StaticsResult inv = SolveInverseStatics(c4, s, pose);
     REQUIRE(inv.ok());
-    const StaticsResult fwd =
-        SolveForwardStatics(c4, s, inv.lengths, Pose::FromPosition(pose.p_W + Eigen::Vector3d(1.0, 2.0, -1.0)));
+    const StaticsResult fwd = SolveForwardStatics(
+        c4, s, inv.lengths, Pose::FromPosition(pose.p_W + Eigen::Vector3d(1.0, 2.0, -1.0)));
     INFO(fwd.message);
     REQUIRE(fwd.ok());
     CHECK((fwd.pose.p_W - pose.p_W).norm() < 1e-9);
@@ -241,7 +241,8 @@ TEST_CASE("static effects vary continuously: cable_sag weight factor and extra l
   const double Lf = r1.cables[0].L_free, T = r1.cables[0].tension_B;
   // Straight elastic axial stiffness with extra length: EA / (L + l + 2 l T / EA).
   const double EA = c4.type_of(0).EA;
-  CHECK(k1 / k0 == Approx((EA / (r1.lengths(0) + 100.0 + 200.0 * T / EA)) / (EA / r0.cables[0].L_free)).epsilon(1e-9));
+  CHECK(k1 / k0 ==
+        Approx((EA / (r1.lengths(0) + 100.0 + 200.0 * T / EA)) / (EA / r0.cables[0].L_free)).epsilon(1e-9));
   CHECK(k1 < 0.8 * k0);
   CHECK(Lf > r1.lengths(0));
 }
@@ -323,7 +324,8 @@ TEST_CASE("very stiff catenaries converge to the inextensible catenary as EA -> 
     for (int j = 0; j < 4; ++j) {
       const double T = rigid.cables[j].tension_B;
       const double diff = std::abs(results[k].cables[j].tension_B - T) / T;
-      INFO("EA " << EAs[k] << " cable " << j << ": relative difference " << diff << ", strain " << T / EAs[k]);
+      INFO("EA " << EAs[k] << " cable " << j << ": relative difference " << diff << ", strain "
+                 << T / EAs[k]);
       CHECK(diff <= 10.0 * T / EAs[k] + 1e-10);  // 1e-10: the inverse statics tolerance (1e-11 of the load)
     }
   }
@@ -351,7 +353,8 @@ TEST_CASE("one strain criterion: breaking_load / EA, else the default limit. Ove
   }
   // No breaking load: the default limit. EA 10 N under 10 kg is a strain of ~3, not a solution.
   const Case soft = Point4WithEA(10.0);
-  const StaticsResult r = SolveInverseStatics(soft, StaticSettingsFromCase(soft, CableModel::kStraight), pose);
+  const StaticsResult r =
+      SolveInverseStatics(soft, StaticSettingsFromCase(soft, CableModel::kStraight), pose);
   CHECK(r.status == StaticsStatus::kOverStrained);
   CHECK_THAT(r.message, Catch::Matchers::Contains("default elastic limit"));
 }

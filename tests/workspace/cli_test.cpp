@@ -73,15 +73,19 @@ TEST_CASE("cdpm_workspace writes the outputs, identical for 1 and 2 threads", "[
   REQUIRE(two.status == 0);
   RequireSameFiles(dir.path / "t1", dir.path / "t2");
   const std::string summary = Slurp(dir.path / "t1" / "summary.json");
-  for (const char* key : {"\"samples\":300", "\"feasible_fraction\":", "\"criteria_fraction\":", "\"max_eta\":",
-                          "\"max_tension\":", "\"min_stiffness\":", "\"designs\":", "\"models\":", "\"catenary\":"}) {
+  for (const char* key :
+       {"\"samples\":300", "\"feasible_fraction\":", "\"criteria_fraction\":", "\"max_eta\":",
+        "\"max_tension\":", "\"min_stiffness\":", "\"designs\":", "\"models\":", "\"catenary\":"}) {
     CHECK_THAT(summary, Contains(key));
   }
   const std::string designs = Slurp(dir.path / "t1" / "designs.csv");
-  CHECK_THAT(designs, Contains("design,model,nominal,diameter,samples,feasible_fraction,criteria_fraction,max_eta"));
+  CHECK_THAT(designs,
+             Contains("design,model,nominal,diameter,samples,feasible_fraction,criteria_fraction,max_eta"));
   CHECK(std::count(designs.begin(), designs.end(), '\n') == 1 + 2 + 2);  // header, 2 nominal, 2 swept
   const std::string poses = Slurp(dir.path / "t1" / "poses_catenary.csv");
-  CHECK(poses.rfind("index,x,y,z,radius,status,feasible,T1,T2,T3,T4,tension_min,tension_max,tension_peak,eta,", 0) == 0);
+  CHECK(poses.rfind(
+            "index,x,y,z,radius,status,feasible,T1,T2,T3,T4,tension_min,tension_max,tension_peak,eta,", 0) ==
+        0);
   CHECK(std::count(poses.begin(), poses.end(), '\n') == 301);
   for (const auto& e : fs::directory_iterator(dir.path / "t1")) CHECK(e.path().extension() != ".tmp");
   // The plain summary on stdout, and no progress bar when stderr is not a terminal.
@@ -96,13 +100,15 @@ TEST_CASE("cdpm_workspace: identical files on 1 and 2 MPI ranks", "[workspace]")
   const Run info = Workspace("--build-info");
   REQUIRE(info.status == 0);
   if (info.out.find("mpi: yes") == std::string::npos) {
-    CDPM_SKIP("cdpm_workspace was built without MPI (CDPM_WITH_MPI=OFF or no MPI found): the 2-rank comparison");
+    CDPM_SKIP(
+        "cdpm_workspace was built without MPI (CDPM_WITH_MPI=OFF or no MPI found): the 2-rank comparison");
   }
   const std::size_t at = info.out.find("mpiexec: ");
   REQUIRE(at != std::string::npos);
   const std::string mpiexec = info.out.substr(at + 9, info.out.find('\n', at) - at - 9);
   const cdpm::testing::TempDir dir("cdpm_workspace_mpi");
-  const Run serial = Workspace(Data("fast4.yaml") + kArgs + " --threads 1 --out " + (dir.path / "r1").string());
+  const Run serial =
+      Workspace(Data("fast4.yaml") + kArgs + " --threads 1 --out " + (dir.path / "r1").string());
   REQUIRE(serial.status == 0);
   // Containers often run tests as root, which OpenMPI refuses without these; leak checking of
   // an instrumented build would report OpenMPI's own allocations.
@@ -160,11 +166,14 @@ TEST_CASE("cdpm_workspace: sizes and counts are parsed in full and bounded", "[w
   for (const Bad& b : {
            Bad{"--samples 9223372036854775807", "key '--samples': expected an integer in [1, 100000000]",
                "found '9223372036854775807'"},
-           Bad{"--sweep diameter=500:700:100000", "key '--sweep': expected an integer in [2, 10000]", "found '100000'"},
+           Bad{"--sweep diameter=500:700:100000", "key '--sweep': expected an integer in [2, 10000]",
+               "found '100000'"},
            Bad{"--sweep mass=1:2:10000 --sweep cable_diameter=0.03:0.04:10000",
                "key '--sweep': expected at most 10000 designs", "found 10000 x 10000"},
-           Bad{"--threads 4294967297", "key '--threads': expected an integer in [1, 4096]", "found '4294967297'"},
-           Bad{"--cable-model ''", "key '--cable-model': expected a comma-separated list of straight", "found ''"},
+           Bad{"--threads 4294967297", "key '--threads': expected an integer in [1, 4096]",
+               "found '4294967297'"},
+           Bad{"--cable-model ''", "key '--cable-model': expected a comma-separated list of straight",
+               "found ''"},
            Bad{"--cable-model straight,", "key '--cable-model'", "found 'straight,'"},
        }) {
     const Run r = Workspace(Data("fast4.yaml") + " " + b.args + out);

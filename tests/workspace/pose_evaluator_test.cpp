@@ -109,8 +109,8 @@ TEST_CASE("criteria: each flag fails where it should", "[workspace]") {
     REQUIRE(best > 1.001 * base.tension_min);  // 375 470 N vs 374 573 N here
     c.workspace.criteria.min_tension = (1.0 - 1e-9) * best;
     const PoseResult r = Eval(c, WorkspaceModel::kStraight, q);
-    CHECK(r.feasible == 1);                              // some distribution reaches it ...
-    CHECK((r.passed & cdpm::kPassMinTension) == 0);      // ... the least-norm one does not
+    CHECK(r.feasible == 1);                          // some distribution reaches it ...
+    CHECK((r.passed & cdpm::kPassMinTension) == 0);  // ... the least-norm one does not
     c.workspace.criteria.min_tension = (1.0 + 1e-9) * best;
     const PoseResult above = Eval(c, WorkspaceModel::kStraight, q);
     CHECK(above.feasible == 0);
@@ -130,7 +130,8 @@ TEST_CASE("criteria: each flag fails where it should", "[workspace]") {
   }
 }
 
-TEST_CASE("criteria: straight tensions are the least-norm distribution of cdpm::DistributeTensions", "[workspace]") {
+TEST_CASE("criteria: straight tensions are the least-norm distribution of cdpm::DistributeTensions",
+          "[workspace]") {
   const cdpm::Case c = Fast4();
   const cdpm::PoseSampler s(c.workspace, c.end_effector.pose, 50, 5, cdpm::SamplingMethod::kRandom);
   const PoseEvaluator ev(c, WorkspaceModel::kStraightPayload);
@@ -281,7 +282,8 @@ TEST_CASE("catenary: the allocation-free statics agree with SolveInverseStatics 
       const Eigen::Matrix3d Kt = S.topLeftCorner<3, 3>() - S.topRightCorner<3, 3>() *
                                                                S.bottomRightCorner<3, 3>().inverse() *
                                                                S.bottomLeftCorner<3, 3>();
-      const double kmin = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(0.5 * (Kt + Kt.transpose())).eigenvalues()(0);
+      const double kmin =
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(0.5 * (Kt + Kt.transpose())).eigenvalues()(0);
       CHECK(r.stiffness == Approx(kmin).epsilon(1e-5));  // as above
     }
     // Straight cables, six on six: the determined distribution of SolveInverseStatics.
@@ -318,8 +320,8 @@ TEST_CASE("criteria: a cable strained beyond its limit is over_strained, not a s
   // The strain criterion of cdpm_static and cdpm_dyn (cables/strain_limit.hpp): breaking_load / EA
   // when given (fast4: 1460.8 kN / 2.628e8 N = 0.56 %), else 10 %.
   const cdpm::Vector6d q = Q(0, 0, 180);
-  for (const WorkspaceModel m :
-       {WorkspaceModel::kStraight, WorkspaceModel::kStraightPayload, WorkspaceModel::kParabolic, WorkspaceModel::kCatenary}) {
+  for (const WorkspaceModel m : {WorkspaceModel::kStraight, WorkspaceModel::kStraightPayload,
+                                 WorkspaceModel::kParabolic, WorkspaceModel::kCatenary}) {
     INFO(cdpm::ToString(m));
     cdpm::Case c = Fast4();
     const PoseResult nominal = Eval(c, m, q);
@@ -356,7 +358,8 @@ TEST_CASE("criteria: very stiff cables reach the rigid limit without overflow", 
     const PoseResult r = Eval(c, m, q);
     REQUIRE(r.status == PoseStatus::kOk);
     for (int j = 0; j < 4; ++j) {
-      CHECK(r.tensions[j] == Approx(nominal.tensions[j]).epsilon(m == WorkspaceModel::kStraight ? 1e-12 : 1e-2));
+      CHECK(r.tensions[j] ==
+            Approx(nominal.tensions[j]).epsilon(m == WorkspaceModel::kStraight ? 1e-12 : 1e-2));
     }
     CHECK(std::isfinite(r.stiffness));
     CHECK(r.stiffness > nominal.stiffness);

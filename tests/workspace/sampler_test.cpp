@@ -58,8 +58,8 @@ std::vector<Workspace> AllRegions() {
   return all;
 }
 
-constexpr SamplingMethod kMethods[] = {SamplingMethod::kRandom, SamplingMethod::kSobol, SamplingMethod::kHalton,
-                                       SamplingMethod::kGrid};
+constexpr SamplingMethod kMethods[] = {SamplingMethod::kRandom, SamplingMethod::kSobol,
+                                       SamplingMethod::kHalton, SamplingMethod::kGrid};
 
 }  // namespace
 
@@ -108,10 +108,11 @@ TEST_CASE("samplers: every sample lies in its region, angles in their ranges", "
   }
   // RegionContains rejects what is outside.
   const Workspace crown = Crown(true);
-  CHECK(cdpm::RegionContains(crown.region, {0, 0, 300 - 160}, 1e-6));                 // the bottom point is in
-  CHECK_FALSE(cdpm::RegionContains(crown.region, {0, 0, 460}, 1e-6));                 // top of the sphere: out of band
-  CHECK_FALSE(cdpm::RegionContains(crown.region, {0, 0, 180}, 1e-6));                  // inside, not on the surface
-  CHECK(cdpm::MaxHorizontalRadius(crown.region) == Approx(std::sqrt(160.0 * 160.0 - 80.0 * 80.0)));  // 138.56 m
+  CHECK(cdpm::RegionContains(crown.region, {0, 0, 300 - 160}, 1e-6));  // the bottom point is in
+  CHECK_FALSE(cdpm::RegionContains(crown.region, {0, 0, 460}, 1e-6));  // top of the sphere: out of band
+  CHECK_FALSE(cdpm::RegionContains(crown.region, {0, 0, 180}, 1e-6));  // inside, not on the surface
+  CHECK(cdpm::MaxHorizontalRadius(crown.region) ==
+        Approx(std::sqrt(160.0 * 160.0 - 80.0 * 80.0)));  // 138.56 m
 }
 
 TEST_CASE("samplers: uniform in area and volume (Archimedes, the crown's cubic CDF)", "[workspace]") {

@@ -20,10 +20,11 @@ const std::string kDataDir = CDPM_DATA_DIR;
 // Bitwise equality of every field (NaN-safe; padding bytes are not compared).
 bool Same(const PoseResult& a, const PoseResult& b) {
   auto eq = [](double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; };
-  bool same = a.index == b.index && a.status == b.status && a.feasible == b.feasible && a.passed == b.passed &&
-              a.pass == b.pass && a.iterations == b.iterations && eq(a.radius, b.radius) &&
-              eq(a.tension_min, b.tension_min) && eq(a.tension_max, b.tension_max) &&
-              eq(a.tension_peak, b.tension_peak) && eq(a.eta, b.eta) && eq(a.stiffness, b.stiffness);
+  bool same = a.index == b.index && a.status == b.status && a.feasible == b.feasible &&
+              a.passed == b.passed && a.pass == b.pass && a.iterations == b.iterations &&
+              eq(a.radius, b.radius) && eq(a.tension_min, b.tension_min) &&
+              eq(a.tension_max, b.tension_max) && eq(a.tension_peak, b.tension_peak) && eq(a.eta, b.eta) &&
+              eq(a.stiffness, b.stiffness);
   for (int k = 0; k < 6; ++k) same = same && eq(a.q[k], b.q[k]);
   for (int k = 0; k < cdpm::kMaxWorkspaceCables; ++k) same = same && eq(a.tensions[k], b.tensions[k]);
   return same;
@@ -120,7 +121,8 @@ TEST_CASE("designs: the sweep grid and what each design changes", "[workspace]")
   cdpm::Case c = cdpm::LoadCase(kDataDir + "/fast4.yaml");
   REQUIRE(c.workspace.layout.listed);
   c.workspace.models = {"straight", "catenary"};
-  c.workspace.sweep = {{"diameter", {560.0, 640.0}}, {"height", {245.0, 265.0, 285.0}}, {"cable_diameter", {0.044}}};
+  c.workspace.sweep = {
+      {"diameter", {560.0, 640.0}}, {"height", {245.0, 265.0, 285.0}}, {"cable_diameter", {0.044}}};
   const cdpm::StudyPlan plan = cdpm::MakeStudyPlan(c);
   REQUIRE(plan.designs.size() == 2 + 2 * 6);
   CHECK(plan.designs[0].nominal);

@@ -86,18 +86,19 @@ TEST_CASE("workspace keys: cable model lists, tower layout, sweep grid", "[works
   CHECK(p.workspace.models == std::vector<std::string>{"straight_payload"});
   CHECK(p.workspace.cable_model == cdpm::CableModel::kStraight);
   // A phase and a centre move the towers.
-  const std::string moved = Replace(Replace(kBase, "height: 265}", "height: 265, phase: 0.5, center: [10, -20]}"),
-                                    "  - {type: d40, anchor: [300, 0, 265]}\n  - {type: d40, anchor: [0, 300, 265]}\n"
-                                    "  - {type: d40, anchor: [-300, 0, 265]}\n  - {type: d40, anchor: [0, -300, 265]}\n",
-                                    "  - {type: d40, anchor: [273.27475, 123.82766, 265]}\n"
-                                    "  - {type: d40, anchor: [-133.82766, 243.27475, 265]}\n"
-                                    "  - {type: d40, anchor: [-253.27475, -163.82766, 265]}\n"
-                                    "  - {type: d40, anchor: [153.82766, -283.27475, 265]}\n");
+  const std::string moved =
+      Replace(Replace(kBase, "height: 265}", "height: 265, phase: 0.5, center: [10, -20]}"),
+              "  - {type: d40, anchor: [300, 0, 265]}\n  - {type: d40, anchor: [0, 300, 265]}\n"
+              "  - {type: d40, anchor: [-300, 0, 265]}\n  - {type: d40, anchor: [0, -300, 265]}\n",
+              "  - {type: d40, anchor: [273.27475, 123.82766, 265]}\n"
+              "  - {type: d40, anchor: [-133.82766, 243.27475, 265]}\n"
+              "  - {type: d40, anchor: [-253.27475, -163.82766, 265]}\n"
+              "  - {type: d40, anchor: [153.82766, -283.27475, 265]}\n");
   // 300 cos(0.5) = 263.27475 and 300 sin(0.5) = 143.82766: the listed anchors are off by the
   // centre (10, -20) and within 1e-6 D of the layout's, so this reads.
   const cdpm::Case m = Parse(moved);
-  CHECK((cdpm::TowerAnchor(m.workspace.layout, 0, 600, 265) - Eigen::Vector3d(273.274769, 123.827662, 265)).norm() <
-        1e-5);
+  CHECK((cdpm::TowerAnchor(m.workspace.layout, 0, 600, 265) - Eigen::Vector3d(273.274769, 123.827662, 265))
+            .norm() < 1e-5);
 }
 
 TEST_CASE("workspace keys: bad input names the file, the line and the key", "[workspace]") {
@@ -158,14 +159,16 @@ TEST_CASE("workspace keys: bad input names the file, the line and the key", "[wo
     RequireError(t, "cable_types.d40.diameter", LineOf(t, "d40: {"), "reference diameter");
   }
   SECTION("a tower sweep without a layout") {
-    const std::string t = Replace(kBase, "  layout: {type: towers, count: 4, diameter: 600, height: 265}\n", "");
+    const std::string t =
+        Replace(kBase, "  layout: {type: towers, count: 4, diameter: 600, height: 265}\n", "");
     RequireError(t, "workspace.sweep.diameter", LineOf(t, "    diameter: {"), "workspace.layout");
   }
   SECTION("a sweep that is not a map") {
-    const std::string t = Replace(kBase,
-                                  "  sweep:\n    diameter: {from: 560, to: 640, steps: 5}\n    height: [245, 265]\n"
-                                  "    cable_diameter: [0.036, 0.044]\n",
-                                  "  sweep: [diameter]\n");
+    const std::string t =
+        Replace(kBase,
+                "  sweep:\n    diameter: {from: 560, to: 640, steps: 5}\n    height: [245, 265]\n"
+                "    cable_diameter: [0.036, 0.044]\n",
+                "  sweep: [diameter]\n");
     RequireError(t, "workspace.sweep", LineOf(t, "sweep"), "a map");
   }
 }

@@ -15,8 +15,8 @@
 //  - h: Fig. 6(a) "almost no influence": max eta changes by less than 0.1 over h = 245..285 m,
 //    and every pose meets eta <= 3 at every height.
 // The samples: 512 Halton points of the focal surface (the same max eta as 1024 of them, within
-// 0.003 of 20 000 random samples' on this case; 256 would miss the worst pose by 0.06). The `heavy` variant (ctest -L heavy) uses 100 000 random samples and
-// 5 m steps over D = 540..660 m: docs/papers.md's numbers.
+// 0.003 of 20 000 random samples' on this case; 256 would miss the worst pose by 0.06). The `heavy` variant
+// (ctest -L heavy) uses 100 000 random samples and 5 m steps over D = 540..660 m: docs/papers.md's numbers.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -41,8 +41,9 @@ struct Sweep {
 // Max-eta study of one sweep parameter for the models, `samples` of `sampling`.
 // `breaking_load` false sets the cables' breaking load aside (the strain limit is then the
 // default 10 %, and Yao's max_tension criterion of 1460.8 kN still applies).
-Sweep Run(const std::string& parameter, const std::vector<double>& values, const std::vector<WorkspaceModel>& models,
-          long samples, cdpm::SamplingMethod sampling, bool breaking_load = true) {
+Sweep Run(const std::string& parameter, const std::vector<double>& values,
+          const std::vector<WorkspaceModel>& models, long samples, cdpm::SamplingMethod sampling,
+          bool breaking_load = true) {
   cdpm::Case c = Fast4();
   if (!breaking_load) {
     for (cdpm::CableType& t : c.cable_types) t.breaking_load.reset();
@@ -50,7 +51,8 @@ Sweep Run(const std::string& parameter, const std::vector<double>& values, const
   c.workspace.sweep = {{parameter, values}};
   cdpm::StudyPlan plan = cdpm::MakeStudyPlan(c, models);
   // Only the swept designs (the case as written is one of the values where it matters).
-  plan.designs.erase(std::remove_if(plan.designs.begin(), plan.designs.end(), [](const cdpm::Design& d) { return d.nominal; }),
+  plan.designs.erase(std::remove_if(plan.designs.begin(), plan.designs.end(),
+                                    [](const cdpm::Design& d) { return d.nominal; }),
                      plan.designs.end());
   cdpm::StudyOptions opt;
   opt.samples = samples;
@@ -104,12 +106,14 @@ TEST_CASE("Yao Table I: max eta over the required workspace, each cable model", 
 }
 
 TEST_CASE("Yao Fig. 6(c): D must exceed about 590 m for eta <= 3", "[workspace]") {
-  const Sweep s = Run("diameter", {570, 580, 585, 590, 600},
-                      {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 512, cdpm::SamplingMethod::kHalton);
+  const Sweep s =
+      Run("diameter", {570, 580, 585, 590, 600}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 512,
+          cdpm::SamplingMethod::kHalton);
   for (std::size_t m = 0; m < 2; ++m) {
     INFO("model " << m);
     // eta falls as the towers move out.
-    for (std::size_t k = 1; k < s.values.size(); ++k) CHECK(s.stats[m][k].max_eta < s.stats[m][k - 1].max_eta);
+    for (std::size_t k = 1; k < s.values.size(); ++k)
+      CHECK(s.stats[m][k].max_eta < s.stats[m][k - 1].max_eta);
     CHECK(RatioPassFraction(s.stats[m][0]) < 1.0);  // 570 m is too small
     CHECK(SmallestD(s, m) == Approx(590.0).margin(15.0));
   }
@@ -120,8 +124,8 @@ TEST_CASE("Yao Fig. 6(a): the tower height barely matters", "[workspace]") {
   // straight cable (1.46 MN with Yao's Eq. 13 weight): over_strained, not solutions, and their
   // eta drops out of max eta. Fig. 6(a) is about eta alone, so the spread is taken with the
   // breaking load set aside.
-  const Sweep strong = Run("height", {245, 265, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 512,
-                           cdpm::SamplingMethod::kHalton);
+  const Sweep strong = Run("height", {245, 265, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary},
+                           512, cdpm::SamplingMethod::kHalton);
   const int kOver = static_cast<int>(cdpm::PoseStatus::kOverStrained);
   CHECK(strong.stats[0][0].status_count[kOver] > 0);
   CHECK(strong.stats[0][0].status_count[kOver] < 5);
@@ -158,10 +162,12 @@ TEST_CASE("Yao Table VI: max eta 3.0-3.1 for cable diameters 32-48 mm", "[worksp
   }
   // In Yao's own model eta does not depend on d at all (see the first test).
   for (std::size_t m = 0; m < 2; ++m) {
-    for (const cdpm::DesignStats& st : yao.stats[m]) CHECK(st.max_eta == Approx(yao.stats[m][0].max_eta).epsilon(1e-12));
+    for (const cdpm::DesignStats& st : yao.stats[m])
+      CHECK(st.max_eta == Approx(yao.stats[m][0].max_eta).epsilon(1e-12));
   }
   // With catenaries it does: heavier cables sag more at the low-tension end.
-  for (std::size_t k = 1; k < cat.stats[0].size(); ++k) CHECK(cat.stats[0][k].max_eta > cat.stats[0][k - 1].max_eta);
+  for (std::size_t k = 1; k < cat.stats[0].size(); ++k)
+    CHECK(cat.stats[0][k].max_eta > cat.stats[0][k - 1].max_eta);
 }
 
 TEST_CASE("Yao reproduction, 100 000 random samples per design (docs/papers.md's numbers)", "[.heavy]") {
@@ -170,20 +176,22 @@ TEST_CASE("Yao reproduction, 100 000 random samples per design (docs/papers.md's
   const Sweep s = Run("diameter", D, kAll, 100000, cdpm::SamplingMethod::kRandom);
   for (std::size_t m = 0; m < kAll.size(); ++m) {
     const std::size_t at600 = static_cast<std::size_t>(std::find(D.begin(), D.end(), 600.0) - D.begin());
-    WARN(cdpm::ToString(kAll[m]) << ": max eta at D = 600 m " << s.stats[m][at600].max_eta << ", smallest D with eta <= 3 "
-                                 << SmallestD(s, m) << " m");
+    WARN(cdpm::ToString(kAll[m]) << ": max eta at D = 600 m " << s.stats[m][at600].max_eta
+                                 << ", smallest D with eta <= 3 " << SmallestD(s, m) << " m");
     CHECK(s.stats[m][at600].max_eta == Approx(3.0).margin(0.27));
     CHECK(SmallestD(s, m) == Approx(590.0).margin(15.0));
   }
-  const Sweep h = Run("height", {245, 255, 265, 275, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary},
-                      100000, cdpm::SamplingMethod::kRandom);
-  const Sweep d = Run("cable_diameter", {0.032, 0.036, 0.040, 0.044, 0.048},
-                      {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 100000, cdpm::SamplingMethod::kRandom);
+  const Sweep h =
+      Run("height", {245, 255, 265, 275, 285}, {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 100000,
+          cdpm::SamplingMethod::kRandom);
+  const Sweep d =
+      Run("cable_diameter", {0.032, 0.036, 0.040, 0.044, 0.048},
+          {WorkspaceModel::kStraight, WorkspaceModel::kCatenary}, 100000, cdpm::SamplingMethod::kRandom);
   for (std::size_t m = 0; m < 2; ++m) {
     for (std::size_t k = 0; k < 5; ++k) {
       WARN(cdpm::ToString(m == 0 ? WorkspaceModel::kStraight : WorkspaceModel::kCatenary)
-           << ": h = " << h.values[k] << " m max eta " << h.stats[m][k].max_eta << "; d = " << 1000 * d.values[k]
-           << " mm max eta " << d.stats[m][k].max_eta);
+           << ": h = " << h.values[k] << " m max eta " << h.stats[m][k].max_eta
+           << "; d = " << 1000 * d.values[k] << " mm max eta " << d.stats[m][k].max_eta);
       if (m == 0 || k < 4) CHECK(d.stats[m][k].max_eta <= 3.1 + 0.27);  // 48 mm catenary: see above
       CHECK(RatioPassFraction(h.stats[m][k]) == 1.0);
     }

@@ -18,9 +18,9 @@ namespace cdpm {
 struct CableSpan {
   Eigen::Vector3d p_A = Eigen::Vector3d::Zero();  ///< m, anchor (fixed end), world
   Eigen::Vector3d p_B = Eigen::Vector3d::Zero();  ///< m, attachment (moving end), world
-  double L = 0.0;              ///< m, unstretched free length (as commanded)
-  double EA = 0.0;             ///< N, axial stiffness (> 0)
-  double w = 0.0;              ///< N/m, weight per unstretched length carried by the model (>= 0)
+  double L = 0.0;                                 ///< m, unstretched free length (as commanded)
+  double EA = 0.0;                                ///< N, axial stiffness (> 0)
+  double w = 0.0;  ///< N/m, weight per unstretched length carried by the model (>= 0)
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  ///< unit vector opposite gravity
   /// m, series compliance behind the anchor (extra_length effect): the free span's
   /// unstretched length is L + extra_length * T_A / EA.
@@ -39,19 +39,20 @@ const char* ToString(CableStatus s);
 /// Result of a static cable solve. Forces are those the cable exerts on its ends.
 struct CableSolution {
   CableStatus status = CableStatus::kInvalidInput;
-  Eigen::Vector3d f_A = Eigen::Vector3d::Zero();  ///< N, force on the anchor (points along the cable, toward B)
+  Eigen::Vector3d f_A =
+      Eigen::Vector3d::Zero();  ///< N, force on the anchor (points along the cable, toward B)
   Eigen::Vector3d f_B = Eigen::Vector3d::Zero();  ///< N, force on the attachment (points toward A)
-  double tension_A = 0.0;   ///< N, |f_A|
-  double tension_B = 0.0;   ///< N, |f_B|
-  double H = 0.0;           ///< N, horizontal tension component (constant along the span)
-  double V_A = 0.0;         ///< N, vertical component of the tension at A (up positive, pointing A->B)
-  double V_B = 0.0;         ///< N, same at B; V_B - V_A = w L_free
-  double X = 0.0;           ///< m, horizontal span
-  double Z = 0.0;           ///< m, vertical rise from A to B (up positive)
-  double chord = 0.0;       ///< m, |p_B - p_A|
-  double L_free = 0.0;      ///< m, unstretched free length used (L plus the extra-length feed)
+  double tension_A = 0.0;                         ///< N, |f_A|
+  double tension_B = 0.0;                         ///< N, |f_B|
+  double H = 0.0;                 ///< N, horizontal tension component (constant along the span)
+  double V_A = 0.0;               ///< N, vertical component of the tension at A (up positive, pointing A->B)
+  double V_B = 0.0;               ///< N, same at B; V_B - V_A = w L_free
+  double X = 0.0;                 ///< m, horizontal span
+  double Z = 0.0;                 ///< m, vertical rise from A to B (up positive)
+  double chord = 0.0;             ///< m, |p_B - p_A|
+  double L_free = 0.0;            ///< m, unstretched free length used (L plus the extra-length feed)
   double stretched_length = 0.0;  ///< m, arc length of the deformed cable
-  double sag = 0.0;         ///< m, largest vertical distance of the cable below its chord
+  double sag = 0.0;               ///< m, largest vertical distance of the cable below its chord
   Eigen::Vector3d e_h = Eigen::Vector3d::UnitX();  ///< horizontal unit vector from A toward B
   /// N/m, tangent stiffness of the moving end: K_B = -d f_B / d p_B (symmetric; positive
   /// definite for a taut cable), all other inputs fixed.
@@ -108,7 +109,6 @@ CableSolution SolveCable(CableModel model, const CableSpan& span, const Catenary
 
 /// Points along the solved cable at n equal steps of unstretched arc length from A (k = 0)
 /// to B (k = n - 1). For the catenary these are the exact elastic-catenary positions.
-Eigen::Matrix3Xd SampleCableShape(CableModel model, const CableSpan& span, const CableSolution& sol,
-                                  int n);
+Eigen::Matrix3Xd SampleCableShape(CableModel model, const CableSpan& span, const CableSolution& sol, int n);
 
 }  // namespace cdpm

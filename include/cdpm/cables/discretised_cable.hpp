@@ -220,8 +220,8 @@ class Du2012Cable {
   const BlockTridiagonal<S>& c() const { return c_; }
   S m(int i) const { return m_[i]; }
   S sdot(int i) const { return sd_[i]; }
-  const Vector3T<S>& rs(int m) const { return rs_[m]; }   ///< dr/ds at node m (Eq. 11)
-  S tau(int m) const { return tau_[m]; }                   ///< N, EA eps / (1 + eps) incl. damping
+  const Vector3T<S>& rs(int m) const { return rs_[m]; }  ///< dr/ds at node m (Eq. 11)
+  S tau(int m) const { return tau_[m]; }                 ///< N, EA eps / (1 + eps) incl. damping
   S eps(int m) const { return eps_[m]; }
   /// Tension T = tau (1 + eps) at node m (N).
   S tension(int m) const { return tau_[m] * (S(1) + eps_[m]); }
@@ -246,9 +246,9 @@ class Du2012Cable {
 /// compliance length extra (strain over l0 + extra), Kelvin-Voigt damping on the strain rate.
 template <class S>
 struct TensionElement {
-  S T = S(0);                 ///< N (0 when slack)
-  S eps = S(0);               ///< strain (negative when slack)
-  S len = S(0);               ///< m, chord
+  S T = S(0);                            ///< N (0 when slack)
+  S eps = S(0);                          ///< strain (negative when slack)
+  S len = S(0);                          ///< m, chord
   Vector3T<S> u = Vector3T<S>::Zero();   ///< unit vector a -> b
   Vector3T<S> dv = Vector3T<S>::Zero();  ///< v_b - v_a
   bool taut = false;

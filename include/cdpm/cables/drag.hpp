@@ -49,7 +49,8 @@ inline Eigen::Vector3d BodyDrag(double rho_air, const Eigen::Vector3d& cda, cons
 }
 
 /// d F / d u of BodyDrag (N s/m), diagonal: rho_air CdA (.) |u|.
-inline Eigen::Matrix3d BodyDragJacobianFlow(double rho_air, const Eigen::Vector3d& cda, const Eigen::Vector3d& u) {
+inline Eigen::Matrix3d BodyDragJacobianFlow(double rho_air, const Eigen::Vector3d& cda,
+                                            const Eigen::Vector3d& u) {
   return (rho_air * cda.cwiseProduct(u.cwiseAbs())).asDiagonal();
 }
 

@@ -34,15 +34,15 @@ class PulleyGeometry {
 
   struct Exit {
     Eigen::Vector3d T = Eigen::Vector3d::Zero();  ///< exit (tangent) point, m
-    double wrap = 0.0;                             ///< beta, rad, in [0, 2 pi)
-    bool outside = true;                           ///< B is outside the wheel (else T is meaningless)
+    double wrap = 0.0;                            ///< beta, rad, in [0, 2 pi)
+    bool outside = true;                          ///< B is outside the wheel (else T is meaningless)
   };
   /// The exit point and wrap angle for a free span towards B (B outside the wheel).
   Exit ExitToward(const Eigen::Vector3d& B) const;
 
   double radius() const { return r_; }
-  double wrap_ref() const { return wrap_ref_; }                ///< beta at the reference, rad
-  const Eigen::Vector3d& entry() const { return A_; }          ///< where the cable arrives, m
+  double wrap_ref() const { return wrap_ref_; }        ///< beta at the reference, rad
+  const Eigen::Vector3d& entry() const { return A_; }  ///< where the cable arrives, m
   bool swivel() const { return swivel_; }
   /// Change of the free length from the reference, -r (beta - beta_ref) (m).
   double FreeLengthChange(const Exit& e) const { return -r_ * (e.wrap - wrap_ref_); }

@@ -21,8 +21,8 @@
 ///  - Significant: delta chi^2 above the 95 % point of chi^2(1), Bonferroni-corrected over the
 ///    candidates screened (times k at the k-th stepwise ranking, so that the whole stepwise
 ///    procedure keeps a 5 % chance of adding something that is not there). Stepwise, everything
-///    added so far is refitted jointly (bounded Gauss-Newton) after each addition. Ranking by delta chi^2 (equivalently BIC, every candidate having one
-///    parameter).
+///    added so far is refitted jointly (bounded Gauss-Newton) after each addition. Ranking by delta chi^2
+///    (equivalently BIC, every candidate having one parameter).
 ///  - Confounding: the largest cos^2 between the candidate's signature and another's (and which),
 ///    and the fraction of its signature all the others together can absorb (R^2 of its
 ///    regression on theirs).
@@ -62,7 +62,7 @@ struct Candidate {
 /// Whitened residuals of a case against the measurement, in a fixed cell order.
 struct ResidualSet {
   Eigen::VectorXd r;
-  bool ok = true;          ///< false: the model could not be evaluated (solver failure)
+  bool ok = true;  ///< false: the model could not be evaluated (solver failure)
   std::string message;
 };
 using ResidualFunction = std::function<ResidualSet(const Case&)>;
@@ -81,8 +81,8 @@ struct CandidateFit {
   bool significant = false;
   double confounding = 0.0;  ///< largest cos^2 between its signature and another candidate's
   std::string confounded_with;
-  double absorbed = 0.0;     ///< R^2 of its signature on all the other signatures together
-  Eigen::VectorXd signature; ///< whitened d(model)/dx at the base value (the probe's secant)
+  double absorbed = 0.0;           ///< R^2 of its signature on all the other signatures together
+  Eigen::VectorXd signature;       ///< whitened d(model)/dx at the base value (the probe's secant)
   Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
 };
 
@@ -102,7 +102,7 @@ struct DiagnosisOptions {
   /// significance threshold, at most max_refits of them (< 0: all), at least min_refits.
   double leader_fraction = 0.2;
   int max_refits = 6, min_refits = 2;
-  int max_steps = 5;                    ///< stepwise: most effects added
+  int max_steps = 5;  ///< stepwise: most effects added
   /// Threads for the candidates' model runs (0: all cores). The ResidualFunction is called
   /// concurrently and must be thread-safe (output_residuals too; set_physics is not).
   int threads = 1;
@@ -116,11 +116,11 @@ struct DiagnosisOptions {
 
 struct Diagnosis {
   double chi2 = 0.0;
-  int n = 0;                            ///< measured cells
-  double error = 0.0;                   ///< baseline normalised error
-  Eigen::VectorXd residual;             ///< baseline whitened residuals
-  std::vector<CandidateFit> ranking;    ///< first ranking, most explanatory first
-  std::string verdict;                  ///< candidate name, "none" or "ambiguous"
+  int n = 0;                          ///< measured cells
+  double error = 0.0;                 ///< baseline normalised error
+  Eigen::VectorXd residual;           ///< baseline whitened residuals
+  std::vector<CandidateFit> ranking;  ///< first ranking, most explanatory first
+  std::string verdict;                ///< candidate name, "none" or "ambiguous"
   std::vector<std::string> alternatives;
   std::vector<DiagnosisStep> steps;     ///< additions (one, or several in stepwise mode)
   Case fitted;                          ///< the case with the steps applied
@@ -130,8 +130,8 @@ struct Diagnosis {
 };
 
 /// A candidate (see Candidate) in one call.
-Candidate MakeCandidate(std::string name, std::string parameter, double lo, double hi, bool is_parameter, double base,
-                        std::function<void(Case&, double)> apply);
+Candidate MakeCandidate(std::string name, std::string parameter, double lo, double hi, bool is_parameter,
+                        double base, std::function<void(Case&, double)> apply);
 
 /// The candidates of the effect registry (every effect whose entry is fitted by this kind of
 /// comparison: EffectSpec::compared, EffectSpec::fit) in registry order, then the corrections of
@@ -146,7 +146,8 @@ std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx);
 std::vector<Candidate> ParameterCandidates(const Case& c, double span);
 
 /// Candidates whose name is in `names` (all when empty). @throws cdpm::Error for an unknown name.
-std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all, const std::vector<std::string>& names);
+std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& all,
+                                        const std::vector<std::string>& names);
 
 /// The 1 - alpha point of chi^2(1) with alpha = 0.05 / candidates (Bonferroni).
 double SignificanceThreshold(int candidates);

@@ -77,7 +77,7 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t);
 
 /// Error over a time window (cells whose time falls in it).
 struct WindowError {
-  std::string name;      ///< "forced" (some |dL/dt| above 1 % of its peak) or "free"
+  std::string name;  ///< "forced" (some |dL/dt| above 1 % of its peak) or "free"
   double t0 = 0.0, t1 = 0.0, seconds = 0.0;
   int cells = 0;
   double error = NAN;
@@ -90,29 +90,29 @@ struct BandError {
   double fraction = 0.0;          ///< of the residual power
 };
 struct SpectralPeak {
-  double frequency = 0.0;         ///< Hz
-  double fraction = 0.0;          ///< of the residual power, in the peak's bin +-1
-  double nearest_mode = NAN;      ///< Hz, the nearest body mode of the model
-  double ratio = NAN;             ///< frequency / nearest_mode
+  double frequency = 0.0;     ///< Hz
+  double fraction = 0.0;      ///< of the residual power, in the peak's bin +-1
+  double nearest_mode = NAN;  ///< Hz, the nearest body mode of the model
+  double ratio = NAN;         ///< frequency / nearest_mode
 };
 struct ChannelDiagnostics {
   std::string channel;
   double rms = 0.0, nrms = 0.0, sigma = 0.0;
   bool sigma_given = false;
   double forced_nrms = NAN, free_nrms = NAN;
-  double lag1 = 0.0;              ///< lag-1 autocorrelation of the residual (0 +- 1/sqrt(K) if white)
-  double ljung_box = 0.0;         ///< Q over 10 lags; white: chi^2(10), 95 % point 18.3
+  double lag1 = 0.0;       ///< lag-1 autocorrelation of the residual (0 +- 1/sqrt(K) if white)
+  double ljung_box = 0.0;  ///< Q over 10 lags; white: chi^2(10), 95 % point 18.3
   bool white = true;
-  double xcorr = 0.0;             ///< largest |normalised cross-correlation| with an input
-  std::string xcorr_input;        ///< dL1/dt.. or vx, vy, vz (model velocity)
-  double xcorr_lag = 0.0;         ///< s, residual lagging the input when positive
+  double xcorr = 0.0;       ///< largest |normalised cross-correlation| with an input
+  std::string xcorr_input;  ///< dL1/dt.. or vx, vy, vz (model velocity)
+  double xcorr_lag = 0.0;   ///< s, residual lagging the input when positive
 };
 
 struct DynamicDiagnosisOptions {
   std::vector<std::string> candidates;  ///< empty = all
   bool stepwise = false;
-  bool modes = true;                    ///< modal analysis at the initial pose
-  int threads = 1;                      ///< model runs in parallel (0: all cores)
+  bool modes = true;  ///< modal analysis at the initial pose
+  int threads = 1;    ///< model runs in parallel (0: all cores)
   std::function<void(const std::string&)> progress;
 };
 
@@ -120,14 +120,14 @@ struct DynamicDiagnosis : Diagnosis {
   std::vector<std::string> channels;
   Eigen::VectorXd sigma;
   std::vector<ChannelDiagnostics> channel;
-  Eigen::MatrixXd model, model_after;   ///< samples x channels, the model's readings before/after
+  Eigen::MatrixXd model, model_after;  ///< samples x channels, the model's readings before/after
   std::vector<WindowError> windows;
   std::vector<BandError> bands;
   std::vector<SpectralPeak> peaks;
   ModalAnalysis modes;
-  Eigen::VectorXd evidence;             ///< per sample: cumulative chi^2 drop of the leader
-  std::string evidence_of;              ///< the leader's name.parameter
-  double seconds = 0.0;                 ///< wall time of the diagnosis
+  Eigen::VectorXd evidence;  ///< per sample: cumulative chi^2 drop of the leader
+  std::string evidence_of;   ///< the leader's name.parameter
+  double seconds = 0.0;      ///< wall time of the diagnosis
 };
 
 /// The whole diagnosis. @throws cdpm::Error when the case as given cannot be run.

@@ -68,12 +68,12 @@ constexpr double kMaxExcludedRowFraction = 0.5;
 struct StaticDiagnosis : Diagnosis {
   std::vector<std::string> channels;
   Eigen::VectorXd channel_rms, channel_nrms, sigma;
-  Eigen::MatrixXd model;                    ///< baseline prediction (NaN on excluded rows)
-  std::vector<ExcludedRow> excluded;        ///< rows left out (the case's statics fail there)
+  Eigen::MatrixXd model;              ///< baseline prediction (NaN on excluded rows)
+  std::vector<ExcludedRow> excluded;  ///< rows left out (the case's statics fail there)
 };
 
 struct StaticDiagnosisOptions {
-  std::vector<std::string> candidates;      ///< empty = all
+  std::vector<std::string> candidates;  ///< empty = all
   bool stepwise = false;
   std::function<void(const std::string&)> progress;
 };
@@ -84,11 +84,11 @@ struct StaticDiagnosisOptions {
 /// coordinates, the model's largest and smallest attachment tension, and the largest cable
 /// inclination (degrees between a cable's chord and the vertical).
 struct StaticWhere {
-  std::vector<std::string> variables;        ///< names (x, y, z, [alpha..gamma], T_max, T_min, inclination_max)
-  Eigen::MatrixXd values;                    ///< rows x variables (NaN where the row has no equilibrium)
-  Eigen::VectorXd mean, nrms;                ///< rows: signed mean and RMS of (measured - model) / sigma
-  Eigen::VectorXd correlation;               ///< per variable, NaN when it does not vary
-  std::string strongest;                     ///< the variable with the largest |correlation|
+  std::vector<std::string> variables;  ///< names (x, y, z, [alpha..gamma], T_max, T_min, inclination_max)
+  Eigen::MatrixXd values;              ///< rows x variables (NaN where the row has no equilibrium)
+  Eigen::VectorXd mean, nrms;          ///< rows: signed mean and RMS of (measured - model) / sigma
+  Eigen::VectorXd correlation;         ///< per variable, NaN when it does not vary
+  std::string strongest;               ///< the variable with the largest |correlation|
   double strongest_correlation = 0.0;
 };
 StaticWhere WhereStaticFails(const Case& c, const StaticTable& t, const Eigen::MatrixXd& model,

@@ -51,16 +51,15 @@ class Error : public std::runtime_error {
 };
 
 namespace internal {
-[[noreturn]] void DemandFailed(const char* condition, const char* file, int line,
-                               const std::string& message);
+[[noreturn]] void DemandFailed(const char* condition, const char* file, int line, const std::string& message);
 }  // namespace internal
 
 }  // namespace cdpm
 
 /// Internal invariant: aborts with a message in every build type. Not for user input.
-#define CDPM_DEMAND(condition, message)                                         \
-  do {                                                                          \
-    if (!(condition)) {                                                         \
+#define CDPM_DEMAND(condition, message)                                          \
+  do {                                                                           \
+    if (!(condition)) {                                                          \
       ::cdpm::internal::DemandFailed(#condition, __FILE__, __LINE__, (message)); \
-    }                                                                           \
+    }                                                                            \
   } while (false)

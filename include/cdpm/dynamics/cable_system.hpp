@@ -51,8 +51,8 @@
 namespace cdpm {
 
 struct DynamicOptions {
-  int nodes = 0;                     ///< > 0: override every cable's node count
-  std::optional<Scheme> scheme;      ///< override discretization.scheme
+  int nodes = 0;                 ///< > 0: override every cable's node count
+  std::optional<Scheme> scheme;  ///< override discretization.scheme
 };
 
 /// Settings of the static equilibrium of the discretised system (CableSystem::Equilibrate).
@@ -62,8 +62,8 @@ struct EquilibriumOptions {
   /// regular when an element of a start guess is slack; no effect at an equilibrium with every
   /// element in tension. 0 gives the tension-only model of the dynamics.
   double compression = 1e-6;
-  long max_outer_iterations = 100;   ///< Newton iterations of the body's wrench balance
-  long max_inner_iterations = 200;   ///< Newton iterations of one cable's node solve (cold start)
+  long max_outer_iterations = 100;  ///< Newton iterations of the body's wrench balance
+  long max_inner_iterations = 200;  ///< Newton iterations of one cable's node solve (cold start)
   /// Cap on the cable node solves of one call (each one a banded Newton solve of one cable).
   long max_cable_solves = 20000;
   /// Weight continuation (SolveEquilibrium only): when the direct solve fails, the weight of
@@ -84,19 +84,19 @@ enum class EquilibriumStatus {
 const char* ToString(EquilibriumStatus s);
 
 struct EquilibriumStats {
-  long outer_iterations = 0;       ///< Newton iterations of the wrench balance (all attempts)
-  long cable_solves = 0;           ///< banded node solves of single cables
-  long inner_iterations = 0;       ///< their Newton iterations
-  int continuation_steps = 0;      ///< weight steps taken (0: the direct solve worked)
+  long outer_iterations = 0;   ///< Newton iterations of the wrench balance (all attempts)
+  long cable_solves = 0;       ///< banded node solves of single cables
+  long inner_iterations = 0;   ///< their Newton iterations
+  int continuation_steps = 0;  ///< weight steps taken (0: the direct solve worked)
   /// Largest linear-solver matrix created (entries, i.e. doubles): banded per cable, so O(nodes).
   long matrix_entries = 0;
 };
 
 struct EquilibriumResult {
   EquilibriumStatus status = EquilibriumStatus::kNoConvergence;
-  std::string message;             ///< the cause, when not ok
-  Eigen::VectorXd y;               ///< the state (zero velocities); the last iterate when not ok
-  double wrench_residual = 0.0;    ///< max |wrench| / (m g) at y (NaN if it could not be evaluated)
+  std::string message;           ///< the cause, when not ok
+  Eigen::VectorXd y;             ///< the state (zero velocities); the last iterate when not ok
+  double wrench_residual = 0.0;  ///< max |wrench| / (m g) at y (NaN if it could not be evaluated)
   EquilibriumStats stats;
   bool ok() const { return status == EquilibriumStatus::kOk; }
 };
@@ -108,7 +108,7 @@ class CableSystem {
  private:
   struct BodyAccel {
     Vector6d acc = Vector6d::Zero();  // [a_W (world linear acceleration); omega_B' (body frame)]
-    Matrix6d E = Matrix6d::Zero();    // d acc / d G: blockdiag(R, I) M6^-1, G the body-frame generalised force
+    Matrix6d E = Matrix6d::Zero();  // d acc / d G: blockdiag(R, I) M6^-1, G the body-frame generalised force
     Eigen::Vector3d F_W = Eigen::Vector3d::Zero();  // total world force on the body
   };
 
@@ -124,8 +124,8 @@ class CableSystem {
    private:
     friend class CableSystem;
     std::string failure_;
-    Eigen::Matrix3Xd R_, V_;          // node positions and velocities of the cable at hand
-    Eigen::VectorXd L_, Ld_, Ldd_;    // schedule at t
+    Eigen::Matrix3Xd R_, V_;        // node positions and velocities of the cable at hand
+    Eigen::VectorXd L_, Ld_, Ldd_;  // schedule at t
     // Pulley: change of the free length from the wrap (m) and its rate (m/s), per cable, set by
     // FillNodes (the exit node follows node 1) and added by CableRhs.
     Eigen::VectorXd pulley_dL_, pulley_dLd_;
@@ -135,8 +135,8 @@ class CableSystem {
     std::vector<std::vector<TensionElement<double>>> elements_;
     // Lumped scheme: the attachment's half-segment mass per cable (kg), set by CableRhs.
     Eigen::VectorXd m_end_;
-    BodyAccel body_;                  // of the last EvalRhs (EvalJacobian uses it)
-    Eigen::VectorXd state_scratch_;   // size(): EndTensions, SlackElements, EvalJacobian's RHS pass
+    BodyAccel body_;                 // of the last EvalRhs (EvalJacobian uses it)
+    Eigen::VectorXd state_scratch_;  // size(): EndTensions, SlackElements, EvalJacobian's RHS pass
   };
 
   /// @throws cdpm::Error for cases the dynamics cannot run (naming the key).
@@ -150,7 +150,7 @@ class CableSystem {
   bool rigid() const { return rigid_; }
   Scheme scheme() const { return scheme_; }
   int nodes(int j) const { return cables_[j].n + 1; }
-  int node_offset(int j) const { return cables_[j].offset; }   ///< index of node 1's r
+  int node_offset(int j) const { return cables_[j].offset; }  ///< index of node 1's r
   int body_offset() const { return body_offset_; }
   const LengthSchedule& schedule() const { return schedule_; }
   const Case& case_data() const { return case_; }
@@ -170,7 +170,8 @@ class CableSystem {
   /// differentiated with respect to the node velocity only (its dependence on the cable
   /// direction is left out: a Newton-matrix approximation). Returns false for a non-finite or
   /// inadmissible state, like EvalRhs.
-  bool EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values, Workspace& ws) const;
+  bool EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values,
+                    Workspace& ws) const;
 
   Pose BodyPose(const Eigen::Ref<const Eigen::VectorXd>& y) const;
   /// [v; omega] in world axes.
@@ -204,14 +205,14 @@ class CableSystem {
 
  private:
   struct CableData {
-    int n = 0;              // segments
-    int offset = 0;         // state index of node 1
+    int n = 0;       // segments
+    int offset = 0;  // state index of node 1
     double EA = 0, rho = 0, c = 0, diameter = 0, cd = 0, air = 0, extra = 0;
     Eigen::Vector3d wind = Eigen::Vector3d::Zero();
     Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
     Eigen::Vector3d attach_B = Eigen::Vector3d::Zero();
     Eigen::Matrix3d skew_B = Eigen::Matrix3d::Zero(), skew2_B = Eigen::Matrix3d::Zero();  // [d x], [d x]^2
-    std::optional<PulleyGeometry> pulley;  // radius > 0 only
+    std::optional<PulleyGeometry> pulley;                                                 // radius > 0 only
   };
   // Terms the static solves change (explicit, never stored in the model): the compressive
   // regularisation of slack elements and a scale of the weight (continuation).
@@ -222,9 +223,9 @@ class CableSystem {
   void FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose, const Vector6d& twist,
                  Workspace& ws) const;
   // Node accelerations of cable j into ydot, force of the cable on the body into f_body.
-  void CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot, Eigen::Vector3d& f_body,
-                double* T_anchor, double* T_attach, int* slack, bool tangent, const StaticTerms& terms,
-                Workspace& ws) const;
+  void CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
+                Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack, bool tangent,
+                const StaticTerms& terms, Workspace& ws) const;
   bool EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
                    bool tangent, Workspace& ws) const;
   // Solves the body's Newton-Euler equations with the end masses m_end (per cable); F_W and
@@ -248,7 +249,8 @@ class CableSystem {
   bool end_mass_ = false;  // lumped: the attachment's half segment rides on the body
   double mass_ = 0;
   Eigen::Matrix3d inertia_ = Eigen::Matrix3d::Identity(), inertia_inv_ = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d g_ = Eigen::Vector3d::Zero(), f_ext_ = Eigen::Vector3d::Zero(), m_ext_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d g_ = Eigen::Vector3d::Zero(), f_ext_ = Eigen::Vector3d::Zero(),
+                  m_ext_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d body_cda_ = Eigen::Vector3d::Zero(), wind_ = Eigen::Vector3d::Zero();
   double air_density_ = 0;
   int size_ = 0, body_offset_ = 0, max_nodes_ = 0;

@@ -47,16 +47,17 @@ std::optional<IntegratorKind> IntegratorKindFromString(const std::string& s);
 /// An analytic Jacobian for the implicit methods: writes df/dy at (t, y) as the values of the
 /// sparsity pattern passed to Integrate(), in its compressed-column order (the pattern must then
 /// contain the diagonal). Returns false for an inadmissible state (the step is retried smaller).
-using JacobianFunction = std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values)>;
+using JacobianFunction =
+    std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values)>;
 
 struct IntegratorOptions {
   IntegratorKind kind = IntegratorKind::kArkodeErk;
   double rtol = 1e-6;
-  double atol = 1e-9;                 ///< scalar absolute tolerance (used when atol_vector is empty)
-  Eigen::VectorXd atol_vector;        ///< optional per-component absolute tolerance
-  double max_step = 0.0;              ///< s; 0 = no limit (kRk4: the fixed step, required > 0)
-  double initial_step = 0.0;          ///< s; 0 = solver's choice
-  long max_steps = 10'000'000;        ///< total internal steps allowed over the run
+  double atol = 1e-9;           ///< scalar absolute tolerance (used when atol_vector is empty)
+  Eigen::VectorXd atol_vector;  ///< optional per-component absolute tolerance
+  double max_step = 0.0;        ///< s; 0 = no limit (kRk4: the fixed step, required > 0)
+  double initial_step = 0.0;    ///< s; 0 = solver's choice
+  long max_steps = 10'000'000;  ///< total internal steps allowed over the run
   /// kCvodeBdf: highest BDF order (0 = CVODE's 5). Orders 3-5 are not A-stable: on lightly
   /// damped oscillators (cable modes) they force steps near 1 / omega_max; order 2 is A-stable.
   int max_order = 0;
@@ -76,40 +77,40 @@ struct IntegratorOptions {
 struct IntegratorStats {
   long steps = 0;
   long rhs_evals = 0;
-  long jac_evals = 0;                 ///< Jacobian assemblies (implicit methods)
+  long jac_evals = 0;  ///< Jacobian assemblies (implicit methods)
   long error_test_fails = 0;
   long nonlinear_conv_fails = 0;
   long linear_setups = 0;
-  long newton_iters = 0;              ///< nonlinear (Newton) iterations (implicit methods)
+  long newton_iters = 0;  ///< nonlinear (Newton) iterations (implicit methods)
   long linear_iters = 0;
-  int last_order = 0;                 ///< method order of the last step (CVODE)
+  int last_order = 0;  ///< method order of the last step (CVODE)
   double last_step = 0.0;
 };
 
 /// Why a run ended. kOk and kStoppedByOutput are successes; every other value is a failure,
 /// with the details (time, step, solver flag) in IntegrationOutcome::message.
 enum class IntegrationReason {
-  kOk,                    ///< every output time reached
-  kStoppedByOutput,       ///< the output callback returned false
-  kInvalidInput,          ///< the arguments or options were rejected before any step
-  kSetupFailure,          ///< a SUNDIALS set-up call failed (the message names the call)
-  kTooManySteps,          ///< IntegratorOptions::max_steps reached
-  kTooMuchAccuracy,       ///< the tolerances cannot be met in double precision
-  kErrorTestFailures,     ///< the local error test failed repeatedly on one step
-  kConvergenceFailures,   ///< the Newton iteration failed to converge repeatedly on one step
-  kStepTooSmall,          ///< error-test or convergence failures with the step at its minimum
-  kLinearSolverFailure,   ///< the Jacobian / KLU set-up or the linear solve failed
-  kRhsFailure,            ///< the right-hand side (or Jacobian) kept returning false
-  kNonFinite,             ///< a non-finite state or derivative that smaller steps did not cure
-  kSolverFailure,         ///< any other solver error (the message has the SUNDIALS flag)
-  kInitialStateFailure,   ///< no integration: the initial state (t = 0 equilibrium) was not found
+  kOk,                   ///< every output time reached
+  kStoppedByOutput,      ///< the output callback returned false
+  kInvalidInput,         ///< the arguments or options were rejected before any step
+  kSetupFailure,         ///< a SUNDIALS set-up call failed (the message names the call)
+  kTooManySteps,         ///< IntegratorOptions::max_steps reached
+  kTooMuchAccuracy,      ///< the tolerances cannot be met in double precision
+  kErrorTestFailures,    ///< the local error test failed repeatedly on one step
+  kConvergenceFailures,  ///< the Newton iteration failed to converge repeatedly on one step
+  kStepTooSmall,         ///< error-test or convergence failures with the step at its minimum
+  kLinearSolverFailure,  ///< the Jacobian / KLU set-up or the linear solve failed
+  kRhsFailure,           ///< the right-hand side (or Jacobian) kept returning false
+  kNonFinite,            ///< a non-finite state or derivative that smaller steps did not cure
+  kSolverFailure,        ///< any other solver error (the message has the SUNDIALS flag)
+  kInitialStateFailure,  ///< no integration: the initial state (t = 0 equilibrium) was not found
 };
 const char* ToString(IntegrationReason r);
 
 struct IntegrationOutcome {
   IntegrationReason reason = IntegrationReason::kOk;
-  double t_reached = 0.0;             ///< the last time the solution is valid at
-  std::string message;                ///< empty when ok; else the cause, with the time
+  double t_reached = 0.0;  ///< the last time the solution is valid at
+  std::string message;     ///< empty when ok; else the cause, with the time
   IntegratorStats stats;
   bool ok() const {
     return reason == IntegrationReason::kOk || reason == IntegrationReason::kStoppedByOutput;

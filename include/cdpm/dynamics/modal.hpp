@@ -33,11 +33,11 @@ struct Mode {
 
 struct ModalAnalysis {
   bool ok = false;
-  std::string message;             ///< why not, when !ok
-  double t = 0.0;                  ///< lengths at this time of the drive
-  Eigen::VectorXd pose;            ///< the static pose (x y z [alpha beta gamma])
+  std::string message;   ///< why not, when !ok
+  double t = 0.0;        ///< lengths at this time of the drive
+  Eigen::VectorXd pose;  ///< the static pose (x y z [alpha beta gamma])
   int states = 0;
-  std::vector<Mode> modes;         ///< increasing frequency
+  std::vector<Mode> modes;  ///< increasing frequency
 };
 
 /// Modes of the case linearised at its static equilibrium with the drive's lengths at time t.

@@ -32,8 +32,8 @@ struct SimulationSettings {
   double output_dt = 0.01;          ///< s
   std::string integrator = "auto";  ///< auto | arkode_erk | cvode_bdf | arkode_dirk | rk4
   double rtol = 1e-6, atol = 1e-9;
-  int max_order = 0;                ///< cvode_bdf: highest BDF order (0: the default of "auto", see .cpp)
-  double rk4_step = 0.0;            ///< s, fixed step of rk4 (0: output_dt / 20)
+  int max_order = 0;      ///< cvode_bdf: highest BDF order (0: the default of "auto", see .cpp)
+  double rk4_step = 0.0;  ///< s, fixed step of rk4 (0: output_dt / 20)
   /// Implicit integrators: the coloured finite-difference Jacobian instead of the analytic one
   /// (CableSystem::EvalJacobian), as a fallback and a check.
   bool fd_jacobian = false;
@@ -43,9 +43,9 @@ struct SimulationSettings {
   DynamicOptions model;
   /// Caps and settings of the equilibrium solves (the t = 0 state and the static reference).
   EquilibriumOptions equilibrium;
-  bool static_reference = true;     ///< compute the static pose along the path
-  double static_reference_dt = 0.1; ///< s, sampling of the static reference (interpolated)
-  int profile_every = 0;            ///< > 0: keep every k-th output's node positions
+  bool static_reference = true;      ///< compute the static pose along the path
+  double static_reference_dt = 0.1;  ///< s, sampling of the static reference (interpolated)
+  int profile_every = 0;             ///< > 0: keep every k-th output's node positions
   /// Called after each output sample with the time (progress display); may be empty.
   std::function<void(double t)> progress;
   /// Called during long work outside the integration (equilibrium retries and continuation,
@@ -58,23 +58,24 @@ SimulationSettings SimulationSettingsFromCase(const Case& c);
 
 struct Trajectory {
   std::vector<double> t;
-  Eigen::MatrixXd pose;          ///< K x dof: x y z (alpha beta gamma), Euler angles unwrapped in time
-  Eigen::MatrixXd static_pose;   ///< K x dof, the static equilibrium with the lengths at t
-  Eigen::VectorXd vib_trans;     ///< K, |p - p_static| (m)
-  Eigen::VectorXd vib_rot;       ///< K, rotation angle between R and R_static (rad)
-  Eigen::MatrixXd T_anchor;      ///< K x n, N
-  Eigen::MatrixXd T_attach;      ///< K x n, N (Du's p_j)
-  Eigen::MatrixXd lengths;       ///< K x n, unstretched free lengths L_j(t) (m)
-  std::vector<int> slack;        ///< K, slack elements at each output
+  Eigen::MatrixXd pose;         ///< K x dof: x y z (alpha beta gamma), Euler angles unwrapped in time
+  Eigen::MatrixXd static_pose;  ///< K x dof, the static equilibrium with the lengths at t
+  Eigen::VectorXd vib_trans;    ///< K, |p - p_static| (m)
+  Eigen::VectorXd vib_rot;      ///< K, rotation angle between R and R_static (rad)
+  Eigen::MatrixXd T_anchor;     ///< K x n, N
+  Eigen::MatrixXd T_attach;     ///< K x n, N (Du's p_j)
+  Eigen::MatrixXd lengths;      ///< K x n, unstretched free lengths L_j(t) (m)
+  std::vector<int> slack;       ///< K, slack elements at each output
   std::vector<double> profile_t;
   std::vector<std::vector<Eigen::Matrix3Xd>> profiles;  ///< [sample][cable] node positions
-  int static_reference_failures = -1;   ///< grid times where no static equilibrium was found (-1: not computed)
-  std::string static_reference_message; ///< the last such failure
-  IntegrationOutcome outcome;    ///< ok() false: the run failed at outcome.t_reached
-  std::string integrator;        ///< the integrator actually used
-  double wall_seconds = 0.0;     ///< integration only
-  double cpu_seconds = 0.0;      ///< integration only, process CPU time (robust on a busy machine)
-  int nodes = 0;                 ///< nodes of cable 1
+  int static_reference_failures =
+      -1;  ///< grid times where no static equilibrium was found (-1: not computed)
+  std::string static_reference_message;  ///< the last such failure
+  IntegrationOutcome outcome;            ///< ok() false: the run failed at outcome.t_reached
+  std::string integrator;                ///< the integrator actually used
+  double wall_seconds = 0.0;             ///< integration only
+  double cpu_seconds = 0.0;              ///< integration only, process CPU time (robust on a busy machine)
+  int nodes = 0;                         ///< nodes of cable 1
 };
 
 /// Runs the case. @throws cdpm::Error for bad input (settings, drive, more than

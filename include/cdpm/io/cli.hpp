@@ -6,8 +6,8 @@
 /// cdpm::Error the apps report (exit 2): the option, what was expected, what was found.
 
 #include <cmath>
-#include <cstdio>
 #include <cstddef>
+#include <cstdio>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -55,8 +55,8 @@ inline std::string RangeText(double lo, double hi) {
 /// "1e10", a value beyond long long, outside the range) throws
 /// cdpm::Error(option, "an integer in [lo, hi]" + what, "'text'"). `what` says what it counts,
 /// e.g. " (nodes per cable)".
-inline long long IntegerOption(const std::string& option, const std::string& text, long long lo,
-                               long long hi, const std::string& what = "") {
+inline long long IntegerOption(const std::string& option, const std::string& text, long long lo, long long hi,
+                               const std::string& what = "") {
   const std::optional<long long> v = ParseWholeInteger(text);
   if (!v || *v < lo || *v > hi) {
     throw Error("", 0, option,

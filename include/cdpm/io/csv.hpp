@@ -48,9 +48,9 @@ LengthTable ReadLengthTable(const std::string& path, int num_cables);
 LengthTable LengthTableFromCsv(const CsvTable& csv, int num_cables);
 
 /// Write a table with full double precision (%.17g; NaN as an empty cell) so that ReadCsv
-/// gives back the same numbers (infinities are written as inf, which ReadCsv rejects). The file appears complete or not at all
-/// (cdpm/io/atomic_file.hpp: path + ".tmp", fsync, rename). columns.size() must equal values.cols() and no column name may
-/// contain a comma or a line break (programming errors: abort).
+/// gives back the same numbers (infinities are written as inf, which ReadCsv rejects). The file appears
+/// complete or not at all (cdpm/io/atomic_file.hpp: path + ".tmp", fsync, rename). columns.size() must equal
+/// values.cols() and no column name may contain a comma or a line break (programming errors: abort).
 /// @throws cdpm::Error (category kIo) when the file cannot be written completely.
 void WriteCsvAtomically(const std::string& path, const std::vector<std::string>& columns,
                         const Eigen::MatrixXd& values);

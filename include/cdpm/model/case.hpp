@@ -33,14 +33,17 @@ std::optional<Scheme> SchemeFromString(const std::string& s);
 // Every effect is off at its zero value; `listed` records whether the case named it.
 
 /// Axial Kelvin-Voigt damping: tension = EA eps + coefficient d(eps)/dt (MoorDyn's BA).
-struct CableDampingEffect { bool listed = false; double coefficient = 0.0; /* N s */ };
+struct CableDampingEffect {
+  bool listed = false;
+  double coefficient = 0.0; /* N s */
+};
 /// Quadratic drag on cable nodes (normal component) and on the end-effector.
 struct AeroDragEffect {
   bool listed = false;
-  double air_density = 0.0;                             ///< kg/m^3
-  Eigen::Vector3d wind = Eigen::Vector3d::Zero();       ///< m/s, world frame
-  double cable_cd = 0.0;                                ///< -, normal drag coefficient
-  Eigen::Vector3d body_cda = Eigen::Vector3d::Zero();   ///< m^2, Cd * area per world axis
+  double air_density = 0.0;                            ///< kg/m^3
+  Eigen::Vector3d wind = Eigen::Vector3d::Zero();      ///< m/s, world frame
+  double cable_cd = 0.0;                               ///< -, normal drag coefficient
+  Eigen::Vector3d body_cda = Eigen::Vector3d::Zero();  ///< m^2, Cd * area per world axis
 };
 /// Constant wrench on the end-effector at its centroid, world frame.
 struct ExternalWrenchEffect {
@@ -51,33 +54,48 @@ struct ExternalWrenchEffect {
 /// The cable leaves a pulley of this radius instead of a fixed point.
 struct PulleyEffect {
   bool listed = false;
-  double radius = 0.0;                   ///< m
-  std::optional<Eigen::Vector3d> axis;   ///< swivel axis, world frame (unit vector)
+  double radius = 0.0;                  ///< m
+  std::optional<Eigen::Vector3d> axis;  ///< swivel axis, world frame (unit vector)
 };
 /// Series compliance behind each anchor: an elastic straight massless stretch of this
 /// unstretched length carrying the anchor tension (free span gains length * T / EA).
-struct ExtraLengthEffect { bool listed = false; double length = 0.0; /* m */ };
+struct ExtraLengthEffect {
+  bool listed = false;
+  double length = 0.0; /* m */
+};
 /// Keep the s-dot^2 and s-double-dot terms of Du Eq. 8 that Eq. 9 drops.
-struct TransportTermsEffect { bool listed = false; bool enabled = false; };
+struct TransportTermsEffect {
+  bool listed = false;
+  bool enabled = false;
+};
 /// Statics: fraction of the cable weight carried by the static cable model (0 straight, 1 catenary).
-struct CableSagEffect { bool listed = false; double weight_factor = 0.0; };
+struct CableSagEffect {
+  bool listed = false;
+  double weight_factor = 0.0;
+};
 /// Statics: fraction of the tension-induced (geometric) stiffness included.
-struct GeometricStiffnessEffect { bool listed = false; double factor = 0.0; };
+struct GeometricStiffnessEffect {
+  bool listed = false;
+  double factor = 0.0;
+};
 /// The sensor reads the true value this long ago.
-struct SensorLatencyEffect { bool listed = false; double seconds = 0.0; };
+struct SensorLatencyEffect {
+  bool listed = false;
+  double seconds = 0.0;
+};
 
 /// Effects that are a property of the cable and may be given per cable type
 /// (cable_types.NAME.effects) as well as for all cables (effects).
 struct CableEffects {
   CableDampingEffect cable_damping;
-  AeroDragEffect aero_drag;       ///< only air_density, wind, cable_cd are used per cable
+  AeroDragEffect aero_drag;  ///< only air_density, wind, cable_cd are used per cable
   PulleyEffect pulley;
   ExtraLengthEffect extra_length;
   CableSagEffect cable_sag;
 };
 
 struct Effects {
-  CableEffects cable;                           ///< defaults for every cable
+  CableEffects cable;  ///< defaults for every cable
   ExternalWrenchEffect external_wrench;
   TransportTermsEffect transport_terms;
   GeometricStiffnessEffect geometric_stiffness;
@@ -92,28 +110,28 @@ struct Effects {
 
 struct CableType {
   std::string name;
-  double EA = 0.0;                          ///< N, axial stiffness
-  double rho = 0.0;                         ///< kg/m, unstretched linear density
-  std::optional<double> diameter;           ///< m
-  std::optional<double> breaking_load;      ///< N
+  double EA = 0.0;                      ///< N, axial stiffness
+  double rho = 0.0;                     ///< kg/m, unstretched linear density
+  std::optional<double> diameter;       ///< m
+  std::optional<double> breaking_load;  ///< N
   /// Per-type overrides: an effect listed here replaces the case-wide one for this type.
   CableEffects effects;
 };
 
 struct Cable {
   std::string name;
-  int type = 0;                             ///< index into Case::cable_types
+  int type = 0;                                            ///< index into Case::cable_types
   Eigen::Vector3d anchor_W = Eigen::Vector3d::Zero();      ///< m, world frame
   Eigen::Vector3d attachment_B = Eigen::Vector3d::Zero();  ///< m, body frame (zero for a point mass)
-  std::optional<double> length;             ///< m, unstretched free length at t = 0
-  int nodes = 0;                            ///< nodes incl. both ends (resolved: never 0 after reading)
+  std::optional<double> length;                            ///< m, unstretched free length at t = 0
+  int nodes = 0;  ///< nodes incl. both ends (resolved: never 0 after reading)
 };
 
 struct EndEffector {
   EndEffectorType type = EndEffectorType::kRigidBody;
-  double mass = 0.0;                                          ///< kg
-  Eigen::Matrix3d inertia_B = Eigen::Matrix3d::Zero();        ///< kg m^2, about the centroid, body axes
-  Vector6d pose = Vector6d::Zero();                           ///< x y z alpha beta gamma (point mass: angles 0)
+  double mass = 0.0;                                    ///< kg
+  Eigen::Matrix3d inertia_B = Eigen::Matrix3d::Zero();  ///< kg m^2, about the centroid, body axes
+  Vector6d pose = Vector6d::Zero();                     ///< x y z alpha beta gamma (point mass: angles 0)
 };
 
 struct Discretization {
@@ -125,22 +143,22 @@ struct Discretization {
 
 /// Cable-length table (formats.md §3): t strictly increasing, L(k, j) for cable j at t[k].
 struct LengthTable {
-  std::string path;                 ///< as resolved (relative to the case file)
+  std::string path;  ///< as resolved (relative to the case file)
   Eigen::VectorXd t;
-  Eigen::MatrixXd L;                ///< rows = samples, cols = cables
+  Eigen::MatrixXd L;  ///< rows = samples, cols = cables
 };
 
 struct PosePath {
-  std::vector<std::pair<double, Vector6d>> waypoints;   ///< (t, pose), t strictly increasing
+  std::vector<std::pair<double, Vector6d>> waypoints;  ///< (t, pose), t strictly increasing
   CableModel statics = CableModel::kCatenary;
 };
 
 /// Analytic length change L_j(t) = L_j(0) + amplitude sin(2 pi frequency t + phase).
 struct SineDrive {
-  int cable = 0;                    ///< 0-based index
-  double amplitude = 0.0;           ///< m (positive lengthens)
-  double frequency = 0.0;           ///< Hz
-  double phase = 0.0;               ///< rad
+  int cable = 0;           ///< 0-based index
+  double amplitude = 0.0;  ///< m (positive lengthens)
+  double frequency = 0.0;  ///< Hz
+  double phase = 0.0;      ///< rad
 };
 
 struct Drive {
@@ -172,18 +190,18 @@ struct WorkspaceRegion {
   enum class Type { kBox, kSphere, kCrown, kCylinder };
   Type type = Type::kBox;
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  double radius = 0.0;                                   ///< sphere, crown, cylinder
-  Eigen::Vector2d z_range = Eigen::Vector2d::Zero();     ///< crown, cylinder
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();        ///< box: edge lengths
-  bool surface = false;                                  ///< crown/sphere: surface only
+  double radius = 0.0;                                ///< sphere, crown, cylinder
+  Eigen::Vector2d z_range = Eigen::Vector2d::Zero();  ///< crown, cylinder
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();     ///< box: edge lengths
+  bool surface = false;                               ///< crown/sphere: surface only
 };
 
 struct WorkspaceCriteria {
-  std::optional<double> min_tension;          ///< N
-  std::optional<double> max_tension_ratio;    ///< eta0 (Yao Eq. 17)
-  std::optional<double> max_tension;          ///< N
-  std::optional<double> safety_factor;        ///< max tension = breaking_load / safety_factor
-  std::optional<double> min_stiffness;        ///< N/m, smallest eigenvalue (or along stiffness_direction)
+  std::optional<double> min_tension;        ///< N
+  std::optional<double> max_tension_ratio;  ///< eta0 (Yao Eq. 17)
+  std::optional<double> max_tension;        ///< N
+  std::optional<double> safety_factor;      ///< max tension = breaking_load / safety_factor
+  std::optional<double> min_stiffness;      ///< N/m, smallest eigenvalue (or along stiffness_direction)
   std::optional<Eigen::Vector3d> stiffness_direction;
 };
 
@@ -195,11 +213,11 @@ struct WorkspaceCriteria {
 /// the world frame, whose origin is the bottom of the reflector for the FAST cases).
 struct TowerLayout {
   bool listed = false;
-  int count = 0;                                       ///< towers = cables
-  double diameter = 0.0;                               ///< m, D
-  double height = 0.0;                                 ///< m, h: world z of every anchor
-  double phase = 0.0;                                  ///< rad, azimuth of tower 1 from world x
-  Eigen::Vector2d center = Eigen::Vector2d::Zero();    ///< m, world x, y of the circle's centre
+  int count = 0;                                     ///< towers = cables
+  double diameter = 0.0;                             ///< m, D
+  double height = 0.0;                               ///< m, h: world z of every anchor
+  double phase = 0.0;                                ///< rad, azimuth of tower 1 from world x
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();  ///< m, world x, y of the circle's centre
 };
 
 /// Anchor of cable j generated by a tower layout with diameter D and height h (m).
@@ -232,8 +250,8 @@ struct Workspace {
   /// (empty when the key is absent: `cable_model` alone, by its name).
   std::vector<std::string> models;
   TowerLayout layout;
-  std::vector<SweepAxis> sweep;               ///< empty: no design sweep
-  std::string sampling = "random";            ///< random | sobol | halton | grid
+  std::vector<SweepAxis> sweep;     ///< empty: no design sweep
+  std::string sampling = "random";  ///< random | sobol | halton | grid
   long samples = 10000;
   unsigned long seed = 1;
 };
@@ -241,7 +259,7 @@ struct Workspace {
 // ---------------------------------------------------------------- the case
 
 struct Case {
-  std::string path;                 ///< file it was read from ("" when built in code)
+  std::string path;  ///< file it was read from ("" when built in code)
   std::string format = "cdpm-case/1";
   std::string name;
   std::string source;

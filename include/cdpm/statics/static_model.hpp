@@ -19,9 +19,9 @@ namespace cdpm {
 
 struct StaticSettings {
   CableModel cable_model = CableModel::kStraight;
-  std::vector<double> weight_factor;   ///< per cable, fraction of rho |g| carried (0..1)
-  std::vector<double> extra_length;    ///< per cable, m (extra_length effect)
-  double geometric_factor = 0.0;       ///< fraction of the geometric stiffness included
+  std::vector<double> weight_factor;  ///< per cable, fraction of rho |g| carried (0..1)
+  std::vector<double> extra_length;   ///< per cable, m (extra_length effect)
+  double geometric_factor = 0.0;      ///< fraction of the geometric stiffness included
   Eigen::Vector3d external_force = Eigen::Vector3d::Zero();   ///< N, world, at the centroid
   Eigen::Vector3d external_torque = Eigen::Vector3d::Zero();  ///< N m, world
 };

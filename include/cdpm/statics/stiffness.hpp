@@ -29,7 +29,7 @@ struct StiffnessTerms {
 };
 
 struct Stiffness {
-  Eigen::MatrixXd K;            ///< N/m, N/rad, N m/rad: dof x dof
+  Eigen::MatrixXd K;  ///< N/m, N/rad, N m/rad: dof x dof
   Eigen::MatrixXd K_elastic;
   Eigen::MatrixXd K_geometric;  ///< unweighted
   Eigen::VectorXd eigenvalues;  ///< of the symmetric part of K, ascending

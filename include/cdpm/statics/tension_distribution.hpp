@@ -19,11 +19,11 @@ enum class DistributionMethod {
 const char* ToString(DistributionMethod m);
 
 struct TensionDistribution {
-  bool feasible = false;          ///< A tau = F holds and every tension is within the bounds
-  Eigen::VectorXd tensions;       ///< N, one per cable
-  std::vector<int> violating;     ///< cables (0-based) at or below t_min, or above t_max
-  double residual = 0.0;          ///< |A tau - F| / max(|F|, 1)
-  std::string message;            ///< why infeasible, or empty
+  bool feasible = false;       ///< A tau = F holds and every tension is within the bounds
+  Eigen::VectorXd tensions;    ///< N, one per cable
+  std::vector<int> violating;  ///< cables (0-based) at or below t_min, or above t_max
+  double residual = 0.0;       ///< |A tau - F| / max(|F|, 1)
+  std::string message;         ///< why infeasible, or empty
 };
 
 /// @param A  dof x n structure matrix.   @param F  required wrench (dof).

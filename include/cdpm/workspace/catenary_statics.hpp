@@ -37,10 +37,10 @@ struct CatenaryStaticsResult {
   /// failed next to such a pose: no sag-consistent least-norm distribution); kNoConvergence;
   /// kCableFailure (a cable model failed at the start).
   StaticsStatus status = StaticsStatus::kNoConvergence;
-  int iterations = 0;               ///< Newton iterations
-  double residual = 0.0;            ///< max |scaled residual| at the end
-  double start_tension_ratio = 0.0; ///< min/max tension of the straight start (<= 0: slack)
-  CableVector lengths;              ///< m, commanded unstretched free lengths
+  int iterations = 0;                ///< Newton iterations
+  double residual = 0.0;             ///< max |scaled residual| at the end
+  double start_tension_ratio = 0.0;  ///< min/max tension of the straight start (<= 0: slack)
+  CableVector lengths;               ///< m, commanded unstretched free lengths
   std::array<CableSolution, kMaxWorkspaceCables> cables;  ///< first n used
   /// Working storage of Solve (the line search's trial solutions): a result reused from pose
   /// to pose keeps Solve from initialising it again.

@@ -22,15 +22,15 @@ namespace cdpm {
 
 struct Design {
   WorkspaceModel model = WorkspaceModel::kStraight;
-  std::vector<double> values;   ///< one per StudyPlan::parameters
-  bool nominal = false;         ///< the case as written
+  std::vector<double> values;  ///< one per StudyPlan::parameters
+  bool nominal = false;        ///< the case as written
 };
 
 struct StudyPlan {
   std::vector<WorkspaceModel> models;
-  std::vector<std::string> parameters;   ///< the sweep axes' parameters, in order
-  std::vector<double> nominal_values;    ///< the case's value of each parameter
-  std::vector<Design> designs;           ///< nominal per model, then the grid per model
+  std::vector<std::string> parameters;  ///< the sweep axes' parameters, in order
+  std::vector<double> nominal_values;   ///< the case's value of each parameter
+  std::vector<Design> designs;          ///< nominal per model, then the grid per model
 };
 
 /// The case's value of a sweep parameter (cable_diameter: the first cable type's diameter).

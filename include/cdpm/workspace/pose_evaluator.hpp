@@ -77,20 +77,20 @@ enum PoseCriterionBit : std::uint8_t {
 
 /// One evaluated pose: plain data of fixed size (sent between MPI ranks as bytes).
 struct PoseResult {
-  std::int64_t index = 0;      ///< sample index
-  double q[6] = {};            ///< m, rad: x y z alpha beta gamma
-  double radius = 0.0;         ///< m, horizontal distance from the region's axis
+  std::int64_t index = 0;                     ///< sample index
+  double q[6] = {};                           ///< m, rad: x y z alpha beta gamma
+  double radius = 0.0;                        ///< m, horizontal distance from the region's axis
   double tensions[kMaxWorkspaceCables] = {};  ///< N, attachment-end tensions (first n used)
-  double tension_min = 0.0;    ///< N
-  double tension_max = 0.0;    ///< N
-  double tension_peak = 0.0;   ///< N, largest tension anywhere along any cable
-  double eta = 0.0;            ///< max / min; +inf when tension_min <= 0, NaN without a distribution
-  double stiffness = 0.0;      ///< N/m; NaN when not computed
-  std::int32_t iterations = 0; ///< iterations of the model's solver (0 for straight)
+  double tension_min = 0.0;                   ///< N
+  double tension_max = 0.0;                   ///< N
+  double tension_peak = 0.0;                  ///< N, largest tension anywhere along any cable
+  double eta = 0.0;             ///< max / min; +inf when tension_min <= 0, NaN without a distribution
+  double stiffness = 0.0;       ///< N/m; NaN when not computed
+  std::int32_t iterations = 0;  ///< iterations of the model's solver (0 for straight)
   PoseStatus status = PoseStatus::kOk;
-  std::uint8_t feasible = 0;   ///< some distribution with every tension > min_tension exists
-  std::uint8_t passed = 0;     ///< PoseCriterionBit of the criteria met (bits of absent criteria set)
-  std::uint8_t pass = 0;       ///< all criteria met
+  std::uint8_t feasible = 0;  ///< some distribution with every tension > min_tension exists
+  std::uint8_t passed = 0;    ///< PoseCriterionBit of the criteria met (bits of absent criteria set)
+  std::uint8_t pass = 0;      ///< all criteria met
 };
 
 /// Per-thread working storage of PoseEvaluator::Evaluate (reused from pose to pose).
@@ -130,7 +130,7 @@ class PoseEvaluator {
 /// solution tau (e.g. the least-norm one): exact for up to one redundant cable (the null space
 /// is a line), the bounded method of DistributeTensions beyond (which may miss a feasible
 /// distribution). A: dof x n. Allocation-free for n - rank(A) <= 1 and n <= 12.
-bool TensionsFeasible(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& tau,
-                      double t_min, double t_max);
+bool TensionsFeasible(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                      const Eigen::Ref<const Eigen::VectorXd>& tau, double t_min, double t_max);
 
 }  // namespace cdpm

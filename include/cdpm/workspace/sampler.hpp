@@ -81,15 +81,15 @@ class PoseSampler {
   Eigen::Matrix<double, 2, 3> angle_ranges_;
   Eigen::Vector3d base_angles_;
   std::uint64_t seed_ = 0;
-  std::uint64_t key_ = 0;                // the random method's hash key of the seed
+  std::uint64_t key_ = 0;  // the random method's hash key of the seed
   SamplingMethod method_ = SamplingMethod::kRandom;
   int region_dims_ = 0;
   int dims_ = 0;
   long size_ = 0;
-  int grid_m_[6] = {1, 1, 1, 1, 1, 1};   // grid: cells per dimension
+  int grid_m_[6] = {1, 1, 1, 1, 1, 1};  // grid: cells per dimension
   std::uint32_t sobol_shift_[kSobolMaxDims] = {};
   double halton_shift_[6] = {};
-  double crown_t_[2] = {0.0, 0.0};       // crown: band of z - center.z clipped to the sphere
+  double crown_t_[2] = {0.0, 0.0};  // crown: band of z - center.z clipped to the sphere
 };
 
 /// Whether p lies in the region (within `tol` metres; a surface region: within tol of the

@@ -24,25 +24,29 @@ namespace cdpm {
 struct DesignStats {
   std::int64_t samples = 0;
   std::int64_t status_count[kNumPoseStatus] = {};  ///< per PoseStatus
-  std::int64_t feasible = 0;            ///< some distribution with every tension > min_tension
-  std::int64_t criteria = 0;            ///< every criterion met
-  std::int64_t passed[4] = {};          ///< per criterion: min_tension, ratio, max_tension, stiffness
+  std::int64_t feasible = 0;                       ///< some distribution with every tension > min_tension
+  std::int64_t criteria = 0;                       ///< every criterion met
+  std::int64_t passed[4] = {};  ///< per criterion: min_tension, ratio, max_tension, stiffness
   double max_eta = -std::numeric_limits<double>::infinity();  ///< over poses with every tension > 0
   std::int64_t max_eta_index = -1;
-  double max_tension = -std::numeric_limits<double>::infinity();  ///< N, peak, over solved poses
-  double min_tension = std::numeric_limits<double>::infinity();   ///< N, attachment, over solved poses
-  double min_stiffness = std::numeric_limits<double>::infinity(); ///< N/m, over ok poses
+  double max_tension = -std::numeric_limits<double>::infinity();   ///< N, peak, over solved poses
+  double min_tension = std::numeric_limits<double>::infinity();    ///< N, attachment, over solved poses
+  double min_stiffness = std::numeric_limits<double>::infinity();  ///< N/m, over ok poses
   std::int64_t min_stiffness_index = -1;
   /// m: the smallest horizontal radius of a sample failing the criteria (+inf: none fails), so
   /// every sample closer to the region's axis meets them.
   double criteria_radius = std::numeric_limits<double>::infinity();
-  std::int64_t first_failure = -1;      ///< smallest index with PoseStatus::kSolverFailure
+  std::int64_t first_failure = -1;  ///< smallest index with PoseStatus::kSolverFailure
 
   void Add(const PoseResult& r);
   void Merge(const DesignStats& o);
   std::int64_t solver_failures() const { return status_count[static_cast<int>(PoseStatus::kSolverFailure)]; }
-  double feasible_fraction() const { return samples ? static_cast<double>(feasible) / static_cast<double>(samples) : 0.0; }
-  double criteria_fraction() const { return samples ? static_cast<double>(criteria) / static_cast<double>(samples) : 0.0; }
+  double feasible_fraction() const {
+    return samples ? static_cast<double>(feasible) / static_cast<double>(samples) : 0.0;
+  }
+  double criteria_fraction() const {
+    return samples ? static_cast<double>(criteria) / static_cast<double>(samples) : 0.0;
+  }
 };
 
 /// Processes and their ranks. The default is one process; cdpm_workspace wraps MPI.
@@ -65,12 +69,12 @@ class PoseSink {
 };
 
 struct StudyOptions {
-  long samples = 10000;          ///< requested (grid sampling rounds up)
+  long samples = 10000;  ///< requested (grid sampling rounds up)
   std::uint64_t seed = 1;
   SamplingMethod sampling = SamplingMethod::kRandom;
   int threads = 1;
-  long block = 1 << 16;          ///< samples per gather step (memory: block x sizeof(PoseResult))
-  bool stiffness = true;         ///< compute the stiffness when no criterion needs it
+  long block = 1 << 16;   ///< samples per gather step (memory: block x sizeof(PoseResult))
+  bool stiffness = true;  ///< compute the stiffness when no criterion needs it
   /// Gather the nominal designs' per-pose results on rank 0 (for its PoseSink). Every rank
   /// must pass the same value: it decides which collective steps run.
   bool poses = true;
@@ -83,7 +87,7 @@ struct DesignOutcome {
 
 struct StudyResult {
   StudyPlan plan;
-  long samples = 0;              ///< per design
+  long samples = 0;                    ///< per design
   std::vector<DesignOutcome> designs;  ///< complete on rank 0
   std::int64_t solver_failures() const;
 };
