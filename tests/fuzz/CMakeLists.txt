@@ -32,15 +32,13 @@ foreach(lib cdpm_fuzz_readers cdpm_fuzz_compare cdpm_fuzz_rest)
     SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared)
 endforeach()
 
-# fuzz_case and fuzz_csv need the readers only; fuzz_measurements' table readers sit in the
-# compare sources, which reference the rest.
+# Every target links all three as one group: the readers reference the rest too (the case
+# reader checks simulation.integrator against the integrator list in dynamics/), and
+# fuzz_measurements' table readers sit in the compare sources.
 foreach(target fuzz_case fuzz_csv fuzz_measurements)
   add_executable(${target} ${target}.cpp)
-  if(target STREQUAL fuzz_measurements)
-    target_link_libraries(${target} PRIVATE -Wl,--start-group cdpm_fuzz_compare cdpm_fuzz_readers cdpm_fuzz_rest -Wl,--end-group)
-  else()
-    target_link_libraries(${target} PRIVATE cdpm_fuzz_readers)
-  endif()
+  target_link_libraries(${target} PRIVATE -Wl,--start-group cdpm_fuzz_compare cdpm_fuzz_readers cdpm_fuzz_rest
+                                          -Wl,--end-group)
   target_compile_definitions(${target} PRIVATE CDPM_FUZZ_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
