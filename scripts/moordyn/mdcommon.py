@@ -313,7 +313,7 @@ def run_moordyn(*, cables, EA, rho, nseg, schedule, t_end, t_out, body=None, poi
     lengths with `schedule` (callable t -> lengths). Samples at the times t_out (equally spaced
     from 0). Returns a dict: t, pose (K x 6 or K x 3, cdpm frame), T, P (segment tensions at
     the anchor/attachment ends), status ('ok', 'nan', 'error: ...'), t_reached, wall (s, the
-    Step() loop only), dtM (MoorDyn's internal step), cfl."""
+    Step() loop only), cpu (s, process time of the same calls), dtM (MoorDyn's internal step), cfl."""
     import moordyn
     d = tempfile.mkdtemp(prefix="cdpm_md_")
     inp = os.path.join(d, "model.txt")
@@ -393,7 +393,7 @@ def run_moordyn(*, cables, EA, rho, nseg, schedule, t_end, t_out, body=None, poi
     if out_steps[0] == 0:
         sample(0)
         k_out = 1
-    wall = 0.0
+    wall = cpu = 0.0
     Lk = np.asarray(L0, float)
     with _Capture(res["log"]):
         for i in range(nsteps):
@@ -401,7 +401,7 @@ def run_moordyn(*, cables, EA, rho, nseg, schedule, t_end, t_out, body=None, poi
             L1 = schedule(t + dt_couple)
             for j in range(n):
                 setters[j](float(Lk[j]), float((L1[j] - Lk[j]) / dt_couple))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 moordyn.Step(s, [], [], t, dt_couple)
             except Exception as e:  # MoorDyn raises on NaN (ERRCODE_NAN_ERROR) and other failures
@@ -409,6 +409,7 @@ def run_moordyn(*, cables, EA, rho, nseg, schedule, t_end, t_out, body=None, poi
                 res["t_reached"] = t
                 break
             wall += time.perf_counter() - t0
+            cpu += time.process_time() - c0
             Lk = L1
             if k_out < K and i + 1 == out_steps[k_out]:
                 try:
@@ -429,7 +430,7 @@ def run_moordyn(*, cables, EA, rho, nseg, schedule, t_end, t_out, body=None, poi
             res["t_reached"] = t_end
         moordyn.Close(s)
     res.update(t=np.asarray(t_out[:k_out]), pose=pose[:k_out], T=T[:k_out], P=P[:k_out], wall=wall,
-               model=inp)
+               cpu=cpu, model=inp)
     with open(res["log"]) as f:
         text = f.read()
     m = re.search(r"dtM = ([0-9.eE+-]+) s \(CFL = ([0-9.eE+-]+)\)", text)
