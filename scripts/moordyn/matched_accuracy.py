@@ -22,9 +22,11 @@ that is what a fit sees: a difference of E noise units RMS adds E^2 to chi^2 per
 largest differences (mm, mrad, N, and in noise units) are reported beside it.
 
 Converged reference (--reference; committed as fast50m_q3_reference.csv): both codes refined,
-cdpm lumped and du2012 at 41 / 81 / 161 nodes (ERK, rtol 1e-8, atol 1e-11), MoorDyn at 40 / 80 /
-160 segments (RK4, CFL 0.1); the reference is cdpm lumped at 161 nodes, and the script prints how
-far each fine run is from it and from each other, in noise units.
+cdpm lumped and du2012 at 41 / 81 nodes (--ref-nodes; ERK, rtol 1e-8, atol 1e-11), MoorDyn at 40 /
+80 segments (RK4, CFL 0.1); the reference is cdpm lumped at 81 nodes, and the script prints how far
+each fine run is from it and from MoorDyn's finest, in noise units (fast50m_q3_refinement.csv).
+On this smooth record lumped 41 and 81 nodes are 0.04 noise units apart (RMS; 0.15 at most), so
+161 nodes (7 min of CPU for lumped alone) add nothing at the noise level.
 
 The sweep (default): cdpm (--integrator, --schemes, --nodes, rk4 at the largest fixed step below its
 stability limit) and MoorDyn (segments 10..80, RK4 at CFL 0.2, the largest at which it is right on
@@ -203,25 +205,26 @@ def read_reference():
 
 
 def reference(a):
-    """Refines both codes; writes the reference (cdpm lumped 161) and the refinement table."""
+    """Refines both codes; writes the reference (cdpm lumped, finest) and the refinement table."""
     sysd = load_sysd()
     work = os.path.join(a.cache, "cdpm")
     runs = {}
+    ref_nodes = [int(v) for v in a.ref_nodes.split(",")]
     for scheme in ("lumped", "du2012"):
-        for n in (41, 81, 161):
+        for n in ref_nodes:
             res, ch = cdpm_run(a.build, work, scheme, n, "arkode_erk", rtol=REF_RTOL, atol=REF_ATOL, cache=True)
             if ch is None:
                 sys.exit("reference run failed: %s" % res.get("stderr"))
             runs["cdpm %s %d nodes, ERK rtol %g" % (scheme, n, REF_RTOL)] = (ch, res["cpu_seconds"])
             print("  %s %d: %.1f s CPU" % (scheme, n, res["cpu_seconds"]), flush=True)
     pose0 = list(runs["cdpm lumped 41 nodes, ERK rtol %g" % REF_RTOL][0]["Y"][0, :6])
-    for nseg in (40, 80, 160):
+    for nseg in [n - 1 for n in ref_nodes]:
         r = md_run(sysd, nseg, pose0, cache_dir=os.path.join(a.cache, "md"), cfl=0.1)
         if r["status"] != "ok":
             sys.exit("MoorDyn %d failed: %s" % (nseg, r["status"]))
         runs["MoorDyn %d segments, RK4 CFL 0.1 (%.3g s)" % (nseg, r["dt_internal"])] = (channels_md(r), r["cpu"])
         print("  MoorDyn %d: %.1f s CPU" % (nseg, r["cpu"]), flush=True)
-    ref_label = "cdpm lumped 161 nodes, ERK rtol %g" % REF_RTOL
+    ref_label = "cdpm lumped %d nodes, ERK rtol %g" % (ref_nodes[-1], REF_RTOL)
     ref = runs[ref_label][0]
     mc.write_csv(REFERENCE, ["t"] + CHANNELS, np.column_stack([ref["t"], ref["Y"]]), fmt="%.12g", comments=[
         "Converged reference of the FAST 50 m q1 -> q3 record (%s): %s" % (os.path.basename(CASE), ref_label),
@@ -232,17 +235,15 @@ def reference(a):
     for i, la in enumerate(labels):
         d = distance(runs[la][0], ref)
         rows.append([la, "reference", d["E"], d["worst"], d["E_max"], d["pos_mm"], d["rot_mrad"], d["T_N"], runs[la][1]])
-    for la, lb in (("cdpm du2012 161 nodes, ERK rtol %g" % REF_RTOL, None),):
-        pass
-    md_fine = [l for l in labels if l.startswith("MoorDyn 160")][0]
+    md_fine = [l for l in labels if l.startswith("MoorDyn %d " % (ref_nodes[-1] - 1))][0]
     for la in labels:
         if la != md_fine:
             d = distance(runs[la][0], runs[md_fine][0])
             rows.append([la, md_fine, d["E"], d["worst"], d["E_max"], d["pos_mm"], d["rot_mrad"], d["T_N"],
                          runs[la][1]])
     with open(REF_RUNS + ".tmp", "w") as f:
-        f.write("# Refinement of both codes on %s: distance of each run from the reference (cdpm lumped 161 nodes) "
-                "and from MoorDyn at 160 segments. E_rms_nu: worst channel's RMS difference in noise units "
+        f.write("# Refinement of both codes on %s: distance of each run from the reference (cdpm lumped, finest) "
+                "and from MoorDyn at its finest. E_rms_nu: worst channel's RMS difference in noise units "
                 "(0.3 mm, 0.3 mrad, 3 N); E_max_nu: worst channel's largest difference in noise units; cpu_s: "
                 "CPU time of the integration\n" % os.path.basename(CASE))
         f.write("run,against,E_rms_nu,worst_channel,E_max_nu,max_pos_mm,max_rot_mrad,max_T_N,cpu_s\n")
@@ -290,7 +291,10 @@ def sweep(a):
         print("  %-52s CPU %7.2f s  E %6.2f (%s)" % (run, cpu if cpu else float("nan"), r["error"], r.get("worst")),
               flush=True)
 
-    for integ in a.integrator.split(","):
+    for path in (a.add.split(",") if a.add else []):   # runs measured by earlier invocations (--json)
+        with open(path) as f:
+            results += json.load(f)["runs"]
+    for integ in ([] if a.skip_cdpm else a.integrator.split(",")):
         for scheme in a.schemes.split(","):
             for n in [int(v) for v in a.nodes.split(",")]:
                 if integ == "rk4":
@@ -360,13 +364,17 @@ def main():
     ap.add_argument("--cache", default=os.path.join(mc.REPO, "out", "matched"), help="reference runs' cache")
     ap.add_argument("--make-case", action="store_true")
     ap.add_argument("--reference", action="store_true", help="refine both codes, write the reference (slow)")
+    ap.add_argument("--ref-nodes", default="41,81", help="cdpm nodes (MoorDyn: segments + 1) of the refinement; "
+                    "the reference is cdpm lumped at the last")
     ap.add_argument("--integrator", default="arkode_erk,rk4", help="cdpm integrators (comma-separated)")
     ap.add_argument("--schemes", default="du2012,lumped")
     ap.add_argument("--nodes", default="11,21,41,81")
     ap.add_argument("--rtols", default="1e-6", help="for the adaptive integrators")
     ap.add_argument("--segments", default="10,20,40,80")
-    ap.add_argument("--levels", default="0.5,1,2", help="error levels E (noise units) for the ratio")
+    ap.add_argument("--levels", default="0.1,0.3,1", help="error levels E (noise units) for the ratio")
     ap.add_argument("--skip-moordyn", action="store_true")
+    ap.add_argument("--skip-cdpm", action="store_true")
+    ap.add_argument("--add", default=None, help="include the runs of earlier --json outputs (comma-separated)")
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
     if a.make_case or not os.path.exists(CASE):
