@@ -29,7 +29,7 @@ On this smooth record lumped 41 and 81 nodes are 0.04 noise units apart (RMS; 0.
 161 nodes (7 min of CPU for lumped alone) add nothing at the noise level.
 
 The sweep (default): cdpm (--integrator, --schemes, --nodes, rk4 at the largest fixed step below its
-stability limit) and MoorDyn (segments 10..80, RK4 at CFL 0.2, the largest at which it is right on
+stability limit) and MoorDyn (segments 10 / 20 / 40, RK4 at CFL 0.2, the largest at which it is right on
 FAST 50 m, and at a fixed 1e-4 s) against the committed reference: error and CPU time of the
 integration (cdpm_dyn's cpu_seconds; MoorDyn: process time inside Step()). The matched-accuracy
 ratio at a level E: MoorDyn's CPU time at error E (log-log interpolation along its cost/error
@@ -230,40 +230,49 @@ def reference(a):
         "Converged reference of the FAST 50 m q1 -> q3 record (%s): %s" % (os.path.basename(CASE), ref_label),
         "made by scripts/moordyn/matched_accuracy.py --reference; distances of the other fine runs from it in %s"
         % os.path.basename(REF_RUNS)])
+    # du2012 converges at first order in the end tensions and the position (41 -> 81 nodes halves its
+    # distance from lumped 81): its Richardson limit 2 x(81) - x(41) is the independent check.
+    du = ["cdpm du2012 %d nodes, ERK rtol %g" % (n, REF_RTOL) for n in ref_nodes[-2:]]
+    if len(ref_nodes) >= 2:
+        lo, hi = runs[du[0]][0], runs[du[1]][0]
+        runs["cdpm du2012 first-order Richardson 2 x (%d) - (%d)" % (ref_nodes[-1], ref_nodes[-2])] = (
+            dict(t=hi["t"], Y=2 * hi["Y"] - lo["Y"]), None)
+    # every fine run against the reference; MoorDyn against cdpm lumped at equal nodes (the same discrete
+    # model: what is left is the two codes); du2012's own refinement step
+    pairs = [(l, ref_label) for l in runs if l != ref_label]
+    for n in ref_nodes:
+        pairs += [(l, "cdpm lumped %d nodes, ERK rtol %g" % (n, REF_RTOL)) for l in runs
+                  if l.startswith("MoorDyn %d " % (n - 1)) and n != ref_nodes[-1]]
+    if len(ref_nodes) >= 2:
+        pairs.append((du[1], du[0]))
     rows = []
-    labels = list(runs)
-    for i, la in enumerate(labels):
-        d = distance(runs[la][0], ref)
-        rows.append([la, "reference", d["E"], d["worst"], d["E_max"], d["pos_mm"], d["rot_mrad"], d["T_N"], runs[la][1]])
-    md_fine = [l for l in labels if l.startswith("MoorDyn %d " % (ref_nodes[-1] - 1))][0]
-    for la in labels:
-        if la != md_fine:
-            d = distance(runs[la][0], runs[md_fine][0])
-            rows.append([la, md_fine, d["E"], d["worst"], d["E_max"], d["pos_mm"], d["rot_mrad"], d["T_N"],
-                         runs[la][1]])
+    for la, lb in pairs:
+        d = distance(runs[la][0], runs[lb][0])
+        rows.append([la, lb, d["E"], d["worst"], d["E_max"], d["pos_mm"], d["rot_mrad"], d["T_N"]])
     with open(REF_RUNS + ".tmp", "w") as f:
-        f.write("# Refinement of both codes on %s: distance of each run from the reference (cdpm lumped, finest) "
-                "and from MoorDyn at its finest. E_rms_nu: worst channel's RMS difference in noise units "
-                "(0.3 mm, 0.3 mrad, 3 N); E_max_nu: worst channel's largest difference in noise units; cpu_s: "
-                "CPU time of the integration\n" % os.path.basename(CASE))
-        f.write("run,against,E_rms_nu,worst_channel,E_max_nu,max_pos_mm,max_rot_mrad,max_T_N,cpu_s\n")
+        f.write("# Refinement of both codes on fast50m_q3.yaml: distance of each run from another (the reference: "
+                "cdpm lumped %d nodes). E_rms_nu: worst channel RMS difference in noise units (0.3 mm 0.3 mrad 3 N); "
+                "E_max_nu: worst channel largest difference in noise units\n" % ref_nodes[-1])
+        f.write("run,against,E_rms_nu,worst_channel,E_max_nu,max_pos_mm,max_rot_mrad,max_T_N\n")
         for r in rows:
-            f.write("%s,%s,%.4g,%s,%.4g,%.4g,%.4g,%.4g,%.4g\n" % tuple(r))
+            f.write("%s,%s,%.4g,%s,%.4g,%.4g,%.4g,%.4g\n" % tuple(r))
     mc.replace_if_changed(REF_RUNS + ".tmp", REF_RUNS)
     print("\n| run | against | E (RMS, noise units) | worst channel | max (noise units) | max pos [mm] | "
-          "max rot [mrad] | max T [N] | CPU [s] |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "max rot [mrad] | max T [N] |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
-        print("| %s | %s | %.3g | %s | %.3g | %.3g | %.3g | %.3g | %.1f |" % tuple(r))
+        print("| %s | %s | %.3g | %s | %.3g | %.3g | %.3g | %.3g |" % tuple(r))
 
 
 def front_time(runs, E):
     """CPU time at error E along the cost/error front of runs [(cpu, err)], log-log interpolated
-    between the bracketing runs; None if no run reaches E."""
+    between the bracketing runs; None if no run reaches E. A run is on the front if it is at least
+    2 % more accurate than every cheaper run (a smaller step at the same segments changes the
+    error in the fourth digit, which must not count as a front point)."""
     pts = sorted((c, e) for c, e in runs if np.isfinite(e))
     front = []
     for c, e in pts:
-        if not front or e < front[-1][1]:
+        if not front or e < 0.98 * front[-1][1]:
             front.append((c, e))
     for i, (c, e) in enumerate(front):
         if e <= E:
@@ -331,7 +340,8 @@ def sweep(a):
                             moordyn_best=md_best["run"] if md_best else None,
                             moordyn_best_cpu=md_best["cpu"] if md_best else None,
                             moordyn_best_error=md_best["error"] if md_best else None,
-                            ratio=t_md / best["cpu"] if best and t_md else None))
+                            ratio=t_md / best["cpu"] if best and t_md else None,
+                            ratio_measured=md_best["cpu"] / best["cpu"] if best and md_best else None))
     side = [r for r in results if r["run"].startswith("cdpm du2012 41 nodes, arkode_erk rtol 1e-06")] + [
         r for r in results if r["run"].startswith("MoorDyn 20 segments, RK4 dt 1e-4 s")]
     doc = dict(case=os.path.relpath(CASE, mc.REPO), noise=NOISE, runs=results, matched=matched,
@@ -349,10 +359,11 @@ def sweep(a):
     print()
     for m in matched:
         if m["ratio"]:
-            print("E <= %g noise units: MoorDyn %.2f s (front; cheapest measured: %s, %.2f s at %.2f), cdpm %s %.2f s "
-                  "at %.2f: ratio %.1fx" % (m["level"], m["moordyn_cpu_at_E"], m["moordyn_best"], m["moordyn_best_cpu"]
-                                            or np.nan, m["moordyn_best_error"] or np.nan, m["cdpm"], m["cdpm_cpu"],
-                                            m["cdpm_error"], m["ratio"]))
+            print("E <= %g noise units: MoorDyn %.2f s (front; cheapest measured: %s, %.2f s at %.2f), cheapest cdpm: %s, %.2f s "
+                  "at %.2f: ratio %.1fx (cheapest measured runs: %.1fx)" % (
+                      m["level"], m["moordyn_cpu_at_E"], m["moordyn_best"], m["moordyn_best_cpu"] or np.nan,
+                      m["moordyn_best_error"] or np.nan, m["cdpm"], m["cdpm_cpu"], m["cdpm_error"], m["ratio"],
+                      m["ratio_measured"] or np.nan))
         else:
             print("E <= %g noise units: %s" % (m["level"], "no cdpm run" if not m["cdpm"] else "no MoorDyn run"))
     return doc
@@ -368,10 +379,10 @@ def main():
                     "the reference is cdpm lumped at the last")
     ap.add_argument("--integrator", default="arkode_erk,rk4", help="cdpm integrators (comma-separated)")
     ap.add_argument("--schemes", default="du2012,lumped")
-    ap.add_argument("--nodes", default="11,21,41,81")
+    ap.add_argument("--nodes", default="11,21,41")
     ap.add_argument("--rtols", default="1e-6", help="for the adaptive integrators")
-    ap.add_argument("--segments", default="10,20,40,80")
-    ap.add_argument("--levels", default="0.1,0.3,1", help="error levels E (noise units) for the ratio")
+    ap.add_argument("--segments", default="10,20,40")
+    ap.add_argument("--levels", default="0.05,0.3,1", help="error levels E (noise units) for the ratio")
     ap.add_argument("--skip-moordyn", action="store_true")
     ap.add_argument("--skip-cdpm", action="store_true")
     ap.add_argument("--add", default=None, help="include the runs of earlier --json outputs (comma-separated)")
