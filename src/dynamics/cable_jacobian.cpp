@@ -77,7 +77,7 @@ class CscWriter {
 bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values,
                                Workspace& ws) const {
   // One pass of the right-hand side with the tangent data kept per cable.
-  if (!EvalRhsImpl(t, y, ws.state_scratch_, true, ws)) return false;
+  if (!EvalRhsImpl(t, y, ws.state_scratch_, true, RhsPart::kFull, ws)) return false;
   const auto& elements = ws.elements_;
   const auto& du = ws.du_;
   const Eigen::VectorXd& m_end = ws.m_end_;

@@ -171,7 +171,7 @@ void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, c
 
 void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
                            Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack,
-                           bool tangent, const StaticTerms& terms, Workspace& ws) const {
+                           bool tangent, const StaticTerms& terms, RhsPart part, Workspace& ws) const {
   const CableData& d = cables_[j];
   const int n = d.n;
   const Eigen::Matrix3Xd& R = ws.R_;
@@ -184,6 +184,36 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   }
   const double l = L / n, ld = Ld / n;
   const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
+  // The split of an IMEX method (RhsPart): the elastic forces and x' = v are implicit, the
+  // weight, the drag and the transport terms explicit; kFull is their sum.
+  const bool elastic = part != RhsPart::kExplicit, forcing = part != RhsPart::kImplicit;
+  const bool drag = forcing && d.air > 0.0 && d.cd > 0.0;
+  // Lumped: the attachment's half segment rides on the body (its weight here, its inertia in
+  // SolveBody).
+  const double m_end = end_mass_ ? 0.5 * d.rho * l : 0.0;
+  ws.m_end_(j) = m_end;
+  f_body = forcing ? Eigen::Vector3d(m_end * g) : Eigen::Vector3d::Zero();
+  if (!elastic) {  // the explicit part alone: no element, no kernel
+    for (int i = 1; i < n; ++i) {
+      const int k = d.offset + 6 * (i - 1);
+      const Eigen::Vector3d rs = (R.col(i + 1) - R.col(i - 1)) / (2.0 * l);
+      Eigen::Vector3d a = g;
+      if (drag) {  // the direction each scheme uses: Eq. 11's r_s, or the mean of the two segments
+        const Eigen::Vector3d t = scheme_ == Scheme::kLumped
+                                      ? Eigen::Vector3d((R.col(i) - R.col(i - 1)).normalized() +
+                                                        (R.col(i + 1) - R.col(i)).normalized())
+                                      : rs;
+        a += NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), t.normalized()) / d.rho;
+      }
+      if (transport_ && scheme_ == Scheme::kDu2012) {  // Eq. 8: r_ss sdot^2 + r_s sddot
+        const double sd = i * ld, sdd = i * Ldd / n;
+        a -= (R.col(i + 1) - 2.0 * R.col(i) + R.col(i - 1)) / (l * l) * (sd * sd) + rs * sdd;
+      }
+      ydot.segment<3>(k).setZero();
+      ydot.segment<3>(k + 3) = a;
+    }
+    return;
+  }
   std::vector<TensionElement<double>>& el = ws.elements_[j];
   int n_slack = 0;
   double eps_max = 0.0;
@@ -199,18 +229,15 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   element(n);
   if (T_anchor) *T_anchor = el[1].T;
   if (T_attach) *T_attach = el[n].T;
-  // Lumped: the attachment's half segment rides on the body (its weight here, its inertia in
-  // SolveBody).
-  const double m_end = end_mass_ ? 0.5 * d.rho * l : 0.0;
-  ws.m_end_(j) = m_end;
-  f_body = -el[n].T * el[n].u + m_end * g;
+  f_body -= el[n].T * el[n].u;
+  const Eigen::Vector3d g_part = forcing ? g : Eigen::Vector3d::Zero();
 
   if (scheme_ == Scheme::kLumped) {
     for (int k = 2; k < n; ++k) element(k);
     const double m = d.rho * l, inv_m = 1.0 / m;
     for (int i = 1; i < n; ++i) {
-      Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g;
-      if (d.air > 0.0 && d.cd > 0.0) {
+      Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g_part;
+      if (drag) {
         const Eigen::Vector3d t = (el[i].u + el[i + 1].u).normalized();
         F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), t);
       }
@@ -226,12 +253,10 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
         std::max(eps_max, K.Assemble(R.leftCols(n + 1), V.leftCols(n + 1), l, ld, p, tangent, compression));
     for (int i = 1; i < n; ++i) {
       const double m = K.m(i);
-      Eigen::Vector3d F = K.InternalForce(i, R, V) + m * g;
-      if (d.air > 0.0 && d.cd > 0.0) {
-        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), K.rs(i).normalized());
-      }
+      Eigen::Vector3d F = K.InternalForce(i, R, V) + m * g_part;
+      if (drag) F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), K.rs(i).normalized());
       Eigen::Vector3d a = F / m;
-      if (transport_) {  // Eq. 8: r_ss sdot^2 + r_s sddot
+      if (transport_ && forcing) {  // Eq. 8: r_ss sdot^2 + r_s sddot
         const double sd = K.sdot(i), sdd = i * Ldd / n;
         a -= (R.col(i + 1) - 2.0 * R.col(i) + R.col(i - 1)) / (l * l) * (sd * sd) + K.rs(i) * sdd;
       }
@@ -253,11 +278,17 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
 
 bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                           Eigen::Ref<Eigen::VectorXd> ydot, Workspace& ws) const {
-  return EvalRhsImpl(t, y, ydot, false, ws);
+  return EvalRhsImpl(t, y, ydot, false, RhsPart::kFull, ws);
+}
+
+bool CableSystem::EvalRhsPart(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                              Eigen::Ref<Eigen::VectorXd> ydot, RhsPart part, Workspace& ws) const {
+  return EvalRhsImpl(t, y, ydot, false, part, ws);
 }
 
 bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
-                              Eigen::Ref<Eigen::VectorXd> ydot, bool tangent, Workspace& ws) const {
+                              Eigen::Ref<Eigen::VectorXd> ydot, bool tangent, RhsPart part,
+                              Workspace& ws) const {
   ws.failure_.clear();
   if (!AllFinite(y)) {
     ws.failure_ = "non-finite state";
@@ -269,8 +300,13 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
-  Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
-  if (air_density_ > 0.0) {
+  const bool forcing = part != RhsPart::kImplicit, elastic = part != RhsPart::kExplicit;
+  Eigen::Vector3d F = Eigen::Vector3d::Zero(), M = Eigen::Vector3d::Zero();
+  if (forcing) {
+    F = mass_ * g_ + f_ext_;
+    M = m_ext_;
+  }
+  if (forcing && air_density_ > 0.0) {
     const Eigen::Vector3d u = wind_ - twist.head<3>();
     F += BodyDrag(air_density_, body_cda_, u);
   }
@@ -283,23 +319,34 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     }
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
-    CableRhs(j, L(j), Ld(j), Ldd(j), ydot, f, nullptr, nullptr, nullptr, tangent, StaticTerms{}, ws);
+    CableRhs(j, L(j), Ld(j), Ldd(j), ydot, f, nullptr, nullptr, nullptr, tangent, StaticTerms{}, part, ws);
     if (!ws.failure_.empty()) return false;
     F += f;
     M += (pose.R_WB * cables_[j].attach_B).cross(f);
   }
   const int b = body_offset_;
-  ydot.segment<3>(b) = twist.head<3>();
-  const Eigen::Vector3d w = rigid_ ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
+  if (elastic) {
+    ydot.segment<3>(b) = twist.head<3>();
+  } else {
+    ydot.segment<3>(b).setZero();
+  }
+  // The body's accelerations are linear in the applied wrench at a given pose: the implicit
+  // part takes the cables' wrench, the explicit one the rest and the gyroscopic terms.
+  const Eigen::Vector3d w =
+      rigid_ && forcing ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
   ws.body_ =
       SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero(),
                 ws.m_end_, tangent);
   const BodyAccel& body = ws.body_;
   ydot.segment<3>(b + 3) = body.acc.head<3>();
-  if (rigid_) {
+  if (rigid_ && !elastic) {
+    ydot.segment<4>(b + 6).setZero();  // the kinematics are implicit, like x' = v
+    ydot.segment<3>(b + 10) = body.acc.tail<3>();
+  } else if (rigid_) {
     const Eigen::Quaterniond q = QuatOf(y, b + 6);
+    const Eigen::Vector3d wb = y.segment<3>(b + 10);
     // qdot = q (x) (0, w) / 2, with a gentle pull back to |q| = 1 against drift.
-    const Eigen::Quaterniond qw(0.0, w.x(), w.y(), w.z());
+    const Eigen::Quaterniond qw(0.0, wb.x(), wb.y(), wb.z());
     const Eigen::Quaterniond qd = q * qw;
     const double drift = q.squaredNorm() - 1.0;
     ydot(b + 6) = 0.5 * qd.w() - drift * q.w();
@@ -411,7 +458,7 @@ void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>&
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
     CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, &T_anchor(j), &T_attach(j), nullptr,
-             false, StaticTerms{}, ws);
+             false, StaticTerms{}, RhsPart::kFull, ws);
   }
 }
 
@@ -424,7 +471,7 @@ int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
     CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, nullptr, nullptr, &slack, false,
-             StaticTerms{}, ws);
+             StaticTerms{}, RhsPart::kFull, ws);
   }
   return slack;
 }

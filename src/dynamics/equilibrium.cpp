@@ -140,7 +140,7 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
       }
       FillNodes(j, y, pose, Vector6d::Zero(), ws);
       Eigen::Vector3d fb;
-      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, ws);
+      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, RhsPart::kFull, ws);
       // Scaled to a strain-like number (node force over EA): the noise floor is then ~eps R / l.
       for (int i = 1; i < d.n; ++i)
         f.segment<3>(3 * (i - 1)) = ydot.segment<3>(d.offset + 6 * (i - 1) + 3) * scale;
@@ -219,7 +219,7 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
       if (!solve_cable(j, p)) return false;
       FillNodes(j, y, p, Vector6d::Zero(), ws);
       Eigen::Vector3d fb;
-      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, ws);
+      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, RhsPart::kFull, ws);
       F += fb;
       M += (p.R_WB * cables_[j].attach_B).cross(fb);
     }

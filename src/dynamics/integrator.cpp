@@ -35,6 +35,11 @@ const Method kMethods[] = {
       "ARKODE ARKStep: adaptive diagonally implicit Runge-Kutta (SDIRK 5-3-4), sparse KLU Jacobian",
       kImplicit, kPattern, kAdaptive},
      internal::MakeArkodeDirkStepper},
+    {{IntegratorKind::kArkodeImex, "arkode_imex",
+      "ARKODE ARKStep IMEX: additive Runge-Kutta ARK4(3)6L, elastic cable forces implicit (sparse KLU), "
+      "the rest explicit",
+      kImplicit, kPattern, kAdaptive},
+     internal::MakeArkodeImexStepper},
     {{IntegratorKind::kRk4, "rk4", "classical 4th-order Runge-Kutta with a fixed step (Du et al.)", kExplicit,
       kNoPattern, kFixed},
      internal::MakeRk4Stepper},

@@ -237,6 +237,19 @@ void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOp
   auto rhs = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
     return sys.EvalRhs(t, y, yd, rhs_ws);
   };
+  // The IMEX split (CableSystem's RhsPart), each part with its own workspace: ARKStep
+  // evaluates them in turn, and the failure message of either is kept.
+  CableSystem::Workspace fe_ws = sys.MakeWorkspace(), fi_ws = sys.MakeWorkspace();
+  if (io.kind == IntegratorKind::kArkodeImex) {
+    io.explicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                           Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kExplicit, fe_ws);
+    };
+    io.implicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                           Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kImplicit, fi_ws);
+    };
+  }
   const Eigen::SparseMatrix<double> pattern = sys.JacobianPattern();
   if (!s.fd_jacobian) {
     io.jacobian = [&sys, &jac_ws](double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) {
@@ -251,7 +264,10 @@ void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOp
   tr.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!tr.outcome.ok()) {
-    const std::string& why = !rhs_ws.failure().empty() ? rhs_ws.failure() : jac_ws.failure();
+    std::string why;
+    for (const CableSystem::Workspace* w : {&rhs_ws, &fi_ws, &fe_ws, &jac_ws}) {
+      if (why.empty()) why = w->failure();
+    }
     if (!why.empty()) tr.outcome.message += "; the model said: " + why;
   }
 }

@@ -83,6 +83,18 @@ Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, d
       return sys.EvalJacobian(t, y, values, jac_ws);
     };
   }
+  // arkode_imex integrates the model's split (CableSystem's RhsPart), as Simulate does.
+  CableSystem::Workspace fe_ws = sys.MakeWorkspace(), fi_ws = sys.MakeWorkspace();
+  if (kind == IntegratorKind::kArkodeImex) {
+    opt.explicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                            Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kExplicit, fe_ws);
+    };
+    opt.implicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                            Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kImplicit, fi_ws);
+    };
+  }
   const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
   r.outcome = cdpm::Integrate([&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                                   Eigen::Ref<Eigen::VectorXd> yd) { return sys.EvalRhs(t, y, yd, ws); },
@@ -560,4 +572,113 @@ TEST_CASE("transport_terms: no effect at fixed lengths, an effect while reeling"
   INFO("driven difference " << d << " m");
   CHECK(d > 0.0);
   CHECK(d < 1e-3);  // the slow, smooth reeling of Du's case: the terms of Eq. 8 are small
+}
+
+// ---------------------------------------------------------------- the IMEX split
+
+TEST_CASE("the IMEX split adds up to the right-hand side with every effect and both schemes", "[dynamics]") {
+  // f_E + f_I = f at a moving, vibrating state: the split may only move terms between the
+  // parts, never lose or double one (drag with wind on cables and body, an external wrench,
+  // Eq. 8's transport terms, a pulley, Kelvin-Voigt damping, the lumped end masses).
+  Case c = LoadCase(Data("fast50m.yaml"));
+  c.effects.external_wrench = {true, Eigen::Vector3d(30, -20, 10), Eigen::Vector3d(2, 1, -3)};
+  c.effects.cable.cable_damping = {true, 500.0};
+  c.effects.cable.aero_drag.listed = true;
+  c.effects.cable.aero_drag.wind = Eigen::Vector3d(8, -3, 1);
+  c.effects.cable.aero_drag.body_cda = Eigen::Vector3d(0.4, 0.4, 0.2);
+  c.effects.transport_terms = {true, true};
+  for (Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
+    INFO("scheme " << ToString(scheme));
+    DynamicOptions o;
+    o.scheme = scheme;
+    const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+    CableSystem::Workspace ws = sys.MakeWorkspace();
+    bool ok = false;
+    std::string msg;
+    Eigen::VectorXd y =
+        test::SolvedState(sys.SolveEquilibrium(3.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+    INFO(msg);
+    REQUIRE(ok);
+    // A vibrating, moving state: every node and the body get a velocity, the nodes a kink.
+    Vector6d twist;
+    twist << 0.1, -0.05, 0.08, 0.02, -0.03, 0.05;
+    sys.ApplyInitialOffset(y, Vector6d::Constant(1e-3), twist);
+    for (Eigen::Index k = 0; k < sys.body_offset(); ++k)
+      y(k) += 1e-4 * std::sin(0.7 * static_cast<double>(k));
+    Eigen::VectorXd f(sys.size()), fe(sys.size()), fi(sys.size());
+    REQUIRE(sys.EvalRhs(3.0, y, f, ws));
+    REQUIRE(sys.EvalRhsPart(3.0, y, fe, RhsPart::kExplicit, ws));
+    REQUIRE(sys.EvalRhsPart(3.0, y, fi, RhsPart::kImplicit, ws));
+    CHECK((fe + fi - f).lpNorm<Eigen::Infinity>() <= 1e-10 * f.lpNorm<Eigen::Infinity>());
+    // The explicit part carries no elastic force: with gravity, drag and transport off it
+    // vanishes on the node positions (x' = v is implicit) and leaves g on the node velocities.
+    for (int i = 0; i + 2 < sys.nodes(0) - 1; ++i)
+      CHECK(fe.segment<3>(sys.node_offset(0) + 6 * i).norm() == 0.0);
+    REQUIRE(sys.EvalRhsPart(3.0, y, fe, RhsPart::kFull, ws));
+    CHECK(fe == f);
+  }
+}
+
+TEST_CASE("arkode_imex damps the axial modes it steps over and does not alias them", "[dynamics]") {
+  // A mass on one vertical cable (21 nodes, lumped) at rest, with the cable's fastest axial
+  // mode excited (the alternating pattern of the nodes, omega = 2 sqrt(EA / rho) / l, about
+  // 200 Hz, 30 nm on every node: its velocity amplitude, 4e-5 m/s, is below the tolerance).
+  // The IMEX method steps over it (far fewer steps than its periods) and must damp it (the
+  // implicit table is L-stable), not alias it into the slow band: the mass (slow axial mode
+  // about 3.5 Hz) must stay as still as in the reference ERK run at rtol 1e-10, in which the
+  // fast mode keeps ringing.
+  const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8;
+  const int nodes = 21;
+  const Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L * 1.003}, M, {0, 0, -g}, nodes, Scheme::kLumped);
+  DynamicOptions o;
+  o.scheme = Scheme::kLumped;
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)), o);
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 =
+      test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
+  REQUIRE(ok);
+  const double z_eq = sys.BodyPose(y0).p_W.z();
+  const Eigen::VectorXd y_eq = y0;
+  const int n = nodes - 1;
+  // The fast mode's amplitude: the projection of the nodes' axial (z) displacements from the
+  // equilibrium on the alternating pattern.
+  auto fast_amplitude = [&](const Eigen::VectorXd& y) {
+    double p = 0.0;
+    for (int i = 1; i < n; ++i) {
+      const int k = sys.node_offset(0) + 6 * (i - 1) + 2;
+      p += (i % 2 ? 1.0 : -1.0) * (y(k) - y_eq(k));
+    }
+    return std::abs(p) / (n - 1);
+  };
+  const double a0 = 3e-8;
+  for (int i = 1; i < n; ++i) y0(sys.node_offset(0) + 6 * (i - 1) + 2) += (i % 2 ? a0 : -a0);
+  const double p_fast = 2.0 * M_PI / (2.0 * std::sqrt(EA / rho) / (L / n));
+  const double t_end = 1.0;
+  const Run ref = Integrate(sys, y0, t_end, 0.005, IntegratorKind::kArkodeErk, 1e-10, 1e-13);
+  const Run imex = Integrate(sys, y0, t_end, 0.005, IntegratorKind::kArkodeImex, 1e-4, 1e-4);
+  REQUIRE(ref.outcome.ok());
+  REQUIRE(imex.outcome.ok());
+  INFO("imex: " << imex.outcome.stats.steps << " steps over " << t_end / p_fast
+                << " periods of the fast mode");
+  CHECK(static_cast<double>(imex.outcome.stats.steps) < 0.5 * t_end / p_fast);
+  double body_ref = 0.0, body_imex = 0.0, fast_ref = 0.0, fast_imex = 0.0;
+  for (size_t k = 0; k < ref.t.size(); ++k) {
+    body_ref = std::max(body_ref, std::abs(sys.BodyPose(ref.y[k]).p_W.z() - z_eq));
+    body_imex = std::max(body_imex, std::abs(sys.BodyPose(imex.y[k]).p_W.z() - z_eq));
+    if (ref.t[k] >= 0.5) {
+      fast_ref = std::max(fast_ref, fast_amplitude(ref.y[k]));
+      fast_imex = std::max(fast_imex, fast_amplitude(imex.y[k]));
+    }
+  }
+  INFO("fast mode after 0.5 s: ERK " << fast_ref << " m, IMEX " << fast_imex << " m (initially " << a0
+                                     << " m); the mass moved by ERK " << body_ref << " m, IMEX " << body_imex
+                                     << " m");
+  CHECK(fast_ref > 0.5 * a0);  // undamped physics: it keeps ringing ...
+  // ... and the method has damped it (measured: to 17 % of a0, the level of its tolerance on the
+  // node positions, rtol 1e-4 of 5 m; undamped, a step of 20 periods would keep ~a0 or grow),
+  CHECK(fast_imex < 0.5 * a0);
+  // Without moving the mass: aliased, the fast mode would reappear as a slow oscillation of
+  // the order of a0; the mass moves by a tenth of that at most (at rtol 1e-4 and 0.1 s steps).
+  CHECK(body_imex < 0.1 * a0);
 }

@@ -293,13 +293,11 @@ TEST_CASE("every integrator follows a damped oscillator's closed-form decay", "[
   double err = 0.0;
   for (std::size_t k = 0; k < times.size(); ++k) err = std::max(err, std::abs(r.y[k][0] - x_exact(times[k])));
   INFO("max error " << err << " (amplitude after 10 periods " << std::exp(-zeta * w * times.back()) << ")");
-  // arkode_dirk is the exception, measured: 1.7e-5 here at rtol 1e-10 (4.9e-5 at 1e-8, 7.8e-7
-  // at 1e-12, erratic between w = 2 and 3 and with zeta = 0), where CVODE has 2e-9; not from
-  // the dense output (the same at 20 and 200 samples) nor the Newton tolerance.
-  const bool dirk = kind == IntegratorKind::kArkodeDirk;
-  CHECK(err < (!Adaptive(kind) ? 1e-9 : dirk ? 1e-4 : 1e-7));
+  // arkode_dirk had 1.7e-5 here at rtol 1e-10 with ARKODE's default Newton settings (a stale
+  // Newton matrix accepted unconverged stages); ArkStepStepper's settings fix it.
+  CHECK(err < (!Adaptive(kind) ? 1e-9 : 1e-7));
   // The decay itself: the amplitude after 10 periods, 4.3 % of the initial one.
-  CHECK(r.y.back()[0] == Approx(x_exact(times.back())).margin(dirk ? 1e-5 : 1e-7));
+  CHECK(r.y.back()[0] == Approx(x_exact(times.back())).margin(1e-7));
 }
 
 TEST_CASE("every integrator follows a stiff linear decay onto its slow solution", "[dynamics]") {
@@ -754,11 +752,18 @@ TEST_CASE("a solution that blows up in finite time ends at the singularity with 
   CHECK_FALSE(r.outcome.ok());
   CHECK(r.outcome.reason == (Adaptive(kind) ? Reason::kStepTooSmall : Reason::kNonFinite));
   CHECK(r.outcome.t_reached > 0.99);
-  CHECK(r.outcome.t_reached < (Adaptive(kind) ? 1.0 + 1e-6 : 1.0 + 3e-3));  // RK4: within 3 steps
+  // arkode_imex (here its implicit table alone: no split given) controls the error with the
+  // order-3 embedding of ARK4(3)6L, which underestimates the local error on this growing
+  // solution: measured 6e-5 relative at t = 0.27 and a collapse at 1 + 1.7e-6. The same in a
+  // plain ARKODE 6.4 program with that table (28 steps, 1.5e-5 relative to t = 0.9, with the
+  // maximum-order predictor or 6 Newton iterations; 81 steps, 3e-7 with ARKODE's defaults,
+  // whose Newton convergence failures happen to keep the steps short).
+  const bool imex = kind == IntegratorKind::kArkodeImex;
+  CHECK(r.outcome.t_reached < (Adaptive(kind) ? 1.0 + (imex ? 1e-5 : 1e-6) : 1.0 + 3e-3));  // RK4: 3 steps
   REQUIRE(!r.t.empty());
   CHECK(r.t.back() <= r.outcome.t_reached);  // nothing output after the failure
   for (std::size_t k = 0; k < r.t.size(); ++k) {
-    if (r.t[k] <= 0.9) CHECK(r.y[k][0] == Approx(1.0 / (1.0 - r.t[k])).epsilon(1e-5));
+    if (r.t[k] <= 0.9) CHECK(r.y[k][0] == Approx(1.0 / (1.0 - r.t[k])).epsilon(imex ? 2e-4 : 1e-5));
   }
 }
 

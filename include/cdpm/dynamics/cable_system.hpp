@@ -101,6 +101,16 @@ struct EquilibriumResult {
   bool ok() const { return status == EquilibriumStatus::kOk; }
 };
 
+/// The additive split f = f_E + f_I of the right-hand side for IMEX methods (arkode_imex):
+///  - kImplicit: the stiff part: x' = v for the cable nodes and the body (incl. the quaternion
+///    kinematics), the cables' elastic forces (axial tension along the segments, its geometric
+///    transverse part, Kelvin-Voigt damping, Eq. 16's convective term) on the nodes, and the
+///    cables' wrench on the body through its 6x6 mass matrix;
+///  - kExplicit: the rest: gravity, drag (cables and body), the external wrench, Eq. 8's
+///    transport terms and the body's gyroscopic and centripetal terms;
+///  - kFull: their sum (what EvalRhs gives), bit for bit up to the order of the additions.
+enum class RhsPart { kFull, kImplicit, kExplicit };
+
 /// The immutable model of the coupled system. Every evaluation takes a caller-owned
 /// Workspace (MakeWorkspace()): the model holds no scratch space, so one CableSystem can be
 /// evaluated from several threads at once, each with its own workspace.
@@ -159,6 +169,10 @@ class CableSystem {
   /// why). Allocation-free; thread-safe with one workspace per thread.
   bool EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
                Workspace& ws) const;
+
+  /// One part of the split right-hand side (RhsPart); kFull is EvalRhs. Allocation-free.
+  bool EvalRhsPart(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
+                   RhsPart part, Workspace& ws) const;
 
   /// Structural nonzeros of df/dy (contains the diagonal).
   Eigen::SparseMatrix<double> JacobianPattern() const;
@@ -225,9 +239,9 @@ class CableSystem {
   // Node accelerations of cable j into ydot, force of the cable on the body into f_body.
   void CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
                 Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack, bool tangent,
-                const StaticTerms& terms, Workspace& ws) const;
+                const StaticTerms& terms, RhsPart part, Workspace& ws) const;
   bool EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
-                   bool tangent, Workspace& ws) const;
+                   bool tangent, RhsPart part, Workspace& ws) const;
   // Solves the body's Newton-Euler equations with the end masses m_end (per cable); F_W and
   // M_B (body frame, about the origin) are the applied force and moment. E is filled only with
   // want_E (the Jacobian needs it, the RHS does not).

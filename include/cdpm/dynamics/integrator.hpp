@@ -9,6 +9,9 @@
 ///                analytic one (IntegratorOptions::jacobian) or finite differences with column
 ///                colouring over the structure's sparsity pattern (never dense)
 ///  - kArkodeDirk: ARKODE ARKStep, adaptive diagonally implicit RK with the same sparse Jacobian
+///  - kArkodeImex: ARKODE ARKStep, the additive IMEX pair ARK4(3)6L (Kennedy & Carpenter): the
+///                stiff part (IntegratorOptions::implicit_part) by its L-stable ESDIRK table with
+///                Newton and the same sparse KLU Jacobian, the rest (explicit_part) by its ERK table
 ///  - kRk4:       the classical fixed-step 4th-order Runge-Kutta of Du et al. (step = max_step)
 
 #include <functional>
@@ -22,7 +25,7 @@
 
 namespace cdpm {
 
-enum class IntegratorKind { kArkodeErk, kCvodeBdf, kArkodeDirk, kRk4 };
+enum class IntegratorKind { kArkodeErk, kCvodeBdf, kArkodeDirk, kArkodeImex, kRk4 };
 
 /// One integration method as the case reader, the command-line usage texts, the docs and the
 /// typed tests see it.
@@ -44,6 +47,14 @@ std::string IntegratorNames(const std::string& separator = ", ");
 const char* ToString(IntegratorKind k);
 std::optional<IntegratorKind> IntegratorKindFromString(const std::string& s);
 
+/// The right-hand side. Returns false when the state is not admissible (e.g. non-finite or a
+/// cable model failure): adaptive methods then retry with a smaller step; a persistent failure
+/// ends the run with kRhsFailure (kNonFinite for a non-finite derivative). Exceptions thrown
+/// inside are caught, end the run and are rethrown from Integrate() after the solver has been
+/// cleaned up.
+using RhsFunction = std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                       Eigen::Ref<Eigen::VectorXd> ydot)>;
+
 /// An analytic Jacobian for the implicit methods: writes df/dy at (t, y) as the values of the
 /// sparsity pattern passed to Integrate(), in its compressed-column order (the pattern must then
 /// contain the diagonal). Returns false for an inadmissible state (the step is retried smaller).
@@ -61,8 +72,12 @@ struct IntegratorOptions {
   /// kCvodeBdf: highest BDF order (0 = CVODE's 5). Orders 3-5 are not A-stable: on lightly
   /// damped oscillators (cable modes) they force steps near 1 / omega_max; order 2 is A-stable.
   int max_order = 0;
-  /// kCvodeBdf / kArkodeDirk: analytic Jacobian; empty = coloured finite differences.
+  /// kCvodeBdf / kArkodeDirk / kArkodeImex: analytic Jacobian (kArkodeImex: of the implicit
+  /// part; an approximation only slows the Newton iteration); empty = coloured finite differences.
   JacobianFunction jacobian;
+  /// kArkodeImex: the additive split f = explicit_part + implicit_part (set both, or neither:
+  /// then all of f is implicit). The other methods integrate f and ignore these.
+  RhsFunction explicit_part, implicit_part;
   /// kCvodeBdf: steps between Jacobian evaluations (0 = CVODE's 51; CVodeSetJacEvalFrequency)
   /// and between linear-solver setups (0 = CVODE's 20; CVodeSetLSetupFrequency).
   long jac_eval_frequency = 0;
@@ -116,14 +131,6 @@ struct IntegrationOutcome {
     return reason == IntegrationReason::kOk || reason == IntegrationReason::kStoppedByOutput;
   }
 };
-
-/// The right-hand side. Returns false when the state is not admissible (e.g. non-finite or a
-/// cable model failure): adaptive methods then retry with a smaller step; a persistent failure
-/// ends the run with kRhsFailure (kNonFinite for a non-finite derivative). Exceptions thrown
-/// inside are caught, end the run and are rethrown from Integrate() after the solver has been
-/// cleaned up.
-using RhsFunction = std::function<bool(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
-                                       Eigen::Ref<Eigen::VectorXd> ydot)>;
 
 /// Called at each requested output time with the solution there; return false to stop.
 using OutputFunction = std::function<bool(double t, const Eigen::VectorXd& y)>;

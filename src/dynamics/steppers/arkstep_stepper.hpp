@@ -32,6 +32,17 @@ class ArkStepStepper : public SundialsStepper {
     if (implicit_part) {
       Check(ARKStepSetLinearSolver(mem_, linear_solver(), matrix()), "ARKStepSetLinearSolver");
       Check(ARKStepSetJacFn(mem_, JacobianCallback), "ARKStepSetJacFn");
+      // The Newton iteration of the stages (the typed damped-oscillator test in
+      // tests/dynamics/integrator_test.cpp checks it). With ARKODE's defaults (a Newton matrix kept until
+      // gamma = h a_ii changes by 20 %, the trivial predictor, 3 iterations) a stale matrix
+      // converges slowly and the convergence test accepts unconverged stages: on a damped
+      // oscillator the global error was 9e-6 at rtol 1e-10 (CVODE: 2e-9), and on FAST 50 m one
+      // step in three failed to converge. A new matrix when gamma changes by 1 %, the
+      // maximum-order predictor and up to 6 iterations: 7e-12 on the oscillator, and no
+      // convergence failure on FAST 50 m.
+      Check(ARKStepSetDeltaGammaMax(mem_, 0.01), "ARKStepSetDeltaGammaMax");
+      Check(ARKStepSetPredictorMethod(mem_, 1), "ARKStepSetPredictorMethod");
+      Check(ARKStepSetMaxNonlinIters(mem_, 6), "ARKStepSetMaxNonlinIters");
     }
     if (opt.max_step > 0.0) Check(ARKStepSetMaxStep(mem_, opt.max_step), "ARKStepSetMaxStep");
     if (opt.initial_step > 0.0) Check(ARKStepSetInitStep(mem_, opt.initial_step), "ARKStepSetInitStep");

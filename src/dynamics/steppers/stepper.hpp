@@ -54,6 +54,7 @@ class SetupError : public std::runtime_error {
 std::unique_ptr<Stepper> MakeArkodeErkStepper(const Problem& p);
 std::unique_ptr<Stepper> MakeCvodeBdfStepper(const Problem& p);
 std::unique_ptr<Stepper> MakeArkodeDirkStepper(const Problem& p);
+std::unique_ptr<Stepper> MakeArkodeImexStepper(const Problem& p);
 std::unique_ptr<Stepper> MakeRk4Stepper(const Problem& p);
 
 // Shared by the steppers' messages.
