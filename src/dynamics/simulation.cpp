@@ -24,11 +24,21 @@ SimulationSettings SimulationSettingsFromCase(const Case& c) {
 
 namespace {
 
-// The integrator for "auto": ERK, the fastest with error control on both seed cases (timings:
-// docs/benchmarks.md, "Code history"). The undamped axial cable modes are excited above the
-// tolerance, so the implicit methods must resolve them as well and take no longer steps than
-// ERK's stability limit; see docs/models.md (Integrators) and docs/benchmarks.md (Dynamics).
-IntegratorKind AutoIntegrator() { return IntegratorKind::kArkodeErk; }
+// The integrator for "auto" (docs/models.md, Integrators; numbers of FAST 50 m, 14 s line motion):
+//  - arkode_imex when rtol >= kImexRtol and the explicit methods' stability step on the fastest
+//    axial mode, 3.3 / omega_max, is below kImexErkStep: its steps are set by accuracy alone (at
+//    rtol = atol = 1e-5: 2184 at 41 nodes, 3985 at 81; 0.4 % of the vibration amplitude at 21
+//    nodes), each costing about 25 ERK steps, while ERK's are set by stability (102k at 41
+//    nodes, 204k at 81): 3.1 s against 12.6 s at 41 nodes, 12.6 s against 78 s at 81 (loaded
+//    machine, wall; with the case's atol 1e-9, 12.7k IMEX steps and 6.1 s at 41 nodes);
+//  - arkode_erk otherwise: at 21 nodes (stability step 0.48 ms) the two cost the same, and below
+//    rtol 1e-5 the IMEX error test resolves the cables' transverse modes (41 nodes, rtol 1e-6:
+//    22.9k steps, 28 s against ERK's 12.6 s).
+constexpr double kImexRtol = 1e-5, kImexErkStep = 4e-4;  // -, s
+IntegratorKind AutoIntegrator(const SimulationSettings& s, double omega_max) {
+  return s.rtol >= kImexRtol && 3.3 / omega_max < kImexErkStep ? IntegratorKind::kArkodeImex
+                                                               : IntegratorKind::kArkodeErk;
+}
 
 Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous) {
   Eigen::VectorXd row(dof);
@@ -55,10 +65,13 @@ Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous)
 // 4 c / (rho l^2), with l = L / (nodes - 1) at the shortest length the drive reaches. The
 // limit keeps a margin: on FAST 50 m (lumped, 21 nodes) RK4 is stable at h omega = 2.60 and
 // wrong at 2.79 (scripts/moordyn/robustness.py).
-void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end, double dt) {
-  constexpr double kLimit = 2.5;
-  double worst = 0.0, worst_l = 0.0;
-  int worst_j = 0;
+struct FastestMode {
+  double omega = 0.0;  // 1/s
+  double l = 0.0;      // m, the segment length it has
+  int cable = 0;
+};
+FastestMode FastestAxialMode(const Case& c, const CableSystem& sys, double t_end, double dt) {
+  FastestMode m;
   for (double t = 0.0;; t = std::min(t + dt, t_end)) {
     const Eigen::VectorXd L = sys.schedule().At(t);
     for (int j = 0; j < c.num_cables(); ++j) {
@@ -67,30 +80,32 @@ void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end,
       const CableEffects e = ResolveCableEffects(c, j);
       const double damping = e.cable_damping.listed ? e.cable_damping.coefficient : 0.0;
       const double lambda = std::max(2.0 * std::sqrt(ty.EA / ty.rho) / l, 4.0 * damping / (ty.rho * l * l));
-      if (lambda > worst) {
-        worst = lambda;
-        worst_l = l;
-        worst_j = j;
-      }
+      if (lambda > m.omega) m = {lambda, l, j};
     }
     if (t >= t_end) break;
   }
-  if (h * worst > kLimit) {
+  return m;
+}
+
+void CheckRk4Step(const Case& c, double h, const FastestMode& m) {
+  constexpr double kLimit = 2.5;
+  if (h * m.omega > kLimit) {
     throw Error(
         c.path, 0, "simulation.integrator",
-        "an rk4 step of at most " + std::to_string(kLimit / worst) + " s (its stability limit: cable " +
-            c.cables[worst_j].name + " has segments of " + std::to_string(worst_l) + " m, fastest mode " +
-            std::to_string(worst) + " 1/s; a larger fixed step gives a wrong answer)",
+        "an rk4 step of at most " + std::to_string(kLimit / m.omega) + " s (its stability limit: cable " +
+            c.cables[m.cable].name + " has segments of " + std::to_string(m.l) + " m, fastest mode " +
+            std::to_string(m.omega) + " 1/s; a larger fixed step gives a wrong answer)",
         "h = " + std::to_string(h) + " s (use a smaller rk4 step, fewer nodes or an adaptive integrator)");
   }
 }
 
 // Steps of Simulate.
 
-IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings& s) {
+IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings& s,
+                                        const FastestMode& fastest) {
   IntegratorOptions io;
   if (s.integrator == "auto") {
-    io.kind = AutoIntegrator();
+    io.kind = AutoIntegrator(s, fastest.omega);
   } else {
     const auto k = IntegratorKindFromString(s.integrator);
     if (!k) {
@@ -369,12 +384,16 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     throw Error(c.path, 0, "simulation.t_end", "a positive end time (s)", std::to_string(s.t_end));
   if (!(s.output_dt > 0.0))
     throw Error(c.path, 0, "simulation.output_dt", "a positive output step (s)", std::to_string(s.output_dt));
-  const IntegratorOptions io = MakeIntegratorOptions(c, s);
+  if (s.integrator != "auto" && !IntegratorKindFromString(s.integrator)) {
+    throw Error(c.path, 0, "simulation.integrator", "auto, " + IntegratorNames(), "'" + s.integrator + "'");
+  }
   const std::vector<double> times = OutputTimes(c, s);
 
   const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
   const CableSystem sys(c, MakeLengthSchedule(c, L0, kPathSampling, s.t_end), s.model);
-  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, sys, io.max_step, s.t_end, s.output_dt);
+  const FastestMode fastest = FastestAxialMode(c, sys, s.t_end, s.output_dt);
+  const IntegratorOptions io = MakeIntegratorOptions(c, s, fastest);
+  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, io.max_step, fastest);
 
   Trajectory tr;
   tr.integrator = ToString(io.kind);

@@ -682,3 +682,38 @@ TEST_CASE("arkode_imex damps the axial modes it steps over and does not alias th
   // the order of a0; the mass moves by a tenth of that at most (at rtol 1e-4 and 0.1 s steps).
   CHECK(body_imex < 0.1 * a0);
 }
+
+TEST_CASE("arkode_imex and arkode_erk converge to the same FAST 50 m trajectory", "[dynamics]") {
+  // The line motion's first 2 s (the start's jump in velocity excites the cable and body modes)
+  // at 11 nodes, both methods at tight tolerances: the body's path agrees to a small fraction of
+  // its vibration (measured on the 14 s run at 21 nodes: 0.02 % of the amplitude at rtol 1e-6).
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  DynamicOptions o;
+  o.nodes = 11;
+  const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+  bool ok = false;
+  std::string msg;
+  const Eigen::VectorXd y0 =
+      test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  const Run erk = Integrate(sys, y0, 2.0, 0.02, IntegratorKind::kArkodeErk, 1e-10, 1e-12);
+  const Run imex = Integrate(sys, y0, 2.0, 0.02, IntegratorKind::kArkodeImex, 1e-8, 1e-10);
+  REQUIRE(erk.outcome.ok());
+  REQUIRE(imex.outcome.ok());
+  REQUIRE(erk.t.size() == imex.t.size());
+  // The vibration: the deviation of the body from the straight line between its end points,
+  // i.e. from the commanded path sampled by the run itself (the path is linear in time).
+  const Eigen::Vector3d p0 = sys.BodyPose(erk.y.front()).p_W, p1 = sys.BodyPose(erk.y.back()).p_W;
+  double vib = 0.0, diff = 0.0;
+  for (size_t k = 0; k < erk.t.size(); ++k) {
+    const Eigen::Vector3d pe = sys.BodyPose(erk.y[k]).p_W, pi = sys.BodyPose(imex.y[k]).p_W;
+    const Eigen::Vector3d line = p0 + (p1 - p0) * (erk.t[k] / erk.t.back());
+    vib = std::max(vib, (pe - line).norm());
+    diff = std::max(diff, (pe - pi).norm());
+  }
+  INFO("vibration about the chord " << vib << " m, IMEX - ERK " << diff << " m; IMEX "
+                                    << imex.outcome.stats.steps << " steps, ERK " << erk.outcome.stats.steps);
+  CHECK(vib > 1e-3);
+  CHECK(diff < 1e-3 * vib);
+}
