@@ -46,6 +46,8 @@ void BM_Rhs(benchmark::State& st, cdpm::Scheme scheme) {
 }
 BENCHMARK_CAPTURE(BM_Rhs, du2012, cdpm::Scheme::kDu2012)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
 BENCHMARK_CAPTURE(BM_Rhs, lumped, cdpm::Scheme::kLumped)->Arg(11)->Arg(21)->Arg(41)->Arg(81)->Arg(161);
+// quasi_static: six warm-started catenaries and the body (no nodes: the node count is unused).
+BENCHMARK_CAPTURE(BM_Rhs, quasi_static, cdpm::Scheme::kQuasiStatic)->Arg(21);
 
 void BM_Jacobian(benchmark::State& st) {
   const cdpm::CableSystem sys = MakeSystem(static_cast<int>(st.range(0)), cdpm::Scheme::kDu2012);
@@ -190,5 +192,15 @@ BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_dirk_du2012, LineRun{"arkode_dirk", cdp
 BENCHMARK_CAPTURE(BM_Fast50mLine, rk4_1e - 4_du2012, LineRun{"rk4", cdpm::Scheme::kDu2012})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+// The quasi-static cable level (no cable nodes): a few ms per run, so ten runs per measurement.
+BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_erk_quasi_static, LineRun{"arkode_erk", cdpm::Scheme::kQuasiStatic})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10);
+BENCHMARK_CAPTURE(BM_Fast50mLine, cvode_bdf_quasi_static, LineRun{"cvode_bdf", cdpm::Scheme::kQuasiStatic})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10);
+BENCHMARK_CAPTURE(BM_Fast50mLine, arkode_dirk_quasi_static, LineRun{"arkode_dirk", cdpm::Scheme::kQuasiStatic})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10);
 
 }  // namespace

@@ -1,7 +1,7 @@
 // cdpm_dyn: dynamic run of a case (Du et al.'s coupled cable-plus-body model).
 //
 //   cdpm_dyn CASE.yaml [--out DIR] [--t-end T] [--integrator NAME] [--nodes N]
-//            [--scheme du2012|lumped] [--rtol R] [--profiles-every K]
+//            [--scheme du2012|lumped|quasi_static] [--rtol R] [--profiles-every K]
 //
 // Writes DIR/trajectory.csv (formats.md column names, then the static pose along the path and
 // the vibration about it), DIR/summary.json, optionally DIR/profiles.csv, and prints a summary.
@@ -39,7 +39,7 @@ std::string Usage() {
   std::string u = "usage: cdpm_dyn CASE.yaml [--out DIR] [--t-end T] [--integrator auto|" +
                   cdpm::IntegratorNames("|") +
                   "]\n"
-                  "                [--nodes N] [--scheme du2012|lumped] [--rtol R] [--profiles-every K]\n"
+                  "                [--nodes N] [--scheme du2012|lumped|quasi_static] [--rtol R] [--profiles-every K]\n"
                   "integrators:\n"
                   "  auto          the default: the method cdpm picks for the case\n";
   for (const cdpm::IntegratorInfo& k : cdpm::Integrators()) {
@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
       } else if (a == "--scheme") {
         const std::string v = next();
         scheme = SchemeFromString(v);
-        if (!scheme) throw Error("", 0, a, "du2012 or lumped", "'" + v + "'");
+        if (!scheme) throw Error("", 0, a, "du2012, lumped or quasi_static", "'" + v + "'");
       } else if (a == "-h" || a == "--help") {
         std::cout << Usage();
         return 0;

@@ -76,6 +76,7 @@ class CscWriter {
 
 bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values,
                                Workspace& ws) const {
+  if (quasi_static_) return QuasiStaticJacobian(t, y, values, ws);  // quasi_static.cpp
   // One pass of the right-hand side with the tangent data kept per cable.
   if (!EvalRhsImpl(t, y, ws.state_scratch_, true, ws)) return false;
   const auto& elements = ws.elements_;

@@ -24,7 +24,9 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     : case_(c), schedule_(std::move(schedule)) {
   scheme_ = opt.scheme.value_or(c.discretization.scheme);
   rigid_ = c.end_effector.type == EndEffectorType::kRigidBody;
-  end_mass_ = scheme_ == Scheme::kLumped;
+  quasi_static_ = scheme_ == Scheme::kQuasiStatic;
+  end_mass_ = scheme_ == Scheme::kLumped ||
+              (quasi_static_ && c.discretization.quasi_static_cable_mass == QuasiStaticCableMass::kLumped);
   transport_ = c.effects.transport_terms.listed && c.effects.transport_terms.enabled;
   mass_ = c.end_effector.mass;
   if (rigid_) {
@@ -83,7 +85,7 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
       d.pulley.emplace(e.pulley.radius, d.anchor, to.normalized(), inflow, e.pulley.axis.has_value());
     }
     d.offset = offset;
-    offset += 6 * (d.n - 1);
+    if (!quasi_static_) offset += 6 * (d.n - 1);  // quasi_static: no node states
     max_nodes = std::max(max_nodes, d.n + 1);
     cables_.push_back(d);
   }
@@ -112,6 +114,17 @@ CableSystem::Workspace CableSystem::MakeWorkspace() const {
     if (scheme_ == Scheme::kDu2012) ws.du_.back().Resize(d.n);  // the lumped scheme never uses the kernel
   }
   ws.state_scratch_.setZero(size_);
+  if (quasi_static_) {
+    ws.qs_guess_.assign(static_cast<std::size_t>(nc), CatenaryGuess{});
+    ws.qs_sol_.assign(static_cast<std::size_t>(nc), CableSolution{});
+    ws.qs_span_.assign(static_cast<std::size_t>(nc), CableSpan{});
+    ws.qs_y_.setZero(size_);
+    ws.qs_f0_.setZero(std::max(size_, nc));  // also the tension scratch of SlackElements
+    ws.qs_f1_.setZero(std::max(size_, nc));
+    ws.qs_TA_.setZero(nc);
+    ws.qs_TB_.setZero(nc);
+    ws.qs_yc_.setZero(size_);
+  }
   return ws;
 }
 
@@ -263,6 +276,7 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     ws.failure_ = "non-finite state";
     return false;
   }
+  if (quasi_static_) return QuasiStaticRhs(t, y, ydot, ws);  // quasi_static.cpp
   const Eigen::VectorXd& L = ws.L_;
   const Eigen::VectorXd& Ld = ws.Ld_;
   const Eigen::VectorXd& Ldd = ws.Ldd_;
@@ -383,6 +397,7 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
     for (int k = 0; k < size; ++k) trip.emplace_back(r0 + k, c0 + k, 1.0);
   };
   for (const CableData& d : cables_) {
+    if (quasi_static_) break;  // the body block only
     for (int i = 1; i < d.n; ++i) {
       const int ri = d.offset + 6 * (i - 1);
       identity(ri, ri, 3);  // the Newton matrix I - gamma J needs the diagonal
@@ -404,6 +419,7 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
 void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                               Eigen::Ref<Eigen::VectorXd> T_anchor, Eigen::Ref<Eigen::VectorXd> T_attach,
                               Workspace& ws) const {
+  if (quasi_static_) return QuasiStaticEndTensions(t, y, T_anchor, T_attach, nullptr, ws);
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
@@ -416,6 +432,11 @@ void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>&
 }
 
 int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+  if (quasi_static_) {
+    int slack = 0;
+    QuasiStaticEndTensions(t, y, ws.qs_f0_.head(num_cables()), ws.qs_f1_.head(num_cables()), &slack, ws);
+    return slack;
+  }
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
@@ -431,11 +452,13 @@ int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>
 
 Eigen::Matrix3Xd CableSystem::NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y,
                                             Workspace& ws) const {
+  if (quasi_static_) return QuasiStaticNodes(j, y, ws);
   FillNodes(j, y, BodyPose(y), BodyTwist(y), ws);
   return ws.R_.leftCols(cables_[j].n + 1);
 }
 
 double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+  if (quasi_static_) return QuasiStaticEnergy(t, y, ws);
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
@@ -467,7 +490,7 @@ void CableSystem::ApplyInitialOffset(Eigen::VectorXd& y, const Vector6d& offset,
                                      const Vector6d& twist) const {
   const Pose before = BodyPose(y);
   const Pose after = before.Perturbed(offset);
-  for (int j = 0; j < num_cables(); ++j) {
+  for (int j = 0; j < num_cables() && !quasi_static_; ++j) {  // quasi_static: no nodes
     const CableData& d = cables_[j];
     const Eigen::Vector3d arm0 = before.R_WB * d.attach_B, arm1 = after.R_WB * d.attach_B;
     const Eigen::Vector3d disp = (after.p_W + arm1) - (before.p_W + arm0);

@@ -59,6 +59,7 @@ std::string Sci(double v) {
 
 EquilibriumResult CableSystem::Equilibrate(double t, const Eigen::VectorXd& y,
                                            const EquilibriumOptions& opt) const {
+  if (quasi_static_) return QuasiStaticEquilibrium(t, BodyPose(y), opt);
   EquilibriumStats stats;
   EquilibriumResult r = EquilibrateScaled(t, y, opt, 1.0, stats);
   r.stats = stats;
@@ -388,6 +389,7 @@ Pose CableSystem::StraightCablePose(double t, const Pose& guess, Workspace& ws) 
 
 EquilibriumResult CableSystem::SolveEquilibrium(double t, const Pose& guess,
                                                 const EquilibriumOptions& opt) const {
+  if (quasi_static_) return QuasiStaticEquilibrium(t, guess, opt);
   Workspace ws = MakeWorkspace();
   EquilibriumStats stats;
   auto finish = [&](EquilibriumResult r) {

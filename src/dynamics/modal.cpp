@@ -52,7 +52,7 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
   }
   // Kinetic-energy weights of the velocity entries: node masses, body mass and inertia.
   Eigen::VectorXd wv = Eigen::VectorXd::Zero(n);
-  for (int j = 0; j < sys.num_cables(); ++j) {
+  for (int j = 0; j < sys.num_cables() && sys.scheme() != Scheme::kQuasiStatic; ++j) {  // no node states
     const int nodes = sys.nodes(j);
     const double node_mass = c.type_of(j).rho * L0(j) / (nodes - 1);
     for (int i = 1; i < nodes - 1; ++i)

@@ -358,7 +358,9 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
 
   const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
   const CableSystem sys(c, MakeLengthSchedule(c, L0, kPathSampling, s.t_end), s.model);
-  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, sys, io.max_step, s.t_end, s.output_dt);
+  // quasi_static has no cable nodes, hence none of the axial modes the check is about.
+  if (io.kind == IntegratorKind::kRk4 && sys.scheme() != Scheme::kQuasiStatic)
+    CheckRk4Step(c, sys, io.max_step, s.t_end, s.output_dt);
 
   Trajectory tr;
   tr.integrator = ToString(io.kind);

@@ -449,10 +449,13 @@ class Parser {
   }
 
   void ReadDiscretization(const Field& f, Discretization& d) {
-    const Entries m = ReadMap(f, {"nodes", "scheme"});
+    const Entries m = ReadMap(f, {"nodes", "scheme", "quasi_static_cable_mass"});
     if (const Field* nodes = m.Find("nodes")) d.nodes = ReadInt(*nodes);
     if (const Field* scheme = m.Find("scheme")) {
-      d.scheme = ReadEnum(*scheme, SchemeFromString, "du2012, lumped");
+      d.scheme = ReadEnum(*scheme, SchemeFromString, "du2012, lumped, quasi_static");
+    }
+    if (const Field* mass = m.Find("quasi_static_cable_mass")) {
+      d.quasi_static_cable_mass = ReadEnum(*mass, QuasiStaticCableMassFromString, "none, lumped");
     }
   }
 

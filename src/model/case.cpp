@@ -45,6 +45,18 @@ const char* ToString(Scheme s) {
       return "du2012";
     case Scheme::kLumped:
       return "lumped";
+    case Scheme::kQuasiStatic:
+      return "quasi_static";
+  }
+  return "unknown";
+}
+
+const char* ToString(QuasiStaticCableMass m) {
+  switch (m) {
+    case QuasiStaticCableMass::kNone:
+      return "none";
+    case QuasiStaticCableMass::kLumped:
+      return "lumped";
   }
   return "unknown";
 }
@@ -71,7 +83,12 @@ std::optional<CableModel> CableModelFromString(const std::string& s) {
 }
 
 std::optional<Scheme> SchemeFromString(const std::string& s) {
-  static constexpr Scheme kAll[] = {Scheme::kDu2012, Scheme::kLumped};
+  static constexpr Scheme kAll[] = {Scheme::kDu2012, Scheme::kLumped, Scheme::kQuasiStatic};
+  return ParseEnum(s, kAll);
+}
+
+std::optional<QuasiStaticCableMass> QuasiStaticCableMassFromString(const std::string& s) {
+  static constexpr QuasiStaticCableMass kAll[] = {QuasiStaticCableMass::kNone, QuasiStaticCableMass::kLumped};
   return ParseEnum(s, kAll);
 }
 

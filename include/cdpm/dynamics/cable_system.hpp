@@ -18,6 +18,19 @@
 ///    inertia in the body's coupled 6x6 mass matrix: MoorDyn's lumping); without it the scheme
 ///    converges at first order only (the body would miss rho L / (2 n) per cable).
 /// Neither scheme lets a cable push: every tension is clamped at zero.
+///  - quasi_static (src/dynamics/quasi_static.cpp): no cable nodes. Each cable is an elastic
+///    catenary (SolveCatenary, full weight rho |g|, extra_length as its series compliance),
+///    solved at every evaluation for the free length L_j(t) between the anchor (with a pulley:
+///    the exit point toward the attachment, the free length changed by the wrap) and the
+///    attachment at the current pose, warm-started from the workspace's last solution. The
+///    force on the body is the catenary's end force; cable_damping adds c (d chord/dt - Ldot) / L
+///    along the chord of a taut cable. Cable inertia: discretization.quasi_static_cable_mass
+///    `lumped` puts rho L_j / 3 of each cable at its attachment as inertia only (the weight is
+///    in the catenary): the kinetic energy of a straight cable pinned at the anchor, moving
+///    with its attachment, v(s) = (s / L) v_B (Rayleigh's rule: exact to first order in
+///    rho L / M for the hanging mass); `none` leaves the cables massless. Left out: cable
+///    vibration and waves, the drag on the cables, transport_terms. A catenary that fails
+///    (no convergence, a slack vertical span, non-finite) makes EvalRhs return false.
 ///
 /// Effects: cable_damping (Kelvin-Voigt: T = EA eps + c deps/dt, MoorDyn's BA), aero_drag
 /// (quadratic normal drag on the nodes, per-axis drag on the body, relative to the wind),
@@ -32,6 +45,7 @@
 ///
 /// State layout: per cable, per interior node [r (3), v (3)] (world frame), cables in case
 /// order; then the body: [p (3), v (3)] and for a rigid body [q (w, x, y, z), omega_B (3)].
+/// quasi_static: the body's states only (body_offset() 0, size() 6 or 13).
 /// The Jacobian is block-tridiagonal per cable plus the arrow coupling through the body.
 
 #include <functional>
@@ -42,6 +56,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#include "cdpm/cables/cable_span.hpp"
 #include "cdpm/cables/discretised_cable.hpp"
 #include "cdpm/cables/pulley.hpp"
 #include "cdpm/dynamics/length_schedule.hpp"
@@ -136,6 +151,18 @@ class CableSystem {
     // Lumped scheme: the attachment's half-segment mass per cable (kg), set by CableRhs.
     Eigen::VectorXd m_end_;
     BodyAccel body_;                 // of the last EvalRhs (EvalJacobian uses it)
+    // quasi_static: per cable the warm start (the last converged catenary), the last solution
+    // and its span, and the finite-difference scratch of the body Jacobian.
+    std::vector<CatenaryGuess> qs_guess_;
+    std::vector<CableSolution> qs_sol_;
+    std::vector<CableSpan> qs_span_;
+    Eigen::VectorXd qs_y_, qs_f0_, qs_f1_;
+    Eigen::VectorXd qs_TA_, qs_TB_;  // tensions at the anchor and the attachment (damping included)
+    // The (t, y) whose cables qs_sol_ holds for the output functions (EndTensions, SlackElements,
+    // NodePositions, Energy at one sample solve once); EvalRhs invalidates it.
+    bool qs_valid_ = false;
+    double qs_t_ = 0.0;
+    Eigen::VectorXd qs_yc_;
     Eigen::VectorXd state_scratch_;  // size(): EndTensions, SlackElements, EvalJacobian's RHS pass
   };
 
@@ -182,7 +209,9 @@ class CableSystem {
                    Eigen::Ref<Eigen::VectorXd> T_attach, Workspace& ws) const;
   /// Number of elements in tension-only slack (zero tension) at this state. Allocation-free.
   int SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
-  /// All node positions of cable j (3 x nodes), ends included.
+  /// All node positions of cable j (3 x nodes), ends included. quasi_static: `nodes` points at
+  /// equal steps of unstretched length on the catenary, with the lengths of the workspace's last
+  /// evaluation (EndTensions, EvalRhs) at y.
   Eigen::Matrix3Xd NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
   /// Kinetic + elastic + gravitational energy (J) of the lumped model (exact invariant of the
   /// lumped scheme at fixed lengths without damping; an approximate one for du2012).
@@ -241,12 +270,34 @@ class CableSystem {
   // The body pose on straight elastic cables near `guess` (minimum of their potential energy).
   Pose StraightCablePose(double t, const Pose& guess, Workspace& ws) const;
 
+  // quasi_static (quasi_static.cpp). Solves every cable's catenary at the pose with the
+  // lengths in ws.L_ (into ws.qs_sol_), adds the forces on the body into F (world) and their
+  // moments about the body origin into M (world); m_end_ gets the lumped masses. False with
+  // ws.failure() naming the cable when one fails.
+  bool QuasiStaticCables(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F, Eigen::Vector3d& M,
+                         Workspace& ws) const;
+  // The cables at (t, y) for the output functions, reusing the last solve at the same (t, y).
+  bool QuasiStaticSolveAt(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
+  bool QuasiStaticRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot,
+                      Workspace& ws) const;
+  bool QuasiStaticJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values,
+                           Workspace& ws) const;
+  // The body's wrench balance on the catenaries (Newton on the pose, from `guess`).
+  EquilibriumResult QuasiStaticEquilibrium(double t, const Pose& guess, const EquilibriumOptions& opt) const;
+  void QuasiStaticEndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                              Eigen::Ref<Eigen::VectorXd> T_anchor, Eigen::Ref<Eigen::VectorXd> T_attach,
+                              int* slack, Workspace& ws) const;
+  double QuasiStaticEnergy(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
+  Eigen::Matrix3Xd QuasiStaticNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const;
+
   Case case_;
   LengthSchedule schedule_;
   std::vector<CableData> cables_;
   Scheme scheme_ = Scheme::kDu2012;
   bool rigid_ = true, transport_ = false;
   bool end_mass_ = false;  // lumped: the attachment's half segment rides on the body
+  // (quasi_static with cable mass lumped: rho L / 3 per cable)
+  bool quasi_static_ = false;
   double mass_ = 0;
   Eigen::Matrix3d inertia_ = Eigen::Matrix3d::Identity(), inertia_inv_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d g_ = Eigen::Vector3d::Zero(), f_ext_ = Eigen::Vector3d::Zero(),

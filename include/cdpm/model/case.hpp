@@ -19,15 +19,20 @@ namespace cdpm {
 
 enum class EndEffectorType { kRigidBody, kPointMass };
 enum class CableModel { kStraight, kParabolic, kCatenary };
-enum class Scheme { kDu2012, kLumped };
+enum class Scheme { kDu2012, kLumped, kQuasiStatic };
+/// Scheme quasi_static: how much of the cables' mass rides on the body as inertia (the weight is
+/// always in the catenary): none, or lumped (rho L / 3 per cable at its attachment).
+enum class QuasiStaticCableMass { kNone, kLumped };
 
 const char* ToString(EndEffectorType t);
 const char* ToString(CableModel m);
 const char* ToString(Scheme s);
+const char* ToString(QuasiStaticCableMass m);
 /// Parse; return std::nullopt for an unknown name (callers raise the Error with context).
 std::optional<EndEffectorType> EndEffectorTypeFromString(const std::string& s);
 std::optional<CableModel> CableModelFromString(const std::string& s);
 std::optional<Scheme> SchemeFromString(const std::string& s);
+std::optional<QuasiStaticCableMass> QuasiStaticCableMassFromString(const std::string& s);
 
 // ---------------------------------------------------------------- effects (formats.md §2)
 // Every effect is off at its zero value; `listed` records whether the case named it.
@@ -137,6 +142,8 @@ struct EndEffector {
 struct Discretization {
   int nodes = 21;
   Scheme scheme = Scheme::kDu2012;
+  /// Scheme quasi_static only (the others ignore it): the cables' inertia on the body.
+  QuasiStaticCableMass quasi_static_cable_mass = QuasiStaticCableMass::kLumped;
 };
 
 // ---------------------------------------------------------------- drive, initial state, simulation
