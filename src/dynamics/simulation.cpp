@@ -29,6 +29,13 @@ namespace {
 // tolerance, so the implicit methods must resolve them as well and take no longer steps than
 // ERK's stability limit; see docs/models.md (Integrators) and docs/benchmarks.md (Dynamics).
 IntegratorKind AutoIntegrator() { return IntegratorKind::kArkodeErk; }
+// quasi_static has no cable modes, only the body's (2.5-8 Hz on FAST 50 m): CVODE's BDF with the
+// finite-difference body Jacobian took the least CPU on the FAST 50 m 14 s line motion at the
+// case's rtol 1e-6 (0.080 s, 7 287 RHS evaluations; arkode_erk 0.126 s, arkode_dirk 0.76 s,
+// rk4 at output_dt / 20 0.36 s), each RHS evaluation being six catenary solves.
+IntegratorKind AutoIntegrator(Scheme scheme) {
+  return scheme == Scheme::kQuasiStatic ? IntegratorKind::kCvodeBdf : AutoIntegrator();
+}
 
 Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous) {
   Eigen::VectorXd row(dof);
@@ -90,7 +97,7 @@ void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end,
 IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings& s) {
   IntegratorOptions io;
   if (s.integrator == "auto") {
-    io.kind = AutoIntegrator();
+    io.kind = AutoIntegrator(s.model.scheme.value_or(c.discretization.scheme));
   } else {
     const auto k = IntegratorKindFromString(s.integrator);
     if (!k) {

@@ -116,11 +116,11 @@ TEST_CASE("a workspace pose does not allocate, for every cable model", "[core]")
   }
 }
 
-TEST_CASE("the dynamic evaluations do not allocate, both schemes", "[core]") {
+TEST_CASE("the dynamic evaluations do not allocate, every scheme", "[core]") {
   // Right-hand side, Jacobian, end tensions, slack count and energy, each with the caller's
   // workspace (the model holds no scratch space).
   cdpm::Case c = cdpm::LoadCase(Data("fast50m.yaml"));
-  for (const cdpm::Scheme scheme : {cdpm::Scheme::kDu2012, cdpm::Scheme::kLumped}) {
+  for (const cdpm::Scheme scheme : {cdpm::Scheme::kDu2012, cdpm::Scheme::kLumped, cdpm::Scheme::kQuasiStatic}) {
     INFO(cdpm::ToString(scheme));
     cdpm::DynamicOptions o;
     o.scheme = scheme;
