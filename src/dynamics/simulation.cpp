@@ -35,9 +35,15 @@ namespace {
 //    rtol 1e-5 the IMEX error test resolves the cables' transverse modes (41 nodes, rtol 1e-6:
 //    22.9k steps, 28 s against ERK's 12.6 s).
 constexpr double kImexRtol = 1e-5, kImexErkStep = 4e-4;  // -, s
-IntegratorKind AutoIntegrator(const SimulationSettings& s, double omega_max) {
-  return s.rtol >= kImexRtol && 3.3 / omega_max < kImexErkStep ? IntegratorKind::kArkodeImex
-                                                               : IntegratorKind::kArkodeErk;
+// quasi_static has no cable modes, only the body's (2.5-8 Hz on FAST 50 m): CVODE's BDF with the
+// finite-difference body Jacobian took the least CPU on the FAST 50 m 14 s line motion at the
+// case's rtol 1e-6 (0.080 s, 7 287 RHS evaluations; arkode_erk 0.126 s, arkode_dirk 0.76 s,
+// rk4 at output_dt / 20 0.36 s), each RHS evaluation being six catenary solves.
+IntegratorKind AutoIntegrator(const SimulationSettings& s, Scheme scheme, double omega_max) {
+  if (scheme == Scheme::kQuasiStatic) return IntegratorKind::kCvodeBdf;
+  return s.rtol >= kImexRtol && omega_max > 0.0 && 3.3 / omega_max < kImexErkStep
+             ? IntegratorKind::kArkodeImex
+             : IntegratorKind::kArkodeErk;
 }
 
 Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous) {
@@ -105,7 +111,7 @@ IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings&
                                         const FastestMode& fastest) {
   IntegratorOptions io;
   if (s.integrator == "auto") {
-    io.kind = AutoIntegrator(s, fastest.omega);
+    io.kind = AutoIntegrator(s, s.model.scheme.value_or(c.discretization.scheme), fastest.omega);
   } else {
     const auto k = IntegratorKindFromString(s.integrator);
     if (!k) {
@@ -391,7 +397,9 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
 
   const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
   const CableSystem sys(c, MakeLengthSchedule(c, L0, kPathSampling, s.t_end), s.model);
-  const FastestMode fastest = FastestAxialMode(c, sys, s.t_end, s.output_dt);
+  // quasi_static has no cable nodes, hence none of the axial modes (omega 0: no rk4 limit).
+  const FastestMode fastest =
+      sys.scheme() == Scheme::kQuasiStatic ? FastestMode{} : FastestAxialMode(c, sys, s.t_end, s.output_dt);
   const IntegratorOptions io = MakeIntegratorOptions(c, s, fastest);
   if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, io.max_step, fastest);
 
