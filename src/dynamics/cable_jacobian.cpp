@@ -199,6 +199,16 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
     const Eigen::Vector3d u = wind_ - y.segment<3>(b + 3);
     dF_body.block<3, 3>(0, 3) -= BodyDragJacobianFlow(air_density_, body_cda_, u);
   }
+  if (body_damping_) {
+    // F = -R C_t R^T v: d/dv and, through R(q), d/dq; M_B = -C_r omega_B.
+    const Eigen::Vector3d v = y.segment<3>(b + 3);
+    const Eigen::Matrix3d Ct = damp_t_.asDiagonal();
+    dF_body.block<3, 3>(0, 3) -= R * Ct * R.transpose();
+    if (rigid_) {
+      dF_body.block<3, 4>(0, 6) -= DRotDq(q, Ct * (R.transpose() * v)) + R * Ct * DRotTDq(q, v);
+      dMB_body.block<3, 3>(0, 10) -= Eigen::Matrix3d(damp_r_.asDiagonal());
+    }
+  }
   if (!rigid_) {
     J.Add(b + 3, b, E.topLeftCorner<3, 3>() * dF_body.leftCols(nb));
   } else {

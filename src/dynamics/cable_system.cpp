@@ -42,6 +42,11 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     wind_ = drag.wind;
     air_density_ = drag.air_density;
   }
+  if (c.effects.body_damping.listed) {
+    damp_t_ = c.effects.body_damping.translational;
+    if (rigid_) damp_r_ = c.effects.body_damping.rotational;
+    body_damping_ = !damp_t_.isZero(0.0) || !damp_r_.isZero(0.0);
+  }
   if (schedule_.num_cables() != c.num_cables()) {
     throw Error(c.path, 0, "drive", std::to_string(c.num_cables()) + " cable lengths",
                 std::to_string(schedule_.num_cables()));
@@ -127,6 +132,13 @@ Vector6d CableSystem::BodyTwist(const Eigen::Ref<const Eigen::VectorXd>& y) cons
   tw.head<3>() = y.segment<3>(body_offset_ + 3);
   if (rigid_) tw.tail<3>() = BodyPose(y).R_WB * y.segment<3>(body_offset_ + 10);
   return tw;
+}
+
+void CableSystem::AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F,
+                                 Eigen::Vector3d& M) const {
+  const Eigen::Matrix3d& R = pose.R_WB;
+  F -= R * damp_t_.cwiseProduct(R.transpose() * twist.head<3>());
+  M -= R * damp_r_.cwiseProduct(R.transpose() * twist.tail<3>());
 }
 
 void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose,
@@ -274,6 +286,7 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     const Eigen::Vector3d u = wind_ - twist.head<3>();
     F += BodyDrag(air_density_, body_cda_, u);
   }
+  if (body_damping_) AddBodyDamping(pose, twist, F, M);
   for (int j = 0; j < num_cables(); ++j) {
     if (!(L(j) > 0.0)) {
       if (ws.failure_.empty())

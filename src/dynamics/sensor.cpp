@@ -56,12 +56,15 @@ Eigen::MatrixXd SensorReadings(const Case& c, const Trajectory& tr, const Eigen:
   Eigen::MatrixXd out(t.size(), static_cast<Eigen::Index>(columns.size()));
   for (size_t k = 0; k < columns.size(); ++k) {
     const Eigen::VectorXd v = TrajectoryColumn(c, tr, columns[k]);
-    double bias = 0.0;
+    double bias = 0.0, gain = 1.0;
     for (const auto& [col, b] : c.effects.sensor_bias) {
       if (col == columns[k]) bias += b;
     }
+    for (const auto& [col, g] : c.effects.sensor_gain) {
+      if (col == columns[k]) gain = g;
+    }
     for (Eigen::Index i = 0; i < t.size(); ++i)
-      out(i, static_cast<Eigen::Index>(k)) = InterpolateHermite(tr.t, v, t(i) - latency) + bias;
+      out(i, static_cast<Eigen::Index>(k)) = gain * InterpolateHermite(tr.t, v, t(i) - latency) + bias;
   }
   return out;
 }
@@ -69,6 +72,7 @@ Eigen::MatrixXd SensorReadings(const Case& c, const Trajectory& tr, const Eigen:
 bool HasSensorEffects(const Case& c) {
   bool any = c.effects.sensor_latency.listed && c.effects.sensor_latency.seconds != 0.0;
   for (const auto& [col, b] : c.effects.sensor_bias) any = any || b != 0.0;
+  for (const auto& [col, g] : c.effects.sensor_gain) any = any || g != 1.0;
   return any;
 }
 

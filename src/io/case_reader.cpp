@@ -478,7 +478,8 @@ class Parser {
     Keys type_names;
     for (const CableType& t : c.cable_types) type_names.push_back(t.name);
     for (std::size_t j = 0; j < items.size(); ++j) {
-      const Entries m = ReadMap(items[j], {"name", "type", "anchor", "attachment", "length", "nodes"});
+      const Entries m =
+          ReadMap(items[j], {"name", "type", "anchor", "attachment", "length", "nodes", "pulley"});
       Cable cable;
       cable.name = "c" + std::to_string(j + 1);
       if (const Field* name = m.Find("name")) cable.name = ReadString(*name);
@@ -498,6 +499,12 @@ class Parser {
       if (const Field* length = m.Find("length")) cable.length = ReadNumber(*length);
       cable.nodes = c.discretization.nodes;
       if (const Field* nodes = m.Find("nodes")) cable.nodes = ReadInt(*nodes);
+      if (const Field* pulley = m.Find("pulley")) {
+        // The pulley effect's own keys (radius, axis), for this cable only.
+        PulleyEffect& p = cable.pulley;
+        ReadEffect(*FindEffect("pulley"), *pulley, EffectFields{&p.listed, {&p.radius, &p.axis}},
+                   /*per_type=*/true);
+      }
       c.cables.push_back(std::move(cable));
     }
   }

@@ -87,6 +87,9 @@ void WriteModel(YAML::Node& root, const Case& original, const Case& fitted) {
     root["end_effector"]["inertia"] = FlowList(v);
   }
   for (int j = 0; j < fitted.num_cables(); ++j) {
+    // A fitted case-wide pulley clears the per-cable ones (SetEffectValue).
+    YAML::Node cable = root["cables"][static_cast<std::size_t>(j)];
+    if (!fitted.cables[j].pulley.listed && cable["pulley"]) cable.remove("pulley");
     if (fitted.cables[j].anchor_W != original.cables[j].anchor_W) {
       root["cables"][static_cast<std::size_t>(j)]["anchor"] = FlowList(fitted.cables[j].anchor_W);
     }

@@ -267,6 +267,10 @@ class Checker {
              FormatNumbers(cable.attachment_B));
       }
       if (cable.length) Positive(key + ".length", *cable.length, "m");
+      if (cable.pulley.listed) {
+        NonNegative(key + ".pulley.radius", cable.pulley.radius, "m");
+        if (cable.pulley.axis) UnitVector(key + ".pulley.axis", *cable.pulley.axis);
+      }
       Nodes(key + ".nodes", cable.nodes);
       total_nodes += cable.nodes;
       if (total_nodes > limits::kMaxTotalNodes) {

@@ -177,6 +177,49 @@ std::vector<EffectSpec> BuildRegistry() {
   }
   {
     EffectSpec s;
+    s.key = "body_damping";
+    s.subsystems = kDynamics;
+    s.params = {Vector("translational", "[cx, cy, cz]", "N s/m", R::kNonNegative,
+                       "viscous coefficients of the centroid's velocity along the body axes"),
+                Vector("rotational", "[cx, cy, cz]", "N m s/rad", R::kNonNegative,
+                       "viscous coefficients of the angular velocity about the body axes (rigid body)")};
+    s.physics =
+        "viscous damping of the end-effector's motion (joints, air, markers, whatever damps the rig "
+        "besides its cables): force -R diag(translational) R^T v at the centroid and moment -R "
+        "diag(rotational) omega_B; a point mass uses world axes";
+    s.case_fields = [](Effects& e) {
+      return EffectFields{&e.body_damping.listed, {&e.body_damping.translational, &e.body_damping.rotational}};
+    };
+    s.compared = kDynamics;
+    s.fit = [](const Case& c, const FitContext& x) {
+      // Up to critical damping of a pendulum of the largest span: real rigs sit at a few percent.
+      const double g = c.gravity.norm() > 0.0 ? c.gravity.norm() : 9.81;
+      const double hi = 2.0 * c.end_effector.mass * std::sqrt(g / std::max(x.span, 1e-3));
+      std::vector<EffectFit> v;
+      const BodyDampingEffect& e = c.effects.body_damping;
+      for (int a = 0; a < 3; ++a) {
+        const double b = e.listed ? e.translational(a) : 0.0;
+        v.push_back(Fit(std::string("translational_") + kAxes[a], 0.0, std::max(hi, b), b));
+      }
+      if (c.dof() == 6 && x.arm > 0.0) {
+        for (int a = 0; a < 3; ++a) {
+          const double b = e.listed ? e.rotational(a) : 0.0;
+          v.push_back(Fit(std::string("rotational_") + kAxes[a], 0.0, std::max(hi * x.arm * x.arm, b), b));
+        }
+      }
+      return v;
+    };
+    s.check = [](const Case& c, const EffectProblems& problems) {
+      const BodyDampingEffect& e = c.effects.body_damping;
+      if (e.listed && c.dof() == 3 && !e.rotational.isZero(0.0)) {
+        problems.Fail("effects.body_damping.rotational", "no rotational damping for a point_mass (remove it)",
+                      "a nonzero value");
+      }
+    };
+    r.push_back(std::move(s));
+  }
+  {
+    EffectSpec s;
     s.key = "cable_sag";
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kStatics;
@@ -311,6 +354,41 @@ std::vector<EffectSpec> BuildRegistry() {
         v.push_back(f);
       }
       return v;
+    };
+    r.push_back(std::move(s));
+  }
+  {
+    EffectSpec s;
+    s.key = "sensor_gain";
+    s.subsystems = kSensors;
+    s.params = {Map("column", ParamKind::kColumnMap, "-",
+                    "gain of a measured column, nonzero; a column not listed has gain 1, e.g. "
+                    "`{T1: 0.02}` for a motor torque (N m) read as T1 on a drum of radius 0.02 m")};
+    s.physics =
+        "the sensor reads gain times the true value (plus `sensor_bias`): a tension proxy such as a "
+        "motor torque or current compared with the tension";
+    s.case_fields = [](Effects& e) { return EffectFields{nullptr, {&e.sensor_gain}}; };
+    s.compared = kDynamics;
+    s.fit = [](const Case& c, const FitContext& x) {
+      // Tension columns only (a proxy's scale); the gain is searched within a factor 2 of the case's.
+      std::vector<EffectFit> v;
+      for (const auto& channel : x.channels) {
+        const std::string& column = channel.first;
+        if (column.empty() || (column[0] != 'T' && column[0] != 'P')) continue;
+        double b = 1.0;
+        for (const auto& [k, g] : c.effects.sensor_gain) {
+          if (k == column) b = g;
+        }
+        EffectFit f = Fit(column, std::min(0.5 * b, 2.0 * b), std::max(0.5 * b, 2.0 * b), b);
+        f.output_only = true;
+        v.push_back(f);
+      }
+      return v;
+    };
+    s.check = [](const Case& c, const EffectProblems& problems) {
+      for (const auto& [column, g] : c.effects.sensor_gain) {
+        if (g == 0.0) problems.Fail("effects.sensor_gain." + column, "a nonzero gain", "0");
+      }
     };
     r.push_back(std::move(s));
   }
@@ -591,6 +669,7 @@ CableEffects ResolveCableEffects(const Case& c, int j) {
       if (s.params[i].per_type) CopyField(to.params[i], from.params[i]);
     }
   }
+  if (c.cables[j].pulley.listed) e.pulley = c.cables[j].pulley;
   return e;
 }
 
@@ -651,6 +730,10 @@ void SetEffectValue(Case& c, const EffectSpec& spec, const std::string& paramete
   // The value is the case-wide one: a per-type override would hide it on that type's cables.
   if (spec.cable_fields) {
     for (CableType& type : c.cable_types) *spec.cable_fields(type.effects).listed = false;
+    // The per-cable pulley (cables[j].pulley) likewise.
+    if (spec.key == "pulley") {
+      for (Cable& cable : c.cables) cable.pulley.listed = false;
+    }
   }
   if (spec.on_set) spec.on_set(c.effects);
 }
@@ -696,8 +779,9 @@ std::vector<std::string> StaticsIgnoredEffects(const Case& c) {
       CableEffects e = ResolveCableEffects(c, j);
       if (!acts(s, s.cable_fields(e))) continue;
       CableEffects own = c.type_of(j).effects;
-      const std::string where =
+      std::string where =
           IsListed(s.cable_fields(own)) ? "cable_types." + c.type_of(j).name + ".effects." : "effects.";
+      if (s.key == "pulley" && c.cables[j].pulley.listed) where = "cables[" + std::to_string(j) + "].";
       lines.push_back(where + s.key + tail + "cable " + c.cables[j].name + " " + s.statics_instead + only);
     }
   }

@@ -231,6 +231,78 @@ TEST_CASE("sensor model: latency delays and bias offsets the true values", "[com
   CHECK_THROWS_WITH(SensorReadings(c, tr, t, {"T9"}), Catch::Matchers::Contains("T9"));
 }
 
+TEST_CASE("sensor model: gain and bias read gain * true + bias per channel", "[compare]") {
+  Case c = Base();
+  const Trajectory tr = Simulate(c, SimulationSettingsFromCase(c));
+  REQUIRE(tr.outcome.ok());
+  const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
+  const Eigen::MatrixXd truth = SensorReadings(c, tr, t, {"x", "T1", "T2"});
+  // A torque proxy on T2 (drum radius 0.02 m, 0.1 N m of friction offset), T1 a load cell off by 3 %.
+  c.effects.sensor_gain = {{"T2", 0.02}, {"T1", 1.03}};
+  c.effects.sensor_bias = {{"T2", 0.1}};
+  const Eigen::MatrixXd read = SensorReadings(c, tr, t, {"x", "T1", "T2"});
+  CHECK((read.col(0) - truth.col(0)).cwiseAbs().maxCoeff() == 0.0);  // no gain listed: 1
+  CHECK((read.col(1) - 1.03 * truth.col(1)).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((read.col(2) - (0.02 * truth.col(2)).array().matrix() - Eigen::VectorXd::Constant(t.size(), 0.1))
+            .cwiseAbs()
+            .maxCoeff() < 1e-12);
+  CHECK(HasSensorEffects(c));
+  c.effects.sensor_bias.clear();
+  c.effects.sensor_gain = {{"T1", 1.0}};
+  CHECK_FALSE(HasSensorEffects(c));
+}
+
+TEST_CASE("dynamic diagnosis: a tension proxy's gain is recovered per channel", "[compare]") {
+  // The record of T3 is a proxy read at 0.97 of the tension, with an offset the case knows; the
+  // model with that gain reproduces the noise-free record exactly, and the fit on the noisy one
+  // finds the gain.
+  Case truth = Base();
+  truth.effects.sensor_gain = {{"T3", 0.97}};
+  truth.effects.sensor_bias = {{"T3", 0.2}};
+  const Trajectory tr = Simulate(truth, SimulationSettingsFromCase(truth));
+  REQUIRE(tr.outcome.ok());
+  const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
+  const Eigen::MatrixXd record = SensorReadings(truth, tr, t, kChannels);
+  DynamicTable clean;
+  clean.path = "synthetic";
+  clean.channels = kChannels;
+  clean.t = t;
+  clean.values = record;
+  const DynamicPrediction p = PredictDynamic(truth, clean, CompareSimulationSettings(truth, clean));
+  REQUIRE(p.ok);
+  CHECK((p.values - record).cwiseAbs().maxCoeff() < 1e-9 * record.cwiseAbs().maxCoeff());
+  Case base = Base();
+  base.effects.sensor_bias = {{"T3", 0.2}};
+  DynamicDiagnosisOptions o;
+  o.modes = false;
+  o.candidates = {"sensor_gain"};
+  const DynamicDiagnosis d = DiagnoseDynamic(base, Measure(truth, 71), Sigma(), o);
+  REQUIRE_FALSE(d.ranking.empty());
+  const CandidateFit& f = d.ranking[0];
+  INFO(f.name << "." << f.parameter << " = " << f.value << " +- " << f.stderr_ << ", error " << d.error << " -> "
+              << f.error_after);
+  CHECK(d.verdict == "sensor_gain");
+  CHECK(f.parameter == "T3");
+  CHECK(std::abs(f.value - 0.97) < 3.0 * f.stderr_);
+  CHECK(std::abs(f.value - 0.97) < 1e-3);
+  CHECK(f.error_after <= 1.2);
+}
+
+TEST_CASE("dynamic diagnosis finds hidden body damping among all candidates", "[compare]") {
+  // Damping of the mass's swing along world x (a point mass: body axes are world axes): about 6 %
+  // of critical for the pendulum modes, the size a real rig's platform shows.
+  Case truth = Base();
+  truth.effects.body_damping = {true, Eigen::Vector3d(2.0, 0.0, 0.0), Eigen::Vector3d::Zero()};
+  const DynamicDiagnosis d = Run(Measure(truth, 81));
+  REQUIRE_FALSE(d.ranking.empty());
+  const CandidateFit& f = d.ranking[0];
+  CHECK(d.verdict == "body_damping");
+  CHECK(f.parameter == "translational_x");
+  CHECK(std::abs(f.value - 2.0) < 3.0 * f.stderr_);
+  CHECK(std::abs(f.value / 2.0 - 1.0) < 0.1);
+  CHECK(f.error_after <= 1.2);
+}
+
 TEST_CASE("modal analysis: hanging mass axial frequency and Kelvin-Voigt damping ratio", "[compare]") {
   // Fixed top, mass M at the bottom: (w L / c) tan(w L / c) = rho L / M, c = sqrt(EA / rho).
   const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8, damping = 50.0;

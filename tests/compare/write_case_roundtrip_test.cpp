@@ -66,6 +66,10 @@ void CheckSameModel(const cdpm::Case& a, const cdpm::Case& b) {
   CHECK(e.sensor_latency.seconds == f.sensor_latency.seconds);
   CHECK(e.length_offset == f.length_offset);
   CHECK(e.sensor_bias == f.sensor_bias);
+  CHECK(e.sensor_gain == f.sensor_gain);
+  CHECK(e.body_damping.listed == f.body_damping.listed);
+  CHECK(e.body_damping.translational == f.body_damping.translational);
+  CHECK(e.body_damping.rotational == f.body_damping.rotational);
   CHECK(a.end_effector.mass == b.end_effector.mass);
   CHECK(a.end_effector.inertia_B == b.end_effector.inertia_B);
   CHECK(a.initial_state.pose_offset == b.initial_state.pose_offset);
@@ -113,7 +117,11 @@ TEST_CASE("write-case round trip: every candidate, applied then written then rea
                  "effects:\n"
                  "  aero_drag: {air_density: 0.0, cable_cd: 0.0}\n"
                  "  sensor_bias: {x: 0.001}\n"
+                 "  sensor_gain: {T2: 1.1}\n"
+                 "  body_damping: {translational: [0.5, 0.0, 0.0]}\n"
                  "drive:\n");
+  // A cable with a pulley of its own (a fitted case-wide pulley must clear it).
+  text = Replace(text, "anchor: [0.0, 2.0, 3.0]}", "anchor: [0.0, 2.0, 3.0], pulley: {radius: 0.015}}");
   text = Replace(text, "lengths: point4_lengths.csv", "lengths: " + Data("compare/point4_lengths.csv"));
   const std::string point4 = dir + "/point4_types.yaml";
   std::ofstream(point4) << text;

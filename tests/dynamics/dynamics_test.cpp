@@ -325,6 +325,151 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
 
 namespace {
 
+// Damping ratio from the logarithmic decrement of the peaks of |x(t) - x_eq| (the first peak
+// dropped: it carries the start), delta = ln(x_k / x_{k+N}) / N per period, zeta = delta /
+// sqrt(4 pi^2 + delta^2). Peaks of |x| come twice per period.
+double DecayRatio(const std::vector<double>& x, double x_eq, int* n_peaks) {
+  std::vector<double> peaks;
+  for (size_t k = 1; k + 1 < x.size(); ++k) {
+    const double a = std::abs(x[k - 1] - x_eq), b = std::abs(x[k] - x_eq), d = std::abs(x[k + 1] - x_eq);
+    if (b > a && b >= d && b > 1e-9) peaks.push_back(b);
+  }
+  *n_peaks = static_cast<int>(peaks.size());
+  if (peaks.size() < 4) return NAN;
+  const double delta =
+      std::log(peaks[1] / peaks[peaks.size() - 1]) / static_cast<double>(peaks.size() - 2) * 2.0;
+  return delta / std::sqrt(4.0 * M_PI * M_PI + delta * delta);
+}
+
+}  // namespace
+
+TEST_CASE("body_damping: free decay of a mass on a light cable gives zeta = c / (2 sqrt(k m)) within 3 %",
+          "[dynamics]") {
+  // Two modes of a point mass on one light vertical cable, each damped by its own axis of
+  // body_damping.translational: the axial bounce (k = EA / L, m = M + rho L / 3, Rayleigh's
+  // effective mass of the cable) and the pendulum swing (k = M g / L_stretched, m = M).
+  const double EA = 2e4, rho = 0.01, L = 1.5, M = 2.0, g = 9.81, zeta_target = 0.02;
+  const std::string mode = GENERATE(std::string("axial"), std::string("pendulum"));
+  INFO(mode << " mode");
+  const bool axial = mode == "axial";
+  const double L_stretched = L * (1.0 + (M + 0.5 * rho * L) * g / EA);
+  const double k = axial ? EA / L : M * g / L_stretched, m = axial ? M + rho * L / 3.0 : M;
+  const double coeff = zeta_target * 2.0 * std::sqrt(k * m);
+  Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 9, Scheme::kLumped);
+  c.effects.body_damping.listed = true;
+  c.effects.body_damping.translational = axial ? Eigen::Vector3d(0, 0, coeff) : Eigen::Vector3d(coeff, 0, 0);
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 =
+      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.001})), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  const int axis = axial ? 2 : 0;
+  const double x_eq = sys.BodyPose(y0).p_W(axis);
+  // A push, not an offset: the nodes start on their static shapes and only the mode is excited.
+  Vector6d twist = Vector6d::Zero();
+  twist(axis) = axial ? 1e-3 * std::sqrt(k / m) : 0.02;
+  sys.ApplyInitialOffset(y0, Vector6d::Zero(), twist);
+  const double T = 2.0 * M_PI / std::sqrt(k / m);
+  const Run r = Integrate(sys, y0, 8.0 * T, T / 200.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-12);
+  REQUIRE(r.outcome.ok());
+  std::vector<double> x;
+  for (const Eigen::VectorXd& y : r.y) x.push_back(sys.BodyPose(y).p_W(axis));
+  int n_peaks = 0;
+  const double zeta = DecayRatio(x, x_eq, &n_peaks);
+  INFO("peaks " << n_peaks << ", measured zeta " << zeta << " vs c / (2 sqrt(k m)) = " << zeta_target);
+  REQUIRE(n_peaks >= 10);
+  CHECK(std::abs(zeta / zeta_target - 1.0) < 0.03);
+}
+
+TEST_CASE("body_damping: torsional decay of a quadrifilar pendulum gives zeta = c / (2 sqrt(k I)) within 3 %",
+          "[dynamics]") {
+  // A rigid body on four vertical light cables at radius r about its z axis: twisting it by theta
+  // tilts each cable by r theta / L, so the restoring torque is M g r^2 theta / L (k), with the
+  // inertia Izz; body_damping.rotational z damps it.
+  const double EA = 5e4, L = 1.2, M = 2.0, g = 9.81, r = 0.15, Izz = 0.03, zeta_target = 0.015;  // rho 0.005 in the YAML
+  const double L_stretched = L * (1.0 + 0.25 * M * g / EA);
+  const double k = M * g * r * r / L_stretched;
+  const double coeff = zeta_target * 2.0 * std::sqrt(k * Izz);
+  std::string yaml =
+      "format: cdpm-case/1\nname: quadrifilar\ngravity: [0, 0, -9.81]\n"
+      "end_effector:\n  type: rigid_body\n  mass: 2.0\n  inertia: [0.02, 0.02, 0.03]\n"
+      "  pose: [0, 0, 0, 0, 0, 0]\n"
+      "cable_types:\n  t:\n    EA: 5.0e4\n    rho: 0.005\n"
+      "discretization:\n  nodes: 5\n  scheme: lumped\ncables:\n";
+  const double at[4][2] = {{r, 0}, {0, r}, {-r, 0}, {0, -r}};
+  for (const auto& a : at) {
+    yaml += "  - type: t\n    anchor: [" + std::to_string(a[0]) + ", " + std::to_string(a[1]) +
+            ", 1.2]\n    attachment: [" + std::to_string(a[0]) + ", " + std::to_string(a[1]) +
+            ", 0]\n    length: 1.2\n";
+  }
+  yaml += "effects:\n  body_damping: {rotational: [0, 0, " + std::to_string(coeff) + "]}\n";
+  const Case c = ParseCase(yaml, "quadrifilar.yaml", ".");
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(4, L)));
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 =
+      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  Vector6d twist = Vector6d::Zero();
+  twist(5) = 0.05;  // rad/s about z
+  sys.ApplyInitialOffset(y0, Vector6d::Zero(), twist);
+  const double T = 2.0 * M_PI / std::sqrt(k / Izz);
+  const Run run = Integrate(sys, y0, 8.0 * T, T / 200.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-12);
+  REQUIRE(run.outcome.ok());
+  std::vector<double> gamma;
+  for (const Eigen::VectorXd& y : run.y) {
+    const Eigen::Matrix3d R = sys.BodyPose(y).R_WB;
+    gamma.push_back(std::atan2(R(1, 0), R(0, 0)));
+  }
+  int n_peaks = 0;
+  const double zeta = DecayRatio(gamma, 0.0, &n_peaks);
+  INFO("peaks " << n_peaks << ", measured zeta " << zeta << " vs c / (2 sqrt(k I)) = " << zeta_target);
+  REQUIRE(n_peaks >= 10);
+  CHECK(std::abs(zeta / zeta_target - 1.0) < 0.03);
+}
+
+TEST_CASE("body_damping: the force and moment follow the body axes", "[dynamics]") {
+  // At a turned pose and a moving, spinning state, switching the effect on changes the body's
+  // accelerations by exactly -R C_t R^T v / M and -I^-1 C_r omega_B (du2012: no end masses).
+  Case c = LoadCase(Data("fast50m.yaml"));
+  const Eigen::Vector3d ct(300.0, 800.0, 2000.0), cr(100.0, 400.0, 900.0);
+  Case d = c;
+  d.effects.body_damping = {true, ct, cr};
+  DynamicOptions o;
+  o.nodes = 5;
+  o.scheme = Scheme::kDu2012;
+  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+  const CableSystem off(c, MakeLengthSchedule(c, L0), o), on(d, MakeLengthSchedule(d, L0), o);
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y = cdpm::test::SolvedState(off.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)),
+                                              &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  const int b = off.body_offset();
+  const Eigen::Vector3d v(0.3, -0.2, 0.1), w_B(0.05, -0.1, 0.2);
+  y.segment<3>(b + 3) = v;
+  y.segment<3>(b + 10) = w_B;
+  CableSystem::Workspace ws = off.MakeWorkspace();
+  Eigen::VectorXd yd_off(off.size()), yd_on(on.size());
+  REQUIRE(off.EvalRhs(0.0, y, yd_off, ws));
+  REQUIRE(on.EvalRhs(0.0, y, yd_on, ws));
+  const Eigen::Matrix3d R = off.BodyPose(y).R_WB;
+  const Eigen::Vector3d dv = -R * ct.cwiseProduct(R.transpose() * v) / c.end_effector.mass;
+  const Eigen::Vector3d dw = -c.end_effector.inertia_B.inverse() * cr.cwiseProduct(w_B);
+  const Eigen::Vector3d got_v = yd_on.segment<3>(b + 3) - yd_off.segment<3>(b + 3);
+  const Eigen::Vector3d got_w = yd_on.segment<3>(b + 10) - yd_off.segment<3>(b + 10);
+  INFO("dv " << got_v.transpose() << " expected " << dv.transpose());
+  INFO("dw " << got_w.transpose() << " expected " << dw.transpose());
+  CHECK((got_v - dv).norm() < 1e-9 * dv.norm());
+  CHECK((got_w - dw).norm() < 1e-9 * dw.norm());
+}
+
+namespace {
+
 void CheckEnergyConserved(IntegratorKind kind) {
   INFO("integrator " << ToString(kind));
   Case c = LoadCase(Data("planar2.yaml"));

@@ -90,6 +90,10 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (FAST 50 m, both s
   c.effects.external_wrench.listed = true;
   c.effects.external_wrench.force = Eigen::Vector3d(20, -10, 5);
   c.effects.external_wrench.torque = Eigen::Vector3d(2, -1, 3);
+  // Body damping per body axis, unequal so that the rotation R(q) enters the force.
+  c.effects.body_damping.listed = true;
+  c.effects.body_damping.translational = Eigen::Vector3d(300.0, 800.0, 2000.0);
+  c.effects.body_damping.rotational = Eigen::Vector3d(100.0, 400.0, 900.0);
   for (const Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
     DYNAMIC_SECTION(ToString(scheme)) {
       DynamicOptions o;
@@ -122,6 +126,7 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (point mass on one
       "cable_types:\n  t:\n    EA: 1.0e5\n    rho: 0.05\n"
       "cables:\n  - name: c1\n    type: t\n    anchor: [0, 0, 0]\n    length: 10.0\n"
       "effects:\n  cable_damping: {coefficient: 50.0}\n"
+      "  body_damping: {translational: [3.0, 5.0, 8.0]}\n"
       "discretization:\n  nodes: 7\n";
   const Case c = ParseCase(yaml, "one_cable.yaml", ".");
   for (const Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {

@@ -9,6 +9,7 @@
 
 #include "cdpm/cables/pulley.hpp"
 #include "cdpm/dynamics/cable_system.hpp"
+#include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 
@@ -154,4 +155,48 @@ TEST_CASE("pulley: a span end inside the wheel is flagged, not given a tangent",
     CHECK(P.ExitToward(anchor + 7.0 * e_ref).outside);
     CHECK_FALSE(P.ExitToward(anchor + 0.5 * r * m).outside);  // halfway to the centre
   }
+}
+
+TEST_CASE("pulley: a per-cable pulley block gives the dynamics of the equivalent per-type pulleys",
+          "[dynamics]") {
+  // Four cables with four different swivel pulleys, once as four cable types with a pulley
+  // each, once as one type with a `pulley:` block per cable (over a case-wide pulley that the
+  // blocks replace): the same system, so the same trajectory to the last bit.
+  const double radius[4] = {0.02, 0.025, 0.03, 0.035};
+  const char* anchors[4] = {"[1, 0, 1.5]", "[0, 1, 1.5]", "[-1, 0, 1.5]", "[0, -1, 1.5]"};
+  const char* axes[4] = {"[0, 0, 1]", "[0.1, 0, 1]", "[0, 0.1, 1]", "[0, 0, 1]"};
+  const std::string head =
+      "format: cdpm-case/1\nname: four pulleys\ngravity: [0, 0, -9.81]\n"
+      "end_effector:\n  type: point_mass\n  mass: 2.0\n  pose: [0.05, 0.02, 0.3]\n"
+      "discretization:\n  nodes: 5\n  scheme: lumped\n"
+      "initial_state:\n  velocity: [0.05, -0.03, 0.0]\n"
+      "simulation:\n  t_end: 0.5\n  output_dt: 0.01\n";
+  std::string per_type = head + "cable_types:\n", per_cable = head + "cable_types:\n  rope:\n    EA: 2.0e4\n"
+                                                                     "    rho: 0.02\ncables:\n";
+  for (int j = 0; j < 4; ++j) {
+    per_type += "  rope" + std::to_string(j + 1) + ":\n    EA: 2.0e4\n    rho: 0.02\n    effects:\n" +
+                "      pulley: {radius: " + std::to_string(radius[j]) + ", axis: " + axes[j] + "}\n";
+  }
+  per_type += "cables:\n";
+  for (int j = 0; j < 4; ++j) {
+    per_type += "  - {type: rope" + std::to_string(j + 1) + ", anchor: " + anchors[j] + "}\n";
+    per_cable += "  - type: rope\n    anchor: " + std::string(anchors[j]) + "\n    pulley: {radius: " +
+                 std::to_string(radius[j]) + ", axis: " + axes[j] + "}\n";
+  }
+  per_cable += "effects:\n  pulley: {radius: 0.2}\n";
+  const Case a = ParseCase(per_type, "per_type.yaml", "."), b = ParseCase(per_cable, "per_cable.yaml", ".");
+  const Trajectory ta = Simulate(a, SimulationSettingsFromCase(a)), tb = Simulate(b, SimulationSettingsFromCase(b));
+  INFO(ta.outcome.message << " / " << tb.outcome.message);
+  REQUIRE(ta.outcome.ok());
+  REQUIRE(tb.outcome.ok());
+  REQUIRE(ta.t.size() == tb.t.size());
+  CHECK(ta.pose == tb.pose);
+  CHECK(ta.T_anchor == tb.T_anchor);
+  // And the pulleys act: without them the motion differs.
+  Case none = b;
+  for (Cable& cable : none.cables) cable.pulley.listed = false;
+  none.effects.cable.pulley.listed = false;
+  const Trajectory tn = Simulate(none, SimulationSettingsFromCase(none));
+  REQUIRE(tn.outcome.ok());
+  CHECK((tn.pose - tb.pose).cwiseAbs().maxCoeff() > 1e-5);
 }

@@ -159,6 +159,8 @@ TEST_CASE("every effect of formats.md section 2 is read", "[io]") {
   geometric_stiffness: {factor: 1.0}
   sensor_bias: {x: 0.001, gamma: 0.0, T4: 2.0, P1: -1.0}
   sensor_latency: {seconds: 0.02}
+  body_damping: {translational: [0.1, 0.2, 0.3], rotational: [0.01, 0.02, 0.03]}
+  sensor_gain: {T1: 0.02, P2: 1.1}
 )";
   const std::string per_type = R"(    diameter: 0.004
     effects:
@@ -187,6 +189,11 @@ TEST_CASE("every effect of formats.md section 2 is read", "[io]") {
   REQUIRE(e.sensor_bias.size() == 4);
   CHECK(e.sensor_bias[2] == std::pair<std::string, double>("T4", 2.0));
   CHECK(e.sensor_latency.seconds == 0.02);
+  CHECK(e.body_damping.listed);
+  CHECK(e.body_damping.translational == V(0.1, 0.2, 0.3));
+  CHECK(e.body_damping.rotational == V(0.01, 0.02, 0.03));
+  REQUIRE(e.sensor_gain.size() == 2);
+  CHECK(e.sensor_gain[1] == std::pair<std::string, double>("P2", 1.1));
 
   const cdpm::CableEffects resolved = cdpm::ResolveCableEffects(c, 0);
   CHECK(resolved.cable_damping.coefficient == 9.0);  // the type's wins
@@ -194,6 +201,20 @@ TEST_CASE("every effect of formats.md section 2 is read", "[io]") {
   CHECK(resolved.pulley.radius == 0.1);
   CHECK_FALSE(resolved.pulley.axis.has_value());
   CHECK(resolved.aero_drag.body_cda == V(0.1, 0.2, 0.3));
+}
+
+TEST_CASE("a cable's own pulley block is read and replaces the type's", "[io]") {
+  std::string text = Replace(kBase, "    type: steel\n    anchor: [2, -2, 3]\n",
+                             "    type: steel\n    pulley: {radius: 0.03, axis: [0, 0, 5]}\n    anchor: [2, -2, 3]\n");
+  text = Replace(text, "    diameter: 0.004\n", "    diameter: 0.004\n    effects:\n      pulley: {radius: 0.01}\n");
+  const cdpm::Case c = Parse(text);
+  CHECK_FALSE(c.cables[0].pulley.listed);
+  REQUIRE(c.cables[1].pulley.listed);
+  CHECK(cdpm::ResolveCableEffects(c, 0).pulley.radius == 0.01);
+  const cdpm::PulleyEffect p = cdpm::ResolveCableEffects(c, 1).pulley;
+  CHECK(p.radius == 0.03);
+  REQUIRE(p.axis.has_value());
+  CHECK(*p.axis == V(0, 0, 1));  // normalised
 }
 
 TEST_CASE("drive: a length table relative to the case file", "[io]") {
@@ -579,6 +600,41 @@ TEST_CASE("non-physical values are errors, with the line of the key", "[io]") {
     const std::string text =
         Replace(kBase, "  cable_damping: {coefficient: 5.0}\n", "  length_offset: {L0: 0.01}\n");
     REQUIRE_CASE_ERROR(text, "effects.length_offset.L0", LineOf(text, "L0"));
+  }
+  SECTION("a per-cable pulley with a negative radius") {
+    const std::string text =
+        Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n", "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      radius: -0.02\n");
+    REQUIRE_CASE_ERROR(text, "cables[1].pulley.radius", LineOf(text, "radius: -0.02"));
+  }
+  SECTION("a per-cable pulley with a zero axis") {
+    const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
+                                     "    attachment: [0.1, -0.1, 0.1]\n    pulley: {radius: 0.02, axis: [0, 0, 0]}\n");
+    REQUIRE_CASE_ERROR(text, "cables[1].pulley.axis", LineOf(text, "pulley:"));
+  }
+  SECTION("a per-cable pulley with an unknown key") {
+    const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
+                                     "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      radius: 0.02\n      axle: [1, 0, 0]\n");
+    REQUIRE_CASE_ERROR(text, "cables[1].pulley.axle", LineOf(text, "axle"));
+  }
+  SECTION("a per-cable pulley without a radius") {
+    const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
+                                     "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      axis: [1, 0, 0]\n");
+    REQUIRE_CASE_ERROR(text, "cables[1].pulley", LineOf(text, "pulley:"));
+  }
+  SECTION("a negative body damping coefficient") {
+    const std::string text = Replace(kBase, "  cable_damping: {coefficient: 5.0}\n",
+                                     "  body_damping:\n    translational: [0.1, -0.2, 0.3]\n");
+    REQUIRE_CASE_ERROR(text, "effects.body_damping.translational", LineOf(text, "translational"));
+  }
+  SECTION("a zero sensor gain") {
+    const std::string text = Replace(kBase, "  cable_damping: {coefficient: 5.0}\n",
+                                     "  sensor_gain:\n    T1: 1.0\n    T2: 0\n");
+    REQUIRE_CASE_ERROR(text, "effects.sensor_gain.T2", LineOf(text, "T2: 0"));
+  }
+  SECTION("a sensor gain for a column that is not measured") {
+    const std::string text =
+        Replace(kBase, "  cable_damping: {coefficient: 5.0}\n", "  sensor_gain:\n    T5: 1.0\n");
+    REQUIRE_CASE_ERROR(text, "effects.sensor_gain.T5", LineOf(text, "T5"));
   }
   SECTION("a sensor bias for a column that is not measured") {
     const std::string text = Replace(kBase, "  cable_damping: {coefficient: 5.0}\n",

@@ -204,6 +204,34 @@ TEST_CASE("Validate rejects non-physical parameters, naming the key", "[model]")
     c.effects.sensor_latency = {true, -0.01};
     REQUIRE_INVALID(c, "effects.sensor_latency.seconds");
   }
+  SECTION("body damping: coefficients >= 0, no rotation for a point mass") {
+    c.effects.body_damping = {true, Eigen::Vector3d(0.0, -1.0, 0.0), Eigen::Vector3d::Zero()};
+    REQUIRE_INVALID(c, "effects.body_damping.translational");
+    c = MakeRigidCase();
+    c.effects.body_damping = {true, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, -0.1)};
+    REQUIRE_INVALID(c, "effects.body_damping.rotational");
+    c = MakePointMassCase();
+    c.effects.body_damping = {true, Eigen::Vector3d(1.0, 1.0, 1.0), Eigen::Vector3d::Zero()};
+    CHECK_NOTHROW(cdpm::Validate(c));
+    c.effects.body_damping.rotational.z() = 0.1;
+    REQUIRE_INVALID(c, "effects.body_damping.rotational");
+  }
+  SECTION("sensor gains: finite, nonzero, on measured columns") {
+    c.effects.sensor_gain = {{"T1", 0.0}};
+    REQUIRE_INVALID(c, "effects.sensor_gain.T1");
+    c.effects.sensor_gain = {{"T1", nan}};
+    REQUIRE_INVALID(c, "effects.sensor_gain.T1");
+    c.effects.sensor_gain = {{"T1", -0.5}, {"T1", 2.0}};  // a sign flip is a gain; twice is not
+    REQUIRE_INVALID(c, "effects.sensor_gain.T1");
+    c.effects.sensor_gain = {{"T1", -0.5}};
+    CHECK_NOTHROW(cdpm::Validate(c));
+  }
+  SECTION("a per-cable pulley: radius >= 0, a unit axis") {
+    c.cables[2].pulley = {true, -0.01, std::nullopt};
+    REQUIRE_INVALID(c, "cables[2].pulley.radius");
+    c.cables[2].pulley = {true, 0.01, Eigen::Vector3d(0.0, 0.0, 2.0)};
+    REQUIRE_INVALID(c, "cables[2].pulley.axis");
+  }
   SECTION("fractions outside [0, 1]") {
     c.effects.cable.cable_sag = {true, 1.5};
     REQUIRE_INVALID(c, "effects.cable_sag.weight_factor");

@@ -1,6 +1,7 @@
 // The effect registry: its table is complete and consistent with the model structs, it drives
 // ResolveCableEffects, the candidates' apply and the docs table (docs/effects.md).
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -22,7 +23,8 @@ TEST_CASE("effect registry: every key of formats.md section 2, each once, with f
           "[model]") {
   const std::set<std::string> formats = {
       "cable_damping",   "aero_drag", "external_wrench",     "pulley",      "length_offset", "extra_length",
-      "transport_terms", "cable_sag", "geometric_stiffness", "sensor_bias", "sensor_latency"};
+      "transport_terms", "cable_sag", "geometric_stiffness", "sensor_bias", "sensor_latency",
+      "body_damping",    "sensor_gain"};
   std::set<std::string> keys;
   cdpm::Effects e;
   cdpm::CableEffects t;
@@ -118,4 +120,68 @@ TEST_CASE("effect registry: the statics names what it ignores at rest, and only 
   REQUIRE(notes.size() == 3);  // drag on both cables, the pulley on c2 only
   CHECK(notes[0].rfind("effects.aero_drag is not modelled by the statics; cable c1", 0) == 0);
   CHECK(notes[2].rfind("cable_types.rope.effects.pulley is not modelled by the statics; cable c2", 0) == 0);
+}
+
+TEST_CASE("effect registry: a cable's own pulley replaces its type's and the case-wide one", "[model]") {
+  cdpm::Case c;
+  c.cable_types.resize(1);
+  c.cable_types[0].name = "rope";
+  c.cables.resize(3);
+  for (int j = 0; j < 3; ++j) c.cables[static_cast<size_t>(j)].name = "c" + std::to_string(j + 1);
+  c.effects.cable.pulley = {true, 0.01, std::nullopt};
+  c.cables[1].pulley = {true, 0.03, Eigen::Vector3d::UnitX()};
+  CHECK(cdpm::ResolveCableEffects(c, 0).pulley.radius == 0.01);
+  const cdpm::PulleyEffect own = cdpm::ResolveCableEffects(c, 1).pulley;
+  CHECK(own.radius == 0.03);
+  REQUIRE(own.axis.has_value());
+  CHECK(*own.axis == Eigen::Vector3d::UnitX());
+  c.cable_types[0].effects.pulley = {true, 0.02, std::nullopt};  // the type's replaces the case-wide
+  CHECK(cdpm::ResolveCableEffects(c, 2).pulley.radius == 0.02);
+  CHECK(cdpm::ResolveCableEffects(c, 1).pulley.radius == 0.03);  // the cable's own still wins
+  // The statics note names the cable's own block.
+  const std::vector<std::string> notes = cdpm::StaticsIgnoredEffects(c);
+  REQUIRE(notes.size() == 3);
+  CHECK(notes[1].rfind("cables[1].pulley is not modelled by the statics; cable c2", 0) == 0);
+  // A fitted case-wide radius acts on every cable: the per-cable blocks are cleared too.
+  cdpm::SetEffectValue(c, *cdpm::FindEffect("pulley"), "radius", 0.04);
+  for (int j = 0; j < 3; ++j) CHECK(cdpm::ResolveCableEffects(c, j).pulley.radius == 0.04);
+}
+
+TEST_CASE("effect registry: body_damping and sensor_gain candidates", "[model]") {
+  cdpm::Case c;
+  c.end_effector.mass = 2.0;
+  c.cable_types.resize(1);
+  c.cables.resize(2);
+  cdpm::FitContext x;
+  x.dynamic = true;
+  x.span = 1.5;
+  x.arm = 0.1;
+  x.channels = {{"x", 0.1}, {"T1", 5.0}, {"P2", 5.0}};
+  const EffectSpec& damping = *cdpm::FindEffect("body_damping");
+  std::vector<cdpm::EffectFit> fits = damping.fit(c, x);
+  REQUIRE(fits.size() == 6);  // per body axis, translational and rotational (a rigid body)
+  CHECK(fits[0].parameter == "translational_x");
+  CHECK(fits[5].parameter == "rotational_z");
+  // Up to critical damping of a pendulum of the span: 2 m sqrt(g / span).
+  CHECK(fits[0].hi == Approx(2.0 * 2.0 * std::sqrt(9.81 / 1.5)));
+  CHECK(fits[3].hi == Approx(fits[0].hi * 0.01));
+  cdpm::SetEffectValue(c, damping, "rotational_y", 0.5);
+  CHECK(c.effects.body_damping.listed);
+  CHECK(c.effects.body_damping.rotational == Eigen::Vector3d(0.0, 0.5, 0.0));
+  c.end_effector.type = cdpm::EndEffectorType::kPointMass;
+  CHECK(damping.fit(c, x).size() == 3);  // a point mass has no rotation
+
+  const EffectSpec& gain = *cdpm::FindEffect("sensor_gain");
+  c.effects.sensor_gain = {{"P2", 0.02}};
+  fits = gain.fit(c, x);
+  REQUIRE(fits.size() == 2);  // the tension columns only
+  CHECK(fits[0].parameter == "T1");
+  CHECK(fits[0].base == 1.0);  // a column not listed reads gain 1
+  CHECK(fits[0].lo == 0.5);
+  CHECK(fits[0].hi == 2.0);
+  CHECK(fits[0].output_only);
+  CHECK(fits[1].base == 0.02);
+  cdpm::SetEffectValue(c, gain, "T1", 0.9);
+  CHECK(cdpm::EffectValue(c, gain, "T1") == 0.9);
+  CHECK(c.effects.sensor_gain.size() == 2);
 }

@@ -60,7 +60,7 @@ struct DynamicPrediction {
   Eigen::MatrixXd values;  ///< samples x channels, what the model's sensors read
   Trajectory trajectory;
 };
-/// Runs the case and reads its sensors (sensor_bias, sensor_latency) at the measurement times.
+/// Runs the case and reads its sensors (sensor_gain, sensor_bias, sensor_latency) at the measurement times.
 /// Solver failures come back as !ok with the message, never as values.
 DynamicPrediction PredictDynamic(const Case& c, const DynamicTable& t, const SimulationSettings& s);
 
@@ -69,8 +69,9 @@ Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, 
 
 /// The dynamic candidates: RegistryCandidates (compare/diagnosis.hpp) for a time series, i.e.
 /// every effect of the registry fitted by time series (docs/effects.md: cable_damping,
-/// aero_drag, external_wrench, extra_length, pulley, transport_terms, length_offset per cable,
-/// sensor_bias per measured column, sensor_latency) and the corrections EA, rho, mass,
+/// aero_drag, external_wrench, body_damping per body axis, extra_length, pulley,
+/// transport_terms, length_offset per cable, sensor_bias per measured column, sensor_gain per
+/// tension column, sensor_latency) and the corrections EA, rho, mass,
 /// pose_offset_z, inertia (rigid body), initial_offset x/y/z; ranges from the case and the
 /// record (cdpm/model/effect_registry.cpp), finite-difference steps 1e-3 of each range.
 std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t);

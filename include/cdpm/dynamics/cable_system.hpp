@@ -233,6 +233,8 @@ class CableSystem {
   // want_E (the Jacobian needs it, the RHS does not).
   BodyAccel SolveBody(const Pose& pose, const Eigen::Vector3d& w_B, const Eigen::Vector3d& F_W,
                       const Eigen::Vector3d& M_B, const Eigen::VectorXd& m_end, bool want_E) const;
+  // Adds the body_damping force (world, at the centroid) and moment (world) at this pose and twist.
+  void AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F, Eigen::Vector3d& M) const;
   // The equilibrium from state y with the given weight scale (one nested solve).
   EquilibriumResult EquilibrateScaled(double t, const Eigen::VectorXd& y, const EquilibriumOptions& opt,
                                       double weight, EquilibriumStats& stats) const;
@@ -253,6 +255,9 @@ class CableSystem {
                   m_ext_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d body_cda_ = Eigen::Vector3d::Zero(), wind_ = Eigen::Vector3d::Zero();
   double air_density_ = 0;
+  // body_damping: viscous coefficients along / about the body axes (zero: off).
+  Eigen::Vector3d damp_t_ = Eigen::Vector3d::Zero(), damp_r_ = Eigen::Vector3d::Zero();
+  bool body_damping_ = false;
   int size_ = 0, body_offset_ = 0, max_nodes_ = 0;
   Eigen::SparseMatrix<double> jac_pattern_;  // compressed JacobianPattern()
 };

@@ -5,6 +5,7 @@
 /// measurement columns of section 4 (x, y, z, alpha, beta, gamma, T1..Tn, P1..Pn):
 ///  - sensor_latency: a reading at time t is the true value at t - seconds (before the first
 ///    sample, the first sample's value: the run starts at rest);
+///  - sensor_gain: a factor per column (1 when not listed), applied before the bias;
 ///  - sensor_bias: a constant offset added per column.
 /// Between samples the trajectory is interpolated by cubic Hermite splines with
 /// finite-difference slopes (third-order accurate; linear interpolation would make a latency
@@ -27,12 +28,12 @@ Eigen::VectorXd TrajectoryColumn(const Case& c, const Trajectory& tr, const std:
 /// Cubic Hermite interpolation of samples (t_k, v_k) at time t (clamped to [t_0, t_last]).
 double InterpolateHermite(const std::vector<double>& t, const Eigen::VectorXd& v, double at);
 
-/// The readings of `columns` at times `t` with the case's sensor_latency and sensor_bias
+/// The readings of `columns` at times `t` with the case's sensor_latency, sensor_gain and sensor_bias
 /// (rows = times, cols = columns). @throws cdpm::Error for an unknown column.
 Eigen::MatrixXd SensorReadings(const Case& c, const Trajectory& tr, const Eigen::VectorXd& t,
                                const std::vector<std::string>& columns);
 
-/// True when the case lists a non-zero sensor effect.
+/// True when the case lists a sensor effect that changes a reading (a bias or latency not 0, a gain not 1).
 bool HasSensorEffects(const Case& c);
 
 }  // namespace cdpm

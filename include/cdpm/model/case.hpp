@@ -51,6 +51,13 @@ struct ExternalWrenchEffect {
   Eigen::Vector3d force = Eigen::Vector3d::Zero();   ///< N
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  ///< N m
 };
+/// Viscous damping of the end-effector's motion, per body axis: force -R diag(translational) R^T v
+/// on the centroid and moment -R diag(rotational) omega_B (a point mass: world axes, no moment).
+struct BodyDampingEffect {
+  bool listed = false;
+  Eigen::Vector3d translational = Eigen::Vector3d::Zero();  ///< N s/m, body axes
+  Eigen::Vector3d rotational = Eigen::Vector3d::Zero();     ///< N m s/rad, body axes
+};
 /// The cable leaves a pulley of this radius instead of a fixed point.
 struct PulleyEffect {
   bool listed = false;
@@ -97,6 +104,7 @@ struct CableEffects {
 struct Effects {
   CableEffects cable;  ///< defaults for every cable
   ExternalWrenchEffect external_wrench;
+  BodyDampingEffect body_damping;
   TransportTermsEffect transport_terms;
   GeometricStiffnessEffect geometric_stiffness;
   SensorLatencyEffect sensor_latency;
@@ -104,6 +112,9 @@ struct Effects {
   std::vector<std::pair<int, double>> length_offset;
   /// sensor_bias: (measured column name, offset in that column's unit).
   std::vector<std::pair<std::string, double>> sensor_bias;
+  /// sensor_gain: (measured column name, gain); a column not listed has gain 1. A reading is
+  /// gain * (true value, delayed by sensor_latency) + bias.
+  std::vector<std::pair<std::string, double>> sensor_gain;
 };
 
 // ---------------------------------------------------------------- topology and parameters
@@ -125,6 +136,9 @@ struct Cable {
   Eigen::Vector3d attachment_B = Eigen::Vector3d::Zero();  ///< m, body frame (zero for a point mass)
   std::optional<double> length;                            ///< m, unstretched free length at t = 0
   int nodes = 0;  ///< nodes incl. both ends (resolved: never 0 after reading)
+  /// cables[j].pulley: this cable's own pulley (listed: replaces the pulley of its type and the
+  /// case-wide one), so that every cable can have its swivel pulley without a type of its own.
+  PulleyEffect pulley;
 };
 
 struct EndEffector {
@@ -282,7 +296,8 @@ struct Case {
   int FindCable(const std::string& name) const;
 };
 
-/// The cable effects in force for cable j: the per-type ones where listed, else the case-wide ones.
+/// The cable effects in force for cable j: the per-type ones where listed, else the case-wide ones;
+/// the cable's own `pulley` where listed.
 CableEffects ResolveCableEffects(const Case& c, int j);
 
 /// Checks everything the reader checks that does not need the YAML text (physical ranges,
