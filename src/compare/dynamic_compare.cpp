@@ -277,19 +277,60 @@ Eigen::MatrixXd WhitenedResiduals(const DynamicTable& t, const Eigen::MatrixXd& 
 struct ModelInputs {
   std::vector<std::string> names;
   std::vector<Eigen::VectorXd> series;
-  double peak_rate = 0.0;   // largest |dL/dt| of any cable
-  Eigen::VectorXd rate_at;  // per sample, the largest |dL/dt| over the cables
+  /// Per sample, the largest change of a cable's length over a short window around it (m) in
+  /// units of that cable's threshold (see MovingScore): above 1, the drive moves there.
+  Eigen::VectorXd moving;
 };
+
+// How much cable j's commanded length moves around each measurement time, relative to what a
+// length that does not move would show: the change over a window of w = max(0.05 s, 4 samples)
+// centred on the sample, against a threshold of the largest of
+//  - 1 % of the largest such change of any cable (the old rule: a rate above 1 % of its peak),
+//  - the length table's noise: 6 sqrt(2) sigma, sigma = median |third difference| / sqrt(20)
+//    (1.48 MAD of white noise), so a jittering encoder record is not "forced",
+//  - twice its resolution (the smallest nonzero step between samples: a quantised constant
+//    toggles by one step) and a rounding floor of 1e-9 (1 m + |L|).
+// A constant-length record has no forced sample at all.
+Eigen::MatrixXd WindowedLengthChange(const Trajectory& tr, const DynamicTable& t, Eigen::VectorXd* floors) {
+  const Eigen::Index K = t.values.rows(), n = tr.lengths.cols();
+  Eigen::MatrixXd change = Eigen::MatrixXd::Zero(K, n);
+  floors->setZero(n);
+  if (K < 2 || tr.t.size() < 2) return change;
+  const double dt = (t.t(K - 1) - t.t(0)) / static_cast<double>(K - 1);
+  const double half = 0.5 * std::max(0.05, 4.0 * dt);
+  const double t_lo = tr.t.front(), t_hi = tr.t.back();
+  std::vector<double> d3;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::VectorXd L = tr.lengths.col(j);
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const double a = std::clamp(t.t(i) - half, t_lo, t_hi), b = std::clamp(t.t(i) + half, t_lo, t_hi);
+      change(i, j) = std::abs(InterpolateHermite(tr.t, L, b) - InterpolateHermite(tr.t, L, a));
+    }
+    double step = 0.0;
+    d3.clear();
+    for (Eigen::Index k = 0; k + 1 < L.size(); ++k) {
+      const double d = std::abs(L(k + 1) - L(k));
+      if (d > 0.0 && (step == 0.0 || d < step)) step = d;
+      if (k + 3 < L.size()) d3.push_back(std::abs(L(k + 3) - 3.0 * L(k + 2) + 3.0 * L(k + 1) - L(k)));
+    }
+    double sigma = 0.0;
+    if (!d3.empty()) {
+      std::nth_element(d3.begin(), d3.begin() + static_cast<std::ptrdiff_t>(d3.size() / 2), d3.end());
+      sigma = 1.4826 * d3[d3.size() / 2] / std::sqrt(20.0);
+    }
+    (*floors)(j) =
+        std::max({6.0 * std::sqrt(2.0) * sigma, 2.0 * step, 1e-9 * (1.0 + L.cwiseAbs().maxCoeff())});
+  }
+  return change;
+}
+
 ModelInputs InputsAtSamples(const Case& c, const Trajectory& tr, const DynamicTable& t) {
   const Eigen::Index K = t.values.rows();
   ModelInputs in;
-  in.rate_at = Eigen::VectorXd::Zero(K);
   for (int j = 0; j < c.num_cables(); ++j) {
     const Eigen::VectorXd rate = Rate(tr.t, tr.lengths.col(j));
     Eigen::VectorXd at(K);
     for (Eigen::Index i = 0; i < K; ++i) at(i) = InterpolateHermite(tr.t, rate, t.t(i));
-    in.peak_rate = std::max(in.peak_rate, at.cwiseAbs().maxCoeff());
-    in.rate_at = in.rate_at.cwiseMax(at.cwiseAbs());
     in.names.push_back("dL" + std::to_string(j + 1) + "/dt");
     in.series.push_back(at);
   }
@@ -300,15 +341,23 @@ ModelInputs InputsAtSamples(const Case& c, const Trajectory& tr, const DynamicTa
     in.names.push_back(std::string("v") + kPoseCols[a]);
     in.series.push_back(at);
   }
+  Eigen::VectorXd floors;
+  const Eigen::MatrixXd change = WindowedLengthChange(tr, t, &floors);
+  const double peak = change.size() ? change.maxCoeff() : 0.0;
+  in.moving = Eigen::VectorXd::Zero(K);
+  for (Eigen::Index j = 0; j < change.cols(); ++j) {
+    const double threshold = std::max(0.01 * peak, floors(j));
+    in.moving = in.moving.cwiseMax(change.col(j) / threshold);
+  }
   return in;
 }
 
-// Per sample: 1 in a forced window (some length rate above 1 % of its peak), 0 in a free one.
+// Per sample: 1 in a forced window (the drive moves a cable there, ModelInputs::moving), 0 in a
+// free one.
 std::vector<int> ForcedSamples(const DynamicTable& t, const ModelInputs& in) {
   const Eigen::Index K = t.values.rows();
   std::vector<int> forced(static_cast<size_t>(K), 0);
-  for (Eigen::Index i = 0; i < K; ++i)
-    forced[static_cast<size_t>(i)] = in.peak_rate > 0.0 && in.rate_at(i) > 0.01 * in.peak_rate;
+  for (Eigen::Index i = 0; i < K; ++i) forced[static_cast<size_t>(i)] = in.moving(i) > 1.0;
   // A rate hovering at the threshold (the end of a ramp) would cut slivers of a few samples:
   // runs shorter than 0.1 s join the window before them.
   for (size_t i0 = 0, i = 1; i <= forced.size(); ++i) {

@@ -303,6 +303,74 @@ TEST_CASE("dynamic diagnosis finds hidden body damping among all candidates", "[
   CHECK(f.error_after <= 1.2);
 }
 
+TEST_CASE("dynamic windows: a record at constant lengths is one free window", "[compare]") {
+  // The drive holds the lengths (the table's first row for the whole record) and the mass swings
+  // after a push: free vibration throughout, with a free error, also when the length table
+  // carries an encoder's jitter of +-1 resolution step (1e-5 m) and rounding.
+  Case c = Base();
+  const Eigen::RowVectorXd L0 = c.drive.lengths.L.row(0);
+  c.drive.lengths.t = Eigen::VectorXd::LinSpaced(501, 0.0, 5.0);
+  for (const bool jitter : {false, true}) {
+    DYNAMIC_SECTION((jitter ? "jittering lengths" : "exactly constant lengths")) {
+      c.drive.lengths.L = L0.replicate(501, 1);
+      if (jitter) {
+        std::mt19937 rng(5);
+        std::uniform_int_distribution<int> step(-1, 1);
+        for (Eigen::Index i = 0; i < c.drive.lengths.L.rows(); ++i)
+          for (Eigen::Index j = 0; j < c.drive.lengths.L.cols(); ++j)
+            c.drive.lengths.L(i, j) += 1e-5 * step(rng) + 1e-15 * static_cast<double>(i % 3);
+      }
+      c.initial_state.velocity << 0.05, -0.02, 0.0, 0.0, 0.0, 0.0;
+      DynamicDiagnosisOptions o;
+      o.modes = false;
+      o.candidates = {"cable_damping"};
+      const DynamicDiagnosis d = DiagnoseDynamic(c, Measure(c, 91), Sigma(), o);
+      REQUIRE(d.windows.size() == 1);
+      CHECK(d.windows[0].name == "free");
+      CHECK(d.windows[0].t0 == 0.0);
+      CHECK(d.windows[0].t1 == Approx(5.0));
+      CHECK(std::isfinite(d.windows[0].error));
+      for (const ChannelDiagnostics& ch : d.channel) {
+        CHECK(std::isfinite(ch.free_nrms));
+        CHECK(std::isnan(ch.forced_nrms));
+      }
+    }
+  }
+}
+
+TEST_CASE("dynamic windows: the drive's moves are forced, its holds free", "[compare]") {
+  // point4's table rests until 0.3 s, then moves the cables in strokes with holds between them
+  // (all lengths constant) and holds from about 2 s: every sample of the table farther than
+  // 0.06 s (the 0.05 s window and a sample) from a window boundary is in a forced window exactly
+  // when some length changes next to it.
+  const DynamicDiagnosis d = [] {
+    DynamicDiagnosisOptions o;
+    o.modes = false;
+    o.candidates = {"cable_damping"};
+    return DiagnoseDynamic(Base(), Measure(Base(), 92), Sigma(), o);
+  }();
+  for (const WindowError& w : d.windows) UNSCOPED_INFO(w.name << " " << w.t0 << " .. " << w.t1);
+  REQUIRE(d.windows.size() >= 3);
+  CHECK(d.windows.front().name == "free");
+  CHECK(d.windows.back().name == "free");
+  CHECK(d.windows.back().seconds > 2.5);
+  for (size_t k = 1; k < d.windows.size(); ++k) CHECK(d.windows[k].name != d.windows[k - 1].name);
+  const Eigen::MatrixXd& L = Base().drive.lengths.L;
+  const Eigen::VectorXd& tl = Base().drive.lengths.t;
+  int checked = 0;
+  for (Eigen::Index i = 1; i + 1 < L.rows(); ++i) {
+    const bool moves = (L.row(i + 1) - L.row(i)).cwiseAbs().maxCoeff() > 0.0 ||
+                       (L.row(i) - L.row(i - 1)).cwiseAbs().maxCoeff() > 0.0;
+    for (const WindowError& w : d.windows) {
+      if (tl(i) < w.t0 + 0.06 || tl(i) > w.t1 - 0.06) continue;
+      INFO("t = " << tl(i) << " in a " << w.name << " window, the table " << (moves ? "moves" : "holds"));
+      CHECK((w.name == "forced") == moves);
+      ++checked;
+    }
+  }
+  CHECK(checked > 150);
+}
+
 TEST_CASE("modal analysis: hanging mass axial frequency and Kelvin-Voigt damping ratio", "[compare]") {
   // Fixed top, mass M at the bottom: (w L / c) tan(w L / c) = rho L / M, c = sqrt(EA / rho).
   const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8, damping = 50.0;

@@ -78,7 +78,10 @@ std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t);
 
 /// Error over a time window (cells whose time falls in it).
 struct WindowError {
-  std::string name;  ///< "forced" (some |dL/dt| above 1 % of its peak) or "free"
+  /// "forced" (the drive moves some cable: its length changes over 0.05 s by more than 1 % of
+  /// the largest such change and more than the length table's noise and resolution) or "free"
+  /// (a record at constant lengths is one free window)
+  std::string name;
   double t0 = 0.0, t1 = 0.0, seconds = 0.0;
   int cells = 0;
   double error = NAN;
