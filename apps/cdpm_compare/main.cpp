@@ -9,7 +9,9 @@
 //
 // Writes DIR/report.json (formats.md section 5, plus where the model fails and the measured and
 // model values) and prints the baseline error, where it fails, the ranking, the verdict and the
-// error per step; progress on stderr (when it is a terminal) while candidates are fitted.
+// error per step; progress on stderr while candidates are fitted (a terminal: one line redrawn
+// in place; a pipe or a log file: a line every --progress-every seconds, default 5, with the
+// model runs done and the candidates left, and a last line when the fits are done).
 // Exit status (docs/guarantees.md): 0 done (whatever the verdict), 1 the model cannot be run on
 // the case as given (solver failure), 2 bad input (output paths included: checked before the
 // work), 3 an output could not be written. An earlier DIR/report.json is removed at the start;
@@ -17,8 +19,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <string>
@@ -42,7 +46,8 @@ using namespace cdpm;
 
 constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
-    "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] --out DIR\n"
+    "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
+    "                    [--progress-every SECONDS] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
 using cdpm::SplitList;
@@ -54,6 +59,43 @@ void CheckNoiseColumns(const std::map<std::string, double>& noise, const std::ve
       throw Error("", 0, "--noise", "a measured column of " + measured, "'" + col + "'");
   }
 }
+
+// Progress on stderr. A terminal gets one line redrawn in place; anything else (a pipe, a log
+// file) gets a line "cdpm_compare: <progress>" at the first update and then at most every
+// `every` seconds (0: every update), and a last line with the number of model runs.
+class ProgressReporter {
+ public:
+  ProgressReporter(bool tty, double every) : tty_(tty), every_(every) {}
+  std::function<void(const std::string&)> Callback() {
+    return [this](const std::string& s) { Report(s); };
+  }
+  void Done(int runs) const {
+    if (tty_) {
+      std::fprintf(stderr, "\r%-60s\r", "");
+    } else {
+      std::fprintf(stderr, "cdpm_compare: fits done, %d model runs\n", runs);
+      std::fflush(stderr);
+    }
+  }
+
+ private:
+  void Report(const std::string& s) {
+    if (tty_) {
+      std::fprintf(stderr, "\r%-60.60s", s.c_str());
+      return;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (any_ && std::chrono::duration<double>(now - last_).count() < every_) return;
+    any_ = true;
+    last_ = now;
+    std::fprintf(stderr, "cdpm_compare: %s\n", s.c_str());
+    std::fflush(stderr);
+  }
+  bool tty_ = false;
+  double every_ = 5.0;
+  bool any_ = false;
+  std::chrono::steady_clock::time_point last_;
+};
 
 // The outputs of a run, checked before any work and written at the end: the fitted case
 // first, report.json last (its presence means the run completed).
@@ -79,12 +121,13 @@ struct Outputs {
   }
 };
 
-int RunStatic(const Case& c, const CompareInputs& in, const StaticDiagnosisOptions& opt, const Outputs& out) {
+int RunStatic(const Case& c, const CompareInputs& in, const StaticDiagnosisOptions& opt, const Outputs& out,
+              const ProgressReporter& progress) {
   const StaticTable table = ReadStaticTable(in.measured, c);
   CheckNoiseColumns(in.given_noise, table.channels, in.measured);
   const Eigen::VectorXd sigma = ChannelNoise(table, in.given_noise);
   const StaticDiagnosis d = DiagnoseStatic(c, table, sigma, opt);
-  if (opt.progress) std::fprintf(stderr, "\r%-60s\r", "");
+  progress.Done(d.model_evaluations);
   for (const ExcludedRow& e : d.excluded)
     std::fprintf(stderr, "cdpm_compare: %s:%d: row %d left out, the statics of the case fail there: %s\n",
                  in.measured.c_str(), e.line, e.row, e.reason.c_str());
@@ -96,12 +139,12 @@ int RunStatic(const Case& c, const CompareInputs& in, const StaticDiagnosisOptio
 }
 
 int RunDynamic(const Case& c, const CompareInputs& in, const DynamicDiagnosisOptions& opt,
-               const Outputs& out) {
+               const Outputs& out, const ProgressReporter& progress) {
   const DynamicTable table = ReadDynamicTable(in.measured, c);
   CheckNoiseColumns(in.given_noise, table.channels, in.measured);
   const Eigen::VectorXd sigma = DynamicNoise(table, in.given_noise);
   const DynamicDiagnosis d = DiagnoseDynamic(c, table, sigma, opt);
-  if (opt.progress) std::fprintf(stderr, "\r%-60s\r", "");
+  progress.Done(d.model_evaluations);
   const CompareReport rep = MakeDynamicReport(c, table, d, in);
   out.Write(in.case_path, d, rep);
   std::fputs(rep.text.c_str(), stdout);
@@ -117,7 +160,7 @@ int main(int argc, char** argv) {
   std::map<std::string, double> noise;
   std::vector<std::string> candidates;
   bool stepwise = false, modes_only = false, modes = true;
-  double modes_t = 0.0;
+  double modes_t = 0.0, progress_every = 5.0;
   int threads = 0;
   try {
     for (int i = 1; i < argc; ++i) {
@@ -141,6 +184,12 @@ int main(int argc, char** argv) {
       else if (a == "--threads") {
         threads =
             static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
+      } else if (a == "--progress-every") {
+        const std::string v = next();
+        const std::optional<double> pv = cdpm::ParseFiniteNumber(v);
+        if (!pv || !(*pv >= 0.0))
+          throw Error("", 0, a, "a time >= 0 (s) between progress lines (0: every update)", "'" + v + "'");
+        progress_every = *pv;
       } else if (a == "--t") {
         const std::string v = next();
         const std::optional<double> tv = cdpm::ParseFiniteNumber(v);
@@ -192,22 +241,21 @@ int main(int argc, char** argv) {
     const Case c = LoadCase(case_path);
     const CompareInputs in{case_path, measured, noise};
     const bool dynamic = ReadCsv(measured).ColumnIndex("t") >= 0;
-    auto progress = [](const std::string& s) { std::fprintf(stderr, "\r%-60.60s", s.c_str()); };
-    const bool tty = isatty(STDERR_FILENO);
+    ProgressReporter progress(isatty(STDERR_FILENO) != 0, progress_every);
     if (dynamic) {
       DynamicDiagnosisOptions opt;
       opt.candidates = candidates;
       opt.stepwise = stepwise;
       opt.modes = modes;
       opt.threads = threads;
-      if (tty) opt.progress = progress;
-      return RunDynamic(c, in, opt, out);
+      opt.progress = progress.Callback();
+      return RunDynamic(c, in, opt, out, progress);
     }
     StaticDiagnosisOptions opt;
     opt.candidates = candidates;
     opt.stepwise = stepwise;
-    if (tty) opt.progress = progress;
-    return RunStatic(c, in, opt, out);
+    opt.progress = progress.Callback();
+    return RunStatic(c, in, opt, out, progress);
   } catch (const Error& e) {
     std::fprintf(stderr, "cdpm_compare: %s\n", e.what());
     return e.exit_code();

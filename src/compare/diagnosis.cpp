@@ -62,12 +62,16 @@ struct Evaluator {
   const ResidualFunction* f = nullptr;
   const ResidualFunction* output = nullptr;  // for output_only candidates (may be empty)
   int* count = nullptr;
+  std::atomic<int>* live = nullptr;  // every thread's runs as they happen (progress messages)
   // Residuals with the candidate at x (NaN-free or ok = false).
   ResidualSet At(const Candidate& cd, double x) const {
     Case k = *base;
     cd.apply(k, x);
     const bool shortcut = cd.output_only && output && *output;
-    if (!shortcut) ++*count;
+    if (!shortcut) {
+      ++*count;
+      if (live) ++*live;
+    }
     ResidualSet r = shortcut ? (*output)(k) : (*f)(k);
     if (r.ok && !r.r.allFinite()) {
       r.ok = false;
@@ -280,6 +284,7 @@ struct Ranking {
   std::vector<CandidateFit> fits;
   std::vector<double> chi2_probe;
   std::mutex progress_mutex;
+  const std::atomic<int>* runs = nullptr;  // model runs of the whole diagnosis so far
 
   Ranking(const std::vector<Candidate>& pool_, const Eigen::VectorXd& r0_, const DiagnosisOptions& opt_)
       : pool(pool_), r0(r0_), opt(opt_), fits(pool_.size()), chi2_probe(pool_.size(), kInf) {}
@@ -287,7 +292,7 @@ struct Ranking {
   void Progress(const std::string& msg) {
     if (!opt.progress) return;
     const std::lock_guard<std::mutex> lock(progress_mutex);
-    opt.progress(msg);
+    opt.progress((runs ? std::to_string(runs->load()) + " model runs done; " : std::string()) + msg);
   }
   Eigen::VectorXd Project(const Eigen::VectorXd& s) const { return s - Qb * (Qb.transpose() * s); }
   double ErrorOf(double chi2) const { return std::sqrt(chi2 / std::max(1, n)); }
@@ -307,7 +312,8 @@ void Screen(Ranking& rk, size_t i, const Evaluator& ev) {
   CandidateFit& f = rk.fits[i];
   const Eigen::VectorXd& r0 = rk.r0;
   rk.Progress("step " + std::to_string(rk.step) + ": screening " + std::to_string(i + 1) + "/" +
-              std::to_string(rk.pool.size()) + " " + cd.name + "." + cd.parameter);
+              std::to_string(rk.pool.size()) + ", " + std::to_string(rk.pool.size() - i - 1) +
+              " candidates (about a run each) left: " + cd.name + "." + cd.parameter);
   f.name = cd.name;
   f.parameter = cd.parameter;
   f.is_parameter = cd.is_parameter;
@@ -403,7 +409,8 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     KeepLinearEstimate(rk, cd, f);
     return;
   }
-  rk.Progress("step " + std::to_string(rk.step) + ": refitting " + cd.name + "." + cd.parameter);
+  rk.Progress("step " + std::to_string(rk.step) + ": refitting leader " + std::to_string(k + 1) + " of at most " +
+              std::to_string(std::min(cap, order.size())) + ": " + cd.name + "." + cd.parameter);
   f.refitted = true;
   double x = cd.base, chi2_x = rk.chi2_0;
   Eigen::VectorXd r_x = rk.r0;
@@ -468,15 +475,16 @@ void MarkConfounding(std::vector<CandidateFit>& fits, Eigen::Index rows) {
 std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>& pool,
                                const Eigen::VectorXd& r0, const std::vector<Eigen::VectorXd>& fitted_sigs,
                                int step, size_t n_candidates, const ResidualFunction& residuals,
-                               const DiagnosisOptions& opt, Diagnosis& d) {
+                               const DiagnosisOptions& opt, Diagnosis& d, std::atomic<int>* live) {
   Ranking rk(pool, r0, opt);
+  rk.runs = live;
   rk.chi2_0 = r0.squaredNorm();
   rk.n = d.n;
   rk.ln_n = std::log(std::max(1, d.n));
   rk.significance_threshold = d.significance_threshold;
   rk.step = step;
   if (opt.set_physics) opt.set_physics(current);
-  const Evaluator ev_main{&current, &residuals, &opt.output_residuals, &d.model_evaluations};
+  const Evaluator ev_main{&current, &residuals, &opt.output_residuals, &d.model_evaluations, live};
   rk.Qb = OrthonormalBasis(fitted_sigs, r0.size());
 
   ParallelFor(pool.size(), opt.threads, ev_main, [&](size_t i, const Evaluator& ev) { Screen(rk, i, ev); });
@@ -529,7 +537,7 @@ void Decide(const std::vector<CandidateFit>& fits, double significance_threshold
 // Adds the significant leader (stepwise: and the next ones, re-ranked after each addition,
 // everything added refitted jointly) to d.fitted, d.steps and d.residual_after.
 void AddSteps(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
-              const DiagnosisOptions& opt, Diagnosis& d) {
+              const DiagnosisOptions& opt, Diagnosis& d, std::atomic<int>* live) {
   Case current = c;
   std::vector<CandidateFit> fits = d.ranking;
   std::vector<Candidate> pool = cands;
@@ -554,11 +562,14 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
       // Refit everything added so far together: each was fitted with the later ones absent,
       // and what it absorbed of their signatures would otherwise be left to other candidates.
       if (opt.progress)
-        opt.progress("step " + std::to_string(d.steps.size()) + ": joint refit of " +
-                     std::to_string(added.size()));
+        opt.progress(std::to_string(live->load()) + " model runs done; step " + std::to_string(d.steps.size()) +
+                     ": joint refit of " + std::to_string(added.size()));
       std::vector<double> se;
       Eigen::VectorXd r;
-      if (JointRefit(c, added, residuals, &values, &se, &r, &d.model_evaluations)) {
+      const int before = d.model_evaluations;
+      const bool joint = JointRefit(c, added, residuals, &values, &se, &r, &d.model_evaluations);
+      *live += d.model_evaluations - before;
+      if (joint) {
         current = c;
         for (size_t i = 0; i < added.size(); ++i) added[i].apply(current, values[i]);
         d.residual_after = r;
@@ -572,7 +583,7 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     if (!opt.stepwise || pool.empty() || static_cast<int>(d.steps.size()) >= opt.max_steps) break;
     // The other candidates' bases stay where they were (nothing else was changed).
     fits = Rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1,
-                cands.size(), residuals, opt, d);
+                cands.size(), residuals, opt, d, live);
   }
   d.fitted = current;
 }
@@ -585,6 +596,7 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   const std::vector<Candidate> cands = SelectCandidates(candidates, opt.candidates);
   d.significance_threshold = SignificanceThreshold(static_cast<int>(cands.size()));
   ++d.model_evaluations;
+  std::atomic<int> live{1};
   const ResidualSet base = residuals(c);
   if (!base.ok)
     throw Error(c.path, 0, "", "a model run of the case as given", base.message,
@@ -595,11 +607,11 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   d.n = static_cast<int>(base.r.size());
   d.error = std::sqrt(d.chi2 / std::max(1, d.n));
 
-  d.ranking = Rank(c, cands, base.r, {}, 1, cands.size(), residuals, opt, d);
+  d.ranking = Rank(c, cands, base.r, {}, 1, cands.size(), residuals, opt, d, &live);
   Decide(d.ranking, d.significance_threshold, &d.verdict, &d.alternatives);
   d.fitted = c;
   d.residual_after = base.r;
-  if (d.verdict != "none" && d.verdict != "ambiguous") AddSteps(c, cands, residuals, opt, d);
+  if (d.verdict != "none" && d.verdict != "ambiguous") AddSteps(c, cands, residuals, opt, d, &live);
   return d;
 }
 

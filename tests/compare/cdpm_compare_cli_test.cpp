@@ -5,11 +5,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -228,5 +230,58 @@ TEST_CASE("write-case: every dynamic candidate kind is written so that the reade
   CHECK(c.initial_state.pose_offset(1) == 0.002);
   CHECK(std::abs(c.end_effector.mass - 11.0) < 1e-12);
   CHECK(c.drive.kind == Drive::Kind::kLengths);  // the relative length table still found
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cdpm_compare: progress lines on stderr when it is a file", "[compare]") {
+  // stderr to a file (a log, not a terminal): a line per update with --progress-every 0, each
+  // with the model runs done and the candidates left, and a last line with the total; by default
+  // (every 5 s) at least the first update and the last line. Nothing here is timed.
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cdpm_compare_progress_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string base = Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " +
+                           Data("compare/point4_measured.csv") +
+                           " --no-modes --candidates sensor_bias,cable_damping --threads 1 --out " +
+                           (dir / "o").string();
+  const std::string log = (dir / "stderr.log").string();
+  auto lines_of = [](const std::string& text) {
+    std::vector<std::string> v;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) v.push_back(line);
+    return v;
+  };
+  SECTION("every update") {
+    REQUIRE(std::system((base + " --progress-every 0 > /dev/null 2> " + log).c_str()) == 0);
+    const std::vector<std::string> lines = lines_of(Slurp(log));
+    INFO(Slurp(log));
+    int screening = 0;
+    for (const std::string& l : lines) {
+      CHECK(l.rfind("cdpm_compare: ", 0) == 0);
+      CHECK(l.find('\r') == std::string::npos);  // lines, not a redrawn bar
+      if (l.find("model runs done; step 1: screening") != std::string::npos) ++screening;
+    }
+    // sensor_bias per measured column (7) and cable_damping: one line per candidate screened.
+    CHECK(screening == 8);
+    CHECK(Slurp(log).find("screening 1/8, 7 candidates (about a run each) left") != std::string::npos);
+    REQUIRE(!lines.empty());
+    const std::string runs = std::to_string(static_cast<int>(JsonNumber(Slurp((dir / "o" / "report.json").string()),
+                                                                        "model_evaluations")));
+    CHECK(lines.back() == "cdpm_compare: fits done, " + runs + " model runs");
+  }
+  SECTION("every 5 s by default") {
+    REQUIRE(std::system((base + " > /dev/null 2> " + log).c_str()) == 0);
+    const std::vector<std::string> lines = lines_of(Slurp(log));
+    INFO(Slurp(log));
+    REQUIRE(lines.size() >= 2);
+    CHECK(lines.front().find("model runs done; step 1: screening 1/8") != std::string::npos);
+    CHECK(lines.back().rfind("cdpm_compare: fits done, ", 0) == 0);
+  }
+  SECTION("a negative interval is bad input") {
+    const Run r = Exec(base + " --progress-every -1");
+    INFO(r.out);
+    CHECK(r.status == 2);
+    CHECK(r.out.find("--progress-every") != std::string::npos);
+  }
   std::filesystem::remove_all(dir);
 }
