@@ -5,7 +5,8 @@
 
 Reads OUT_DIR/report.json and writes OUT_DIR/compare.png. Static tables: each channel against a
 pose coordinate (--x). Time series: the channels that fail most (or --channels), measured vs
-model before and after the diagnosis; the whitened residuals against time, before and after,
+model before and after the diagnosis (one legend below the panels: a stepwise label is long and
+would cover the data); the whitened residuals against time, before and after,
 with the forced-motion windows shaded and the evidence timeline of the leading candidate (its
 cumulative chi^2 drop); the residual power per frequency band with the model's body modes; the
 ranking. Needs matplotlib (Debian: python3-matplotlib; on a machine whose `python3` on PATH
@@ -15,6 +16,7 @@ import argparse
 import json
 import os
 import sys
+import textwrap
 
 POSE = ["x", "y", "z", "alpha", "beta", "gamma"]
 
@@ -44,9 +46,8 @@ def main():
         ax[i].plot(xs, [row["model_after"][ch] for row in rows], "-^", label="after %s (error %.2f)" % (step, after))
         ax[i].set_xlabel(a.x + " [m]")
         ax[i].set_ylabel(ch)
-        ax[i].legend(fontsize=8)
     ranking(ax[-1], r)
-    fig.tight_layout()
+    legend_below(fig, ax[0], 8)
     fig.savefig(os.path.join(a.out_dir, "compare.png"), dpi=110)
     print("plot_compare.py: wrote", os.path.join(a.out_dir, "compare.png"))
 
@@ -59,6 +60,17 @@ def pyplot():
     except ImportError:
         sys.exit("plot_compare.py: matplotlib is missing (apt-get install python3-matplotlib; run with /usr/bin/python3)")
     return plt
+
+
+def legend_below(fig, axis, fontsize):
+    """One legend for the measured / model / after curves, below the panels (outside every axes),
+    its long labels wrapped, and the panels laid out above it."""
+    handles, labels = axis.get_legend_handles_labels()
+    labels = [textwrap.fill(s, 110) for s in labels]
+    lines = sum(s.count("\n") + 1 for s in labels)
+    inches = (lines * fontsize * 1.5 + 12) / 72.0
+    fig.legend(handles, labels, loc="lower center", fontsize=fontsize, frameon=False, ncol=1)
+    fig.tight_layout(rect=(0, min(0.4, inches / fig.get_figheight()), 1, 1))
 
 
 def label(c):
@@ -99,7 +111,6 @@ def plot_dynamic(plt, r, a):
         ax[i].plot(t, [nan(v) for v in tl["model"][ch]], "-", lw=1, label="model (error %.2f)" % r["baseline"]["error"])
         ax[i].plot(t, [nan(v) for v in tl["model_after"][ch]], "-", lw=1, label="after %s (error %.2f)" % (step, err_after))
         ax[i].set_ylabel("%s (nrms %.2f)" % (ch, nan(chans[ch]["nrms"])))
-        ax[i].legend(fontsize=7, loc="best")
     axr = ax[n]
     for w in forced:
         axr.axvspan(w["t0"], w["t1"], color="tab:orange", alpha=0.12)
@@ -111,7 +122,9 @@ def plot_dynamic(plt, r, a):
         axr.plot(t, aft, lw=0.6, color="k", alpha=0.3)
     axr.set_ylabel("residual / sigma")
     axr.set_xlabel("t [s] (shaded: forced motion; grey: after)")
-    axr.legend(fontsize=7, ncol=len(shown), loc="upper left")
+    # Above the residual panel, outside it: a legend inside would hide residuals.
+    axr.legend(fontsize=7, ncol=len(shown), loc="lower left", bbox_to_anchor=(0.0, 1.0), frameon=False,
+               borderaxespad=0.1)
     ev = axr.twinx()
     ev.plot(t, tl["evidence"], color="tab:red", lw=1.2)
     ev.set_ylabel("evidence: cum. chi^2 drop\nof %s" % tl["evidence_of"], color="tab:red", fontsize=8)
@@ -127,7 +140,7 @@ def plot_dynamic(plt, r, a):
     axb.set_title("residual spectrum peaks: %s; body modes: %s" % (
         peaks, ", ".join("%.3g" % m["frequency"] for m in modes[:6]) or "not computed"), fontsize=8)
     ranking(ax[n + 2], r)
-    fig.tight_layout()
+    legend_below(fig, ax[0], 7)
     out = os.path.join(a.out_dir, "compare.png")
     fig.savefig(out, dpi=110)
     print("plot_compare.py: wrote", out)
