@@ -24,7 +24,9 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     : case_(c), schedule_(std::move(schedule)) {
   scheme_ = opt.scheme.value_or(c.discretization.scheme);
   rigid_ = c.end_effector.type == EndEffectorType::kRigidBody;
-  end_mass_ = scheme_ == Scheme::kLumped;
+  quasi_static_ = scheme_ == Scheme::kQuasiStatic;
+  end_mass_ = scheme_ == Scheme::kLumped ||
+              (quasi_static_ && c.discretization.quasi_static_cable_mass == QuasiStaticCableMass::kLumped);
   transport_ = c.effects.transport_terms.listed && c.effects.transport_terms.enabled;
   mass_ = c.end_effector.mass;
   if (rigid_) {
@@ -41,6 +43,11 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     body_cda_ = drag.body_cda;
     wind_ = drag.wind;
     air_density_ = drag.air_density;
+  }
+  if (c.effects.body_damping.listed) {
+    damp_t_ = c.effects.body_damping.translational;
+    if (rigid_) damp_r_ = c.effects.body_damping.rotational;
+    body_damping_ = !damp_t_.isZero(0.0) || !damp_r_.isZero(0.0);
   }
   if (schedule_.num_cables() != c.num_cables()) {
     throw Error(c.path, 0, "drive", std::to_string(c.num_cables()) + " cable lengths",
@@ -83,7 +90,7 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
       d.pulley.emplace(e.pulley.radius, d.anchor, to.normalized(), inflow, e.pulley.axis.has_value());
     }
     d.offset = offset;
-    offset += 6 * (d.n - 1);
+    if (!quasi_static_) offset += 6 * (d.n - 1);  // quasi_static: no node states
     max_nodes = std::max(max_nodes, d.n + 1);
     cables_.push_back(d);
   }
@@ -112,6 +119,17 @@ CableSystem::Workspace CableSystem::MakeWorkspace() const {
     if (scheme_ == Scheme::kDu2012) ws.du_.back().Resize(d.n);  // the lumped scheme never uses the kernel
   }
   ws.state_scratch_.setZero(size_);
+  if (quasi_static_) {
+    ws.qs_guess_.assign(static_cast<std::size_t>(nc), CatenaryGuess{});
+    ws.qs_sol_.assign(static_cast<std::size_t>(nc), CableSolution{});
+    ws.qs_span_.assign(static_cast<std::size_t>(nc), CableSpan{});
+    ws.qs_y_.setZero(size_);
+    ws.qs_f0_.setZero(std::max(size_, nc));  // also the tension scratch of SlackElements
+    ws.qs_f1_.setZero(std::max(size_, nc));
+    ws.qs_TA_.setZero(nc);
+    ws.qs_TB_.setZero(nc);
+    ws.qs_yc_.setZero(size_);
+  }
   return ws;
 }
 
@@ -127,6 +145,13 @@ Vector6d CableSystem::BodyTwist(const Eigen::Ref<const Eigen::VectorXd>& y) cons
   tw.head<3>() = y.segment<3>(body_offset_ + 3);
   if (rigid_) tw.tail<3>() = BodyPose(y).R_WB * y.segment<3>(body_offset_ + 10);
   return tw;
+}
+
+void CableSystem::AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F,
+                                 Eigen::Vector3d& M) const {
+  const Eigen::Matrix3d& R = pose.R_WB;
+  F -= R * damp_t_.cwiseProduct(R.transpose() * twist.head<3>());
+  M -= R * damp_r_.cwiseProduct(R.transpose() * twist.tail<3>());
 }
 
 void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose,
@@ -171,7 +196,7 @@ void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, c
 
 void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Eigen::VectorXd> ydot,
                            Eigen::Vector3d& f_body, double* T_anchor, double* T_attach, int* slack,
-                           bool tangent, const StaticTerms& terms, Workspace& ws) const {
+                           bool tangent, const StaticTerms& terms, RhsPart part, Workspace& ws) const {
   const CableData& d = cables_[j];
   const int n = d.n;
   const Eigen::Matrix3Xd& R = ws.R_;
@@ -184,6 +209,36 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   }
   const double l = L / n, ld = Ld / n;
   const DiscretisedCableParams p{d.EA, d.rho, d.c, d.extra};
+  // The split of an IMEX method (RhsPart): the elastic forces and x' = v are implicit, the
+  // weight, the drag and the transport terms explicit; kFull is their sum.
+  const bool elastic = part != RhsPart::kExplicit, forcing = part != RhsPart::kImplicit;
+  const bool drag = forcing && d.air > 0.0 && d.cd > 0.0;
+  // Lumped: the attachment's half segment rides on the body (its weight here, its inertia in
+  // SolveBody).
+  const double m_end = end_mass_ ? 0.5 * d.rho * l : 0.0;
+  ws.m_end_(j) = m_end;
+  f_body = forcing ? Eigen::Vector3d(m_end * g) : Eigen::Vector3d::Zero();
+  if (!elastic) {  // the explicit part alone: no element, no kernel
+    for (int i = 1; i < n; ++i) {
+      const int k = d.offset + 6 * (i - 1);
+      const Eigen::Vector3d rs = (R.col(i + 1) - R.col(i - 1)) / (2.0 * l);
+      Eigen::Vector3d a = g;
+      if (drag) {  // the direction each scheme uses: Eq. 11's r_s, or the mean of the two segments
+        const Eigen::Vector3d t = scheme_ == Scheme::kLumped
+                                      ? Eigen::Vector3d((R.col(i) - R.col(i - 1)).normalized() +
+                                                        (R.col(i + 1) - R.col(i)).normalized())
+                                      : rs;
+        a += NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), t.normalized()) / d.rho;
+      }
+      if (transport_ && scheme_ == Scheme::kDu2012) {  // Eq. 8: r_ss sdot^2 + r_s sddot
+        const double sd = i * ld, sdd = i * Ldd / n;
+        a -= (R.col(i + 1) - 2.0 * R.col(i) + R.col(i - 1)) / (l * l) * (sd * sd) + rs * sdd;
+      }
+      ydot.segment<3>(k).setZero();
+      ydot.segment<3>(k + 3) = a;
+    }
+    return;
+  }
   std::vector<TensionElement<double>>& el = ws.elements_[j];
   int n_slack = 0;
   double eps_max = 0.0;
@@ -199,18 +254,15 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   element(n);
   if (T_anchor) *T_anchor = el[1].T;
   if (T_attach) *T_attach = el[n].T;
-  // Lumped: the attachment's half segment rides on the body (its weight here, its inertia in
-  // SolveBody).
-  const double m_end = end_mass_ ? 0.5 * d.rho * l : 0.0;
-  ws.m_end_(j) = m_end;
-  f_body = -el[n].T * el[n].u + m_end * g;
+  f_body -= el[n].T * el[n].u;
+  const Eigen::Vector3d g_part = forcing ? g : Eigen::Vector3d::Zero();
 
   if (scheme_ == Scheme::kLumped) {
     for (int k = 2; k < n; ++k) element(k);
     const double m = d.rho * l, inv_m = 1.0 / m;
     for (int i = 1; i < n; ++i) {
-      Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g;
-      if (d.air > 0.0 && d.cd > 0.0) {
+      Eigen::Vector3d F = el[i + 1].T * el[i + 1].u - el[i].T * el[i].u + m * g_part;
+      if (drag) {
         const Eigen::Vector3d t = (el[i].u + el[i + 1].u).normalized();
         F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), t);
       }
@@ -226,12 +278,10 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
         std::max(eps_max, K.Assemble(R.leftCols(n + 1), V.leftCols(n + 1), l, ld, p, tangent, compression));
     for (int i = 1; i < n; ++i) {
       const double m = K.m(i);
-      Eigen::Vector3d F = K.InternalForce(i, R, V) + m * g;
-      if (d.air > 0.0 && d.cd > 0.0) {
-        F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), K.rs(i).normalized());
-      }
+      Eigen::Vector3d F = K.InternalForce(i, R, V) + m * g_part;
+      if (drag) F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), K.rs(i).normalized());
       Eigen::Vector3d a = F / m;
-      if (transport_) {  // Eq. 8: r_ss sdot^2 + r_s sddot
+      if (transport_ && forcing) {  // Eq. 8: r_ss sdot^2 + r_s sddot
         const double sd = K.sdot(i), sdd = i * Ldd / n;
         a -= (R.col(i + 1) - 2.0 * R.col(i) + R.col(i - 1)) / (l * l) * (sd * sd) + K.rs(i) * sdd;
       }
@@ -253,15 +303,26 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
 
 bool CableSystem::EvalRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                           Eigen::Ref<Eigen::VectorXd> ydot, Workspace& ws) const {
-  return EvalRhsImpl(t, y, ydot, false, ws);
+  return EvalRhsImpl(t, y, ydot, false, RhsPart::kFull, ws);
+}
+
+bool CableSystem::EvalRhsPart(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                              Eigen::Ref<Eigen::VectorXd> ydot, RhsPart part, Workspace& ws) const {
+  return EvalRhsImpl(t, y, ydot, false, part, ws);
 }
 
 bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
-                              Eigen::Ref<Eigen::VectorXd> ydot, bool tangent, Workspace& ws) const {
+                              Eigen::Ref<Eigen::VectorXd> ydot, bool tangent, RhsPart part,
+                              Workspace& ws) const {
   ws.failure_.clear();
   if (!AllFinite(y)) {
     ws.failure_ = "non-finite state";
     return false;
+  }
+  if (quasi_static_) {  // quasi_static.cpp; no stiff cable states: all of it is the implicit part
+    if (part != RhsPart::kExplicit) return QuasiStaticRhs(t, y, ydot, ws);
+    ydot.setZero();
+    return true;
   }
   const Eigen::VectorXd& L = ws.L_;
   const Eigen::VectorXd& Ld = ws.Ld_;
@@ -269,11 +330,17 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
-  Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
-  if (air_density_ > 0.0) {
+  const bool forcing = part != RhsPart::kImplicit, elastic = part != RhsPart::kExplicit;
+  Eigen::Vector3d F = Eigen::Vector3d::Zero(), M = Eigen::Vector3d::Zero();
+  if (forcing) {
+    F = mass_ * g_ + f_ext_;
+    M = m_ext_;
+  }
+  if (forcing && air_density_ > 0.0) {
     const Eigen::Vector3d u = wind_ - twist.head<3>();
     F += BodyDrag(air_density_, body_cda_, u);
   }
+  if (body_damping_) AddBodyDamping(pose, twist, F, M);
   for (int j = 0; j < num_cables(); ++j) {
     if (!(L(j) > 0.0)) {
       if (ws.failure_.empty())
@@ -283,23 +350,34 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     }
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
-    CableRhs(j, L(j), Ld(j), Ldd(j), ydot, f, nullptr, nullptr, nullptr, tangent, StaticTerms{}, ws);
+    CableRhs(j, L(j), Ld(j), Ldd(j), ydot, f, nullptr, nullptr, nullptr, tangent, StaticTerms{}, part, ws);
     if (!ws.failure_.empty()) return false;
     F += f;
     M += (pose.R_WB * cables_[j].attach_B).cross(f);
   }
   const int b = body_offset_;
-  ydot.segment<3>(b) = twist.head<3>();
-  const Eigen::Vector3d w = rigid_ ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
+  if (elastic) {
+    ydot.segment<3>(b) = twist.head<3>();
+  } else {
+    ydot.segment<3>(b).setZero();
+  }
+  // The body's accelerations are linear in the applied wrench at a given pose: the implicit
+  // part takes the cables' wrench, the explicit one the rest and the gyroscopic terms.
+  const Eigen::Vector3d w =
+      rigid_ && forcing ? Eigen::Vector3d(y.segment<3>(b + 10)) : Eigen::Vector3d::Zero();
   ws.body_ =
       SolveBody(pose, w, F, rigid_ ? Eigen::Vector3d(pose.R_WB.transpose() * M) : Eigen::Vector3d::Zero(),
                 ws.m_end_, tangent);
   const BodyAccel& body = ws.body_;
   ydot.segment<3>(b + 3) = body.acc.head<3>();
-  if (rigid_) {
+  if (rigid_ && !elastic) {
+    ydot.segment<4>(b + 6).setZero();  // the kinematics are implicit, like x' = v
+    ydot.segment<3>(b + 10) = body.acc.tail<3>();
+  } else if (rigid_) {
     const Eigen::Quaterniond q = QuatOf(y, b + 6);
+    const Eigen::Vector3d wb = y.segment<3>(b + 10);
     // qdot = q (x) (0, w) / 2, with a gentle pull back to |q| = 1 against drift.
-    const Eigen::Quaterniond qw(0.0, w.x(), w.y(), w.z());
+    const Eigen::Quaterniond qw(0.0, wb.x(), wb.y(), wb.z());
     const Eigen::Quaterniond qd = q * qw;
     const double drift = q.squaredNorm() - 1.0;
     ydot(b + 6) = 0.5 * qd.w() - drift * q.w();
@@ -383,6 +461,7 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
     for (int k = 0; k < size; ++k) trip.emplace_back(r0 + k, c0 + k, 1.0);
   };
   for (const CableData& d : cables_) {
+    if (quasi_static_) break;  // the body block only
     for (int i = 1; i < d.n; ++i) {
       const int ri = d.offset + 6 * (i - 1);
       identity(ri, ri, 3);  // the Newton matrix I - gamma J needs the diagonal
@@ -404,6 +483,7 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
 void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                               Eigen::Ref<Eigen::VectorXd> T_anchor, Eigen::Ref<Eigen::VectorXd> T_attach,
                               Workspace& ws) const {
+  if (quasi_static_) return QuasiStaticEndTensions(t, y, T_anchor, T_attach, nullptr, ws);
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
@@ -411,11 +491,16 @@ void CableSystem::EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>&
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
     CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, &T_anchor(j), &T_attach(j), nullptr,
-             false, StaticTerms{}, ws);
+             false, StaticTerms{}, RhsPart::kFull, ws);
   }
 }
 
 int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+  if (quasi_static_) {
+    int slack = 0;
+    QuasiStaticEndTensions(t, y, ws.qs_f0_.head(num_cables()), ws.qs_f1_.head(num_cables()), &slack, ws);
+    return slack;
+  }
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
@@ -424,18 +509,20 @@ int CableSystem::SlackElements(double t, const Eigen::Ref<const Eigen::VectorXd>
     FillNodes(j, y, pose, twist, ws);
     Eigen::Vector3d f;
     CableRhs(j, ws.L_(j), ws.Ld_(j), ws.Ldd_(j), ws.state_scratch_, f, nullptr, nullptr, &slack, false,
-             StaticTerms{}, ws);
+             StaticTerms{}, RhsPart::kFull, ws);
   }
   return slack;
 }
 
 Eigen::Matrix3Xd CableSystem::NodePositions(int j, const Eigen::Ref<const Eigen::VectorXd>& y,
                                             Workspace& ws) const {
+  if (quasi_static_) return QuasiStaticNodes(j, y, ws);
   FillNodes(j, y, BodyPose(y), BodyTwist(y), ws);
   return ws.R_.leftCols(cables_[j].n + 1);
 }
 
 double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Workspace& ws) const {
+  if (quasi_static_) return QuasiStaticEnergy(t, y, ws);
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
@@ -467,7 +554,7 @@ void CableSystem::ApplyInitialOffset(Eigen::VectorXd& y, const Vector6d& offset,
                                      const Vector6d& twist) const {
   const Pose before = BodyPose(y);
   const Pose after = before.Perturbed(offset);
-  for (int j = 0; j < num_cables(); ++j) {
+  for (int j = 0; j < num_cables() && !quasi_static_; ++j) {  // quasi_static: no nodes
     const CableData& d = cables_[j];
     const Eigen::Vector3d arm0 = before.R_WB * d.attach_B, arm1 = after.R_WB * d.attach_B;
     const Eigen::Vector3d disp = (after.p_W + arm1) - (before.p_W + arm0);

@@ -59,6 +59,7 @@ std::string Sci(double v) {
 
 EquilibriumResult CableSystem::Equilibrate(double t, const Eigen::VectorXd& y,
                                            const EquilibriumOptions& opt) const {
+  if (quasi_static_) return QuasiStaticEquilibrium(t, BodyPose(y), opt);
   EquilibriumStats stats;
   EquilibriumResult r = EquilibrateScaled(t, y, opt, 1.0, stats);
   r.stats = stats;
@@ -140,7 +141,7 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
       }
       FillNodes(j, y, pose, Vector6d::Zero(), ws);
       Eigen::Vector3d fb;
-      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, ws);
+      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, RhsPart::kFull, ws);
       // Scaled to a strain-like number (node force over EA): the noise floor is then ~eps R / l.
       for (int i = 1; i < d.n; ++i)
         f.segment<3>(3 * (i - 1)) = ydot.segment<3>(d.offset + 6 * (i - 1) + 3) * scale;
@@ -219,7 +220,7 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
       if (!solve_cable(j, p)) return false;
       FillNodes(j, y, p, Vector6d::Zero(), ws);
       Eigen::Vector3d fb;
-      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, ws);
+      CableRhs(j, L(j), 0.0, 0.0, ydot, fb, nullptr, nullptr, nullptr, false, terms, RhsPart::kFull, ws);
       F += fb;
       M += (p.R_WB * cables_[j].attach_B).cross(fb);
     }
@@ -388,6 +389,7 @@ Pose CableSystem::StraightCablePose(double t, const Pose& guess, Workspace& ws) 
 
 EquilibriumResult CableSystem::SolveEquilibrium(double t, const Pose& guess,
                                                 const EquilibriumOptions& opt) const {
+  if (quasi_static_) return QuasiStaticEquilibrium(t, guess, opt);
   Workspace ws = MakeWorkspace();
   EquilibriumStats stats;
   auto finish = [&](EquilibriumResult r) {

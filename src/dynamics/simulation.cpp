@@ -24,11 +24,27 @@ SimulationSettings SimulationSettingsFromCase(const Case& c) {
 
 namespace {
 
-// The integrator for "auto": ERK, the fastest with error control on both seed cases (timings:
-// docs/benchmarks.md, "Code history"). The undamped axial cable modes are excited above the
-// tolerance, so the implicit methods must resolve them as well and take no longer steps than
-// ERK's stability limit; see docs/models.md (Integrators) and docs/benchmarks.md (Dynamics).
-IntegratorKind AutoIntegrator() { return IntegratorKind::kArkodeErk; }
+// The integrator for "auto" (docs/models.md, Integrators; numbers of FAST 50 m, 14 s line motion):
+//  - arkode_imex when rtol >= kImexRtol and the explicit methods' stability step on the fastest
+//    axial mode, 3.3 / omega_max, is below kImexErkStep: its steps are set by accuracy alone (at
+//    rtol = atol = 1e-5: 2184 at 41 nodes, 3985 at 81; 0.4 % of the vibration amplitude at 21
+//    nodes), each costing about 25 ERK steps, while ERK's are set by stability (102k at 41
+//    nodes, 204k at 81): 3.1 s against 12.6 s at 41 nodes, 12.6 s against 78 s at 81 (loaded
+//    machine, wall; with the case's atol 1e-9, 12.7k IMEX steps and 6.1 s at 41 nodes);
+//  - arkode_erk otherwise: at 21 nodes (stability step 0.48 ms) the two cost the same, and below
+//    rtol 1e-5 the IMEX error test resolves the cables' transverse modes (41 nodes, rtol 1e-6:
+//    22.9k steps, 28 s against ERK's 12.6 s).
+constexpr double kImexRtol = 1e-5, kImexErkStep = 4e-4;  // -, s
+// quasi_static has no cable modes, only the body's (2.5-8 Hz on FAST 50 m): CVODE's BDF with the
+// finite-difference body Jacobian took the least CPU on the FAST 50 m 14 s line motion at the
+// case's rtol 1e-6 (0.080 s, 7 287 RHS evaluations; arkode_erk 0.126 s, arkode_dirk 0.76 s,
+// rk4 at output_dt / 20 0.36 s), each RHS evaluation being six catenary solves.
+IntegratorKind AutoIntegrator(const SimulationSettings& s, Scheme scheme, double omega_max) {
+  if (scheme == Scheme::kQuasiStatic) return IntegratorKind::kCvodeBdf;
+  return s.rtol >= kImexRtol && omega_max > 0.0 && 3.3 / omega_max < kImexErkStep
+             ? IntegratorKind::kArkodeImex
+             : IntegratorKind::kArkodeErk;
+}
 
 Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous) {
   Eigen::VectorXd row(dof);
@@ -55,10 +71,13 @@ Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous)
 // 4 c / (rho l^2), with l = L / (nodes - 1) at the shortest length the drive reaches. The
 // limit keeps a margin: on FAST 50 m (lumped, 21 nodes) RK4 is stable at h omega = 2.60 and
 // wrong at 2.79 (scripts/moordyn/robustness.py).
-void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end, double dt) {
-  constexpr double kLimit = 2.5;
-  double worst = 0.0, worst_l = 0.0;
-  int worst_j = 0;
+struct FastestMode {
+  double omega = 0.0;  // 1/s
+  double l = 0.0;      // m, the segment length it has
+  int cable = 0;
+};
+FastestMode FastestAxialMode(const Case& c, const CableSystem& sys, double t_end, double dt) {
+  FastestMode m;
   for (double t = 0.0;; t = std::min(t + dt, t_end)) {
     const Eigen::VectorXd L = sys.schedule().At(t);
     for (int j = 0; j < c.num_cables(); ++j) {
@@ -67,30 +86,32 @@ void CheckRk4Step(const Case& c, const CableSystem& sys, double h, double t_end,
       const CableEffects e = ResolveCableEffects(c, j);
       const double damping = e.cable_damping.listed ? e.cable_damping.coefficient : 0.0;
       const double lambda = std::max(2.0 * std::sqrt(ty.EA / ty.rho) / l, 4.0 * damping / (ty.rho * l * l));
-      if (lambda > worst) {
-        worst = lambda;
-        worst_l = l;
-        worst_j = j;
-      }
+      if (lambda > m.omega) m = {lambda, l, j};
     }
     if (t >= t_end) break;
   }
-  if (h * worst > kLimit) {
+  return m;
+}
+
+void CheckRk4Step(const Case& c, double h, const FastestMode& m) {
+  constexpr double kLimit = 2.5;
+  if (h * m.omega > kLimit) {
     throw Error(
         c.path, 0, "simulation.integrator",
-        "an rk4 step of at most " + std::to_string(kLimit / worst) + " s (its stability limit: cable " +
-            c.cables[worst_j].name + " has segments of " + std::to_string(worst_l) + " m, fastest mode " +
-            std::to_string(worst) + " 1/s; a larger fixed step gives a wrong answer)",
+        "an rk4 step of at most " + std::to_string(kLimit / m.omega) + " s (its stability limit: cable " +
+            c.cables[m.cable].name + " has segments of " + std::to_string(m.l) + " m, fastest mode " +
+            std::to_string(m.omega) + " 1/s; a larger fixed step gives a wrong answer)",
         "h = " + std::to_string(h) + " s (use a smaller rk4 step, fewer nodes or an adaptive integrator)");
   }
 }
 
 // Steps of Simulate.
 
-IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings& s) {
+IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings& s,
+                                        const FastestMode& fastest) {
   IntegratorOptions io;
   if (s.integrator == "auto") {
-    io.kind = AutoIntegrator();
+    io.kind = AutoIntegrator(s, s.model.scheme.value_or(c.discretization.scheme), fastest.omega);
   } else {
     const auto k = IntegratorKindFromString(s.integrator);
     if (!k) {
@@ -237,6 +258,19 @@ void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOp
   auto rhs = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
     return sys.EvalRhs(t, y, yd, rhs_ws);
   };
+  // The IMEX split (CableSystem's RhsPart), each part with its own workspace: ARKStep
+  // evaluates them in turn, and the failure message of either is kept.
+  CableSystem::Workspace fe_ws = sys.MakeWorkspace(), fi_ws = sys.MakeWorkspace();
+  if (io.kind == IntegratorKind::kArkodeImex) {
+    io.explicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                           Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kExplicit, fe_ws);
+    };
+    io.implicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                           Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kImplicit, fi_ws);
+    };
+  }
   const Eigen::SparseMatrix<double> pattern = sys.JacobianPattern();
   if (!s.fd_jacobian) {
     io.jacobian = [&sys, &jac_ws](double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) {
@@ -251,7 +285,10 @@ void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOp
   tr.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!tr.outcome.ok()) {
-    const std::string& why = !rhs_ws.failure().empty() ? rhs_ws.failure() : jac_ws.failure();
+    std::string why;
+    for (const CableSystem::Workspace* w : {&rhs_ws, &fi_ws, &fe_ws, &jac_ws}) {
+      if (why.empty()) why = w->failure();
+    }
     if (!why.empty()) tr.outcome.message += "; the model said: " + why;
   }
 }
@@ -353,12 +390,18 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
     throw Error(c.path, 0, "simulation.t_end", "a positive end time (s)", std::to_string(s.t_end));
   if (!(s.output_dt > 0.0))
     throw Error(c.path, 0, "simulation.output_dt", "a positive output step (s)", std::to_string(s.output_dt));
-  const IntegratorOptions io = MakeIntegratorOptions(c, s);
+  if (s.integrator != "auto" && !IntegratorKindFromString(s.integrator)) {
+    throw Error(c.path, 0, "simulation.integrator", "auto, " + IntegratorNames(), "'" + s.integrator + "'");
+  }
   const std::vector<double> times = OutputTimes(c, s);
 
   const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
   const CableSystem sys(c, MakeLengthSchedule(c, L0, kPathSampling, s.t_end), s.model);
-  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, sys, io.max_step, s.t_end, s.output_dt);
+  // quasi_static has no cable nodes, hence none of the axial modes (omega 0: no rk4 limit).
+  const FastestMode fastest =
+      sys.scheme() == Scheme::kQuasiStatic ? FastestMode{} : FastestAxialMode(c, sys, s.t_end, s.output_dt);
+  const IntegratorOptions io = MakeIntegratorOptions(c, s, fastest);
+  if (io.kind == IntegratorKind::kRk4) CheckRk4Step(c, io.max_step, fastest);
 
   Trajectory tr;
   tr.integrator = ToString(io.kind);

@@ -449,10 +449,13 @@ class Parser {
   }
 
   void ReadDiscretization(const Field& f, Discretization& d) {
-    const Entries m = ReadMap(f, {"nodes", "scheme"});
+    const Entries m = ReadMap(f, {"nodes", "scheme", "quasi_static_cable_mass"});
     if (const Field* nodes = m.Find("nodes")) d.nodes = ReadInt(*nodes);
     if (const Field* scheme = m.Find("scheme")) {
-      d.scheme = ReadEnum(*scheme, SchemeFromString, "du2012, lumped");
+      d.scheme = ReadEnum(*scheme, SchemeFromString, "du2012, lumped, quasi_static");
+    }
+    if (const Field* mass = m.Find("quasi_static_cable_mass")) {
+      d.quasi_static_cable_mass = ReadEnum(*mass, QuasiStaticCableMassFromString, "none, lumped");
     }
   }
 
@@ -478,7 +481,8 @@ class Parser {
     Keys type_names;
     for (const CableType& t : c.cable_types) type_names.push_back(t.name);
     for (std::size_t j = 0; j < items.size(); ++j) {
-      const Entries m = ReadMap(items[j], {"name", "type", "anchor", "attachment", "length", "nodes"});
+      const Entries m =
+          ReadMap(items[j], {"name", "type", "anchor", "attachment", "length", "nodes", "pulley"});
       Cable cable;
       cable.name = "c" + std::to_string(j + 1);
       if (const Field* name = m.Find("name")) cable.name = ReadString(*name);
@@ -498,6 +502,12 @@ class Parser {
       if (const Field* length = m.Find("length")) cable.length = ReadNumber(*length);
       cable.nodes = c.discretization.nodes;
       if (const Field* nodes = m.Find("nodes")) cable.nodes = ReadInt(*nodes);
+      if (const Field* pulley = m.Find("pulley")) {
+        // The pulley effect's own keys (radius, axis), for this cable only.
+        PulleyEffect& p = cable.pulley;
+        ReadEffect(*FindEffect("pulley"), *pulley, EffectFields{&p.listed, {&p.radius, &p.axis}},
+                   /*per_type=*/true);
+      }
       c.cables.push_back(std::move(cable));
     }
   }

@@ -45,6 +45,18 @@ const char* ToString(Scheme s) {
       return "du2012";
     case Scheme::kLumped:
       return "lumped";
+    case Scheme::kQuasiStatic:
+      return "quasi_static";
+  }
+  return "unknown";
+}
+
+const char* ToString(QuasiStaticCableMass m) {
+  switch (m) {
+    case QuasiStaticCableMass::kNone:
+      return "none";
+    case QuasiStaticCableMass::kLumped:
+      return "lumped";
   }
   return "unknown";
 }
@@ -71,7 +83,12 @@ std::optional<CableModel> CableModelFromString(const std::string& s) {
 }
 
 std::optional<Scheme> SchemeFromString(const std::string& s) {
-  static constexpr Scheme kAll[] = {Scheme::kDu2012, Scheme::kLumped};
+  static constexpr Scheme kAll[] = {Scheme::kDu2012, Scheme::kLumped, Scheme::kQuasiStatic};
+  return ParseEnum(s, kAll);
+}
+
+std::optional<QuasiStaticCableMass> QuasiStaticCableMassFromString(const std::string& s) {
+  static constexpr QuasiStaticCableMass kAll[] = {QuasiStaticCableMass::kNone, QuasiStaticCableMass::kLumped};
   return ParseEnum(s, kAll);
 }
 
@@ -267,6 +284,10 @@ class Checker {
              FormatNumbers(cable.attachment_B));
       }
       if (cable.length) Positive(key + ".length", *cable.length, "m");
+      if (cable.pulley.listed) {
+        NonNegative(key + ".pulley.radius", cable.pulley.radius, "m");
+        if (cable.pulley.axis) UnitVector(key + ".pulley.axis", *cable.pulley.axis);
+      }
       Nodes(key + ".nodes", cable.nodes);
       total_nodes += cable.nodes;
       if (total_nodes > limits::kMaxTotalNodes) {

@@ -83,6 +83,18 @@ Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, d
       return sys.EvalJacobian(t, y, values, jac_ws);
     };
   }
+  // arkode_imex integrates the model's split (CableSystem's RhsPart), as Simulate does.
+  CableSystem::Workspace fe_ws = sys.MakeWorkspace(), fi_ws = sys.MakeWorkspace();
+  if (kind == IntegratorKind::kArkodeImex) {
+    opt.explicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                            Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kExplicit, fe_ws);
+    };
+    opt.implicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                            Eigen::Ref<Eigen::VectorXd> yd) {
+      return sys.EvalRhsPart(t, y, yd, RhsPart::kImplicit, fi_ws);
+    };
+  }
   const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
   r.outcome = cdpm::Integrate([&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                                   Eigen::Ref<Eigen::VectorXd> yd) { return sys.EvalRhs(t, y, yd, ws); },
@@ -325,6 +337,151 @@ TEST_CASE("cable_damping: free axial decay gives the damping ratio c w / (2 EA) 
 
 namespace {
 
+// Damping ratio from the logarithmic decrement of the peaks of |x(t) - x_eq| (the first peak
+// dropped: it carries the start), delta = ln(x_k / x_{k+N}) / N per period, zeta = delta /
+// sqrt(4 pi^2 + delta^2). Peaks of |x| come twice per period.
+double DecayRatio(const std::vector<double>& x, double x_eq, int* n_peaks) {
+  std::vector<double> peaks;
+  for (size_t k = 1; k + 1 < x.size(); ++k) {
+    const double a = std::abs(x[k - 1] - x_eq), b = std::abs(x[k] - x_eq), d = std::abs(x[k + 1] - x_eq);
+    if (b > a && b >= d && b > 1e-9) peaks.push_back(b);
+  }
+  *n_peaks = static_cast<int>(peaks.size());
+  if (peaks.size() < 4) return NAN;
+  const double delta =
+      std::log(peaks[1] / peaks[peaks.size() - 1]) / static_cast<double>(peaks.size() - 2) * 2.0;
+  return delta / std::sqrt(4.0 * M_PI * M_PI + delta * delta);
+}
+
+}  // namespace
+
+TEST_CASE("body_damping: free decay of a mass on a light cable gives zeta = c / (2 sqrt(k m)) within 3 %",
+          "[dynamics]") {
+  // Two modes of a point mass on one light vertical cable, each damped by its own axis of
+  // body_damping.translational: the axial bounce (k = EA / L, m = M + rho L / 3, Rayleigh's
+  // effective mass of the cable) and the pendulum swing (k = M g / L_stretched, m = M).
+  const double EA = 2e4, rho = 0.01, L = 1.5, M = 2.0, g = 9.81, zeta_target = 0.02;
+  const std::string mode = GENERATE(std::string("axial"), std::string("pendulum"));
+  INFO(mode << " mode");
+  const bool axial = mode == "axial";
+  const double L_stretched = L * (1.0 + (M + 0.5 * rho * L) * g / EA);
+  const double k = axial ? EA / L : M * g / L_stretched, m = axial ? M + rho * L / 3.0 : M;
+  const double coeff = zeta_target * 2.0 * std::sqrt(k * m);
+  Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 9, Scheme::kLumped);
+  c.effects.body_damping.listed = true;
+  c.effects.body_damping.translational = axial ? Eigen::Vector3d(0, 0, coeff) : Eigen::Vector3d(coeff, 0, 0);
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 =
+      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.001})), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  const int axis = axial ? 2 : 0;
+  const double x_eq = sys.BodyPose(y0).p_W(axis);
+  // A push, not an offset: the nodes start on their static shapes and only the mode is excited.
+  Vector6d twist = Vector6d::Zero();
+  twist(axis) = axial ? 1e-3 * std::sqrt(k / m) : 0.02;
+  sys.ApplyInitialOffset(y0, Vector6d::Zero(), twist);
+  const double T = 2.0 * M_PI / std::sqrt(k / m);
+  const Run r = Integrate(sys, y0, 8.0 * T, T / 200.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-12);
+  REQUIRE(r.outcome.ok());
+  std::vector<double> x;
+  for (const Eigen::VectorXd& y : r.y) x.push_back(sys.BodyPose(y).p_W(axis));
+  int n_peaks = 0;
+  const double zeta = DecayRatio(x, x_eq, &n_peaks);
+  INFO("peaks " << n_peaks << ", measured zeta " << zeta << " vs c / (2 sqrt(k m)) = " << zeta_target);
+  REQUIRE(n_peaks >= 10);
+  CHECK(std::abs(zeta / zeta_target - 1.0) < 0.03);
+}
+
+TEST_CASE("body_damping: torsional decay of a quadrifilar pendulum gives zeta = c / (2 sqrt(k I)) within 3 %",
+          "[dynamics]") {
+  // A rigid body on four vertical light cables at radius r about its z axis: twisting it by theta
+  // tilts each cable by r theta / L, so the restoring torque is M g r^2 theta / L (k), with the
+  // inertia Izz; body_damping.rotational z damps it.
+  const double EA = 5e4, L = 1.2, M = 2.0, g = 9.81, r = 0.15, Izz = 0.03, zeta_target = 0.015;  // rho 0.005 in the YAML
+  const double L_stretched = L * (1.0 + 0.25 * M * g / EA);
+  const double k = M * g * r * r / L_stretched;
+  const double coeff = zeta_target * 2.0 * std::sqrt(k * Izz);
+  std::string yaml =
+      "format: cdpm-case/1\nname: quadrifilar\ngravity: [0, 0, -9.81]\n"
+      "end_effector:\n  type: rigid_body\n  mass: 2.0\n  inertia: [0.02, 0.02, 0.03]\n"
+      "  pose: [0, 0, 0, 0, 0, 0]\n"
+      "cable_types:\n  t:\n    EA: 5.0e4\n    rho: 0.005\n"
+      "discretization:\n  nodes: 5\n  scheme: lumped\ncables:\n";
+  const double at[4][2] = {{r, 0}, {0, r}, {-r, 0}, {0, -r}};
+  for (const auto& a : at) {
+    yaml += "  - type: t\n    anchor: [" + std::to_string(a[0]) + ", " + std::to_string(a[1]) +
+            ", 1.2]\n    attachment: [" + std::to_string(a[0]) + ", " + std::to_string(a[1]) +
+            ", 0]\n    length: 1.2\n";
+  }
+  yaml += "effects:\n  body_damping: {rotational: [0, 0, " + std::to_string(coeff) + "]}\n";
+  const Case c = ParseCase(yaml, "quadrifilar.yaml", ".");
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(4, L)));
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 =
+      cdpm::test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  Vector6d twist = Vector6d::Zero();
+  twist(5) = 0.05;  // rad/s about z
+  sys.ApplyInitialOffset(y0, Vector6d::Zero(), twist);
+  const double T = 2.0 * M_PI / std::sqrt(k / Izz);
+  const Run run = Integrate(sys, y0, 8.0 * T, T / 200.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-12);
+  REQUIRE(run.outcome.ok());
+  std::vector<double> gamma;
+  for (const Eigen::VectorXd& y : run.y) {
+    const Eigen::Matrix3d R = sys.BodyPose(y).R_WB;
+    gamma.push_back(std::atan2(R(1, 0), R(0, 0)));
+  }
+  int n_peaks = 0;
+  const double zeta = DecayRatio(gamma, 0.0, &n_peaks);
+  INFO("peaks " << n_peaks << ", measured zeta " << zeta << " vs c / (2 sqrt(k I)) = " << zeta_target);
+  REQUIRE(n_peaks >= 10);
+  CHECK(std::abs(zeta / zeta_target - 1.0) < 0.03);
+}
+
+TEST_CASE("body_damping: the force and moment follow the body axes", "[dynamics]") {
+  // At a turned pose and a moving, spinning state, switching the effect on changes the body's
+  // accelerations by exactly -R C_t R^T v / M and -I^-1 C_r omega_B (du2012: no end masses).
+  Case c = LoadCase(Data("fast50m.yaml"));
+  const Eigen::Vector3d ct(300.0, 800.0, 2000.0), cr(100.0, 400.0, 900.0);
+  Case d = c;
+  d.effects.body_damping = {true, ct, cr};
+  DynamicOptions o;
+  o.nodes = 5;
+  o.scheme = Scheme::kDu2012;
+  const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+  const CableSystem off(c, MakeLengthSchedule(c, L0), o), on(d, MakeLengthSchedule(d, L0), o);
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y = cdpm::test::SolvedState(off.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)),
+                                              &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  const int b = off.body_offset();
+  const Eigen::Vector3d v(0.3, -0.2, 0.1), w_B(0.05, -0.1, 0.2);
+  y.segment<3>(b + 3) = v;
+  y.segment<3>(b + 10) = w_B;
+  CableSystem::Workspace ws = off.MakeWorkspace();
+  Eigen::VectorXd yd_off(off.size()), yd_on(on.size());
+  REQUIRE(off.EvalRhs(0.0, y, yd_off, ws));
+  REQUIRE(on.EvalRhs(0.0, y, yd_on, ws));
+  const Eigen::Matrix3d R = off.BodyPose(y).R_WB;
+  const Eigen::Vector3d dv = -R * ct.cwiseProduct(R.transpose() * v) / c.end_effector.mass;
+  const Eigen::Vector3d dw = -c.end_effector.inertia_B.inverse() * cr.cwiseProduct(w_B);
+  const Eigen::Vector3d got_v = yd_on.segment<3>(b + 3) - yd_off.segment<3>(b + 3);
+  const Eigen::Vector3d got_w = yd_on.segment<3>(b + 10) - yd_off.segment<3>(b + 10);
+  INFO("dv " << got_v.transpose() << " expected " << dv.transpose());
+  INFO("dw " << got_w.transpose() << " expected " << dw.transpose());
+  CHECK((got_v - dv).norm() < 1e-9 * dv.norm());
+  CHECK((got_w - dw).norm() < 1e-9 * dw.norm());
+}
+
+namespace {
+
 void CheckEnergyConserved(IntegratorKind kind) {
   INFO("integrator " << ToString(kind));
   Case c = LoadCase(Data("planar2.yaml"));
@@ -560,4 +717,148 @@ TEST_CASE("transport_terms: no effect at fixed lengths, an effect while reeling"
   INFO("driven difference " << d << " m");
   CHECK(d > 0.0);
   CHECK(d < 1e-3);  // the slow, smooth reeling of Du's case: the terms of Eq. 8 are small
+}
+
+// ---------------------------------------------------------------- the IMEX split
+
+TEST_CASE("the IMEX split adds up to the right-hand side with every effect and both schemes", "[dynamics]") {
+  // f_E + f_I = f at a moving, vibrating state: the split may only move terms between the
+  // parts, never lose or double one (drag with wind on cables and body, an external wrench,
+  // Eq. 8's transport terms, a pulley, Kelvin-Voigt damping, the lumped end masses).
+  Case c = LoadCase(Data("fast50m.yaml"));
+  c.effects.external_wrench = {true, Eigen::Vector3d(30, -20, 10), Eigen::Vector3d(2, 1, -3)};
+  c.effects.cable.cable_damping = {true, 500.0};
+  c.effects.cable.aero_drag.listed = true;
+  c.effects.cable.aero_drag.wind = Eigen::Vector3d(8, -3, 1);
+  c.effects.cable.aero_drag.body_cda = Eigen::Vector3d(0.4, 0.4, 0.2);
+  c.effects.transport_terms = {true, true};
+  for (Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
+    INFO("scheme " << ToString(scheme));
+    DynamicOptions o;
+    o.scheme = scheme;
+    const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+    CableSystem::Workspace ws = sys.MakeWorkspace();
+    bool ok = false;
+    std::string msg;
+    Eigen::VectorXd y =
+        test::SolvedState(sys.SolveEquilibrium(3.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+    INFO(msg);
+    REQUIRE(ok);
+    // A vibrating, moving state: every node and the body get a velocity, the nodes a kink.
+    Vector6d twist;
+    twist << 0.1, -0.05, 0.08, 0.02, -0.03, 0.05;
+    sys.ApplyInitialOffset(y, Vector6d::Constant(1e-3), twist);
+    for (Eigen::Index k = 0; k < sys.body_offset(); ++k)
+      y(k) += 1e-4 * std::sin(0.7 * static_cast<double>(k));
+    Eigen::VectorXd f(sys.size()), fe(sys.size()), fi(sys.size());
+    REQUIRE(sys.EvalRhs(3.0, y, f, ws));
+    REQUIRE(sys.EvalRhsPart(3.0, y, fe, RhsPart::kExplicit, ws));
+    REQUIRE(sys.EvalRhsPart(3.0, y, fi, RhsPart::kImplicit, ws));
+    CHECK((fe + fi - f).lpNorm<Eigen::Infinity>() <= 1e-10 * f.lpNorm<Eigen::Infinity>());
+    // The explicit part carries no elastic force: with gravity, drag and transport off it
+    // vanishes on the node positions (x' = v is implicit) and leaves g on the node velocities.
+    for (int i = 0; i + 2 < sys.nodes(0) - 1; ++i)
+      CHECK(fe.segment<3>(sys.node_offset(0) + 6 * i).norm() == 0.0);
+    REQUIRE(sys.EvalRhsPart(3.0, y, fe, RhsPart::kFull, ws));
+    CHECK(fe == f);
+  }
+}
+
+TEST_CASE("arkode_imex damps the axial modes it steps over and does not alias them", "[dynamics]") {
+  // A mass on one vertical cable (21 nodes, lumped) at rest, with the cable's fastest axial
+  // mode excited (the alternating pattern of the nodes, omega = 2 sqrt(EA / rho) / l, about
+  // 200 Hz, 30 nm on every node: its velocity amplitude, 4e-5 m/s, is below the tolerance).
+  // The IMEX method steps over it (far fewer steps than its periods) and must damp it (the
+  // implicit table is L-stable), not alias it into the slow band: the mass (slow axial mode
+  // about 3.5 Hz) must stay as still as in the reference ERK run at rtol 1e-10, in which the
+  // fast mode keeps ringing.
+  const double EA = 1e5, rho = 1.0, L = 10.0, M = 20.0, g = 9.8;
+  const int nodes = 21;
+  const Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L * 1.003}, M, {0, 0, -g}, nodes, Scheme::kLumped);
+  DynamicOptions o;
+  o.scheme = Scheme::kLumped;
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)), o);
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 =
+      test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L * 1.003})), &ok, &msg);
+  REQUIRE(ok);
+  const double z_eq = sys.BodyPose(y0).p_W.z();
+  const Eigen::VectorXd y_eq = y0;
+  const int n = nodes - 1;
+  // The fast mode's amplitude: the projection of the nodes' axial (z) displacements from the
+  // equilibrium on the alternating pattern.
+  auto fast_amplitude = [&](const Eigen::VectorXd& y) {
+    double p = 0.0;
+    for (int i = 1; i < n; ++i) {
+      const int k = sys.node_offset(0) + 6 * (i - 1) + 2;
+      p += (i % 2 ? 1.0 : -1.0) * (y(k) - y_eq(k));
+    }
+    return std::abs(p) / (n - 1);
+  };
+  const double a0 = 3e-8;
+  for (int i = 1; i < n; ++i) y0(sys.node_offset(0) + 6 * (i - 1) + 2) += (i % 2 ? a0 : -a0);
+  const double p_fast = 2.0 * M_PI / (2.0 * std::sqrt(EA / rho) / (L / n));
+  const double t_end = 1.0;
+  const Run ref = Integrate(sys, y0, t_end, 0.005, IntegratorKind::kArkodeErk, 1e-10, 1e-13);
+  const Run imex = Integrate(sys, y0, t_end, 0.005, IntegratorKind::kArkodeImex, 1e-4, 1e-4);
+  REQUIRE(ref.outcome.ok());
+  REQUIRE(imex.outcome.ok());
+  INFO("imex: " << imex.outcome.stats.steps << " steps over " << t_end / p_fast
+                << " periods of the fast mode");
+  CHECK(static_cast<double>(imex.outcome.stats.steps) < 0.5 * t_end / p_fast);
+  double body_ref = 0.0, body_imex = 0.0, fast_ref = 0.0, fast_imex = 0.0;
+  for (size_t k = 0; k < ref.t.size(); ++k) {
+    body_ref = std::max(body_ref, std::abs(sys.BodyPose(ref.y[k]).p_W.z() - z_eq));
+    body_imex = std::max(body_imex, std::abs(sys.BodyPose(imex.y[k]).p_W.z() - z_eq));
+    if (ref.t[k] >= 0.5) {
+      fast_ref = std::max(fast_ref, fast_amplitude(ref.y[k]));
+      fast_imex = std::max(fast_imex, fast_amplitude(imex.y[k]));
+    }
+  }
+  INFO("fast mode after 0.5 s: ERK " << fast_ref << " m, IMEX " << fast_imex << " m (initially " << a0
+                                     << " m); the mass moved by ERK " << body_ref << " m, IMEX " << body_imex
+                                     << " m");
+  CHECK(fast_ref > 0.5 * a0);  // undamped physics: it keeps ringing ...
+  // ... and the method has damped it (measured: to 17 % of a0, the level of its tolerance on the
+  // node positions, rtol 1e-4 of 5 m; undamped, a step of 20 periods would keep ~a0 or grow),
+  CHECK(fast_imex < 0.5 * a0);
+  // Without moving the mass: aliased, the fast mode would reappear as a slow oscillation of
+  // the order of a0; the mass moves by a tenth of that at most (at rtol 1e-4 and 0.1 s steps).
+  CHECK(body_imex < 0.1 * a0);
+}
+
+TEST_CASE("arkode_imex and arkode_erk converge to the same FAST 50 m trajectory", "[dynamics]") {
+  // The line motion's first 2 s (the start's jump in velocity excites the cable and body modes)
+  // at 11 nodes, both methods at tight tolerances: the body's path agrees to a small fraction of
+  // its vibration (measured on the 14 s run at 21 nodes: 0.02 % of the amplitude at rtol 1e-6).
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  DynamicOptions o;
+  o.nodes = 11;
+  const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)), o);
+  bool ok = false;
+  std::string msg;
+  const Eigen::VectorXd y0 =
+      test::SolvedState(sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  const Run erk = Integrate(sys, y0, 2.0, 0.02, IntegratorKind::kArkodeErk, 1e-10, 1e-12);
+  const Run imex = Integrate(sys, y0, 2.0, 0.02, IntegratorKind::kArkodeImex, 1e-8, 1e-10);
+  REQUIRE(erk.outcome.ok());
+  REQUIRE(imex.outcome.ok());
+  REQUIRE(erk.t.size() == imex.t.size());
+  // The vibration: the deviation of the body from the straight line between its end points,
+  // i.e. from the commanded path sampled by the run itself (the path is linear in time).
+  const Eigen::Vector3d p0 = sys.BodyPose(erk.y.front()).p_W, p1 = sys.BodyPose(erk.y.back()).p_W;
+  double vib = 0.0, diff = 0.0;
+  for (size_t k = 0; k < erk.t.size(); ++k) {
+    const Eigen::Vector3d pe = sys.BodyPose(erk.y[k]).p_W, pi = sys.BodyPose(imex.y[k]).p_W;
+    const Eigen::Vector3d line = p0 + (p1 - p0) * (erk.t[k] / erk.t.back());
+    vib = std::max(vib, (pe - line).norm());
+    diff = std::max(diff, (pe - pi).norm());
+  }
+  INFO("vibration about the chord " << vib << " m, IMEX - ERK " << diff << " m; IMEX "
+                                    << imex.outcome.stats.steps << " steps, ERK " << erk.outcome.stats.steps);
+  CHECK(vib > 1e-3);
+  CHECK(diff < 1e-3 * vib);
 }
