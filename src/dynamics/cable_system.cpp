@@ -340,7 +340,7 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
     const Eigen::Vector3d u = wind_ - twist.head<3>();
     F += BodyDrag(air_density_, body_cda_, u);
   }
-  if (body_damping_) AddBodyDamping(pose, twist, F, M);
+  if (forcing && body_damping_) AddBodyDamping(pose, twist, F, M);
   for (int j = 0; j < num_cables(); ++j) {
     if (!(L(j) > 0.0)) {
       if (ws.failure_.empty())

@@ -400,7 +400,8 @@ TEST_CASE("body_damping: torsional decay of a quadrifilar pendulum gives zeta = 
   // A rigid body on four vertical light cables at radius r about its z axis: twisting it by theta
   // tilts each cable by r theta / L, so the restoring torque is M g r^2 theta / L (k), with the
   // inertia Izz; body_damping.rotational z damps it.
-  const double EA = 5e4, L = 1.2, M = 2.0, g = 9.81, r = 0.15, Izz = 0.03, zeta_target = 0.015;  // rho 0.005 in the YAML
+  const double EA = 5e4, L = 1.2, M = 2.0, g = 9.81, r = 0.15, Izz = 0.03,
+               zeta_target = 0.015;  // rho 0.005 in the YAML
   const double L_stretched = L * (1.0 + 0.25 * M * g / EA);
   const double k = M * g * r * r / L_stretched;
   const double coeff = zeta_target * 2.0 * std::sqrt(k * Izz);
@@ -457,8 +458,8 @@ TEST_CASE("body_damping: the force and moment follow the body axes", "[dynamics]
   const CableSystem off(c, MakeLengthSchedule(c, L0), o), on(d, MakeLengthSchedule(d, L0), o);
   bool ok = false;
   std::string msg;
-  Eigen::VectorXd y = cdpm::test::SolvedState(off.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)),
-                                              &ok, &msg);
+  Eigen::VectorXd y =
+      cdpm::test::SolvedState(off.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
   INFO(msg);
   REQUIRE(ok);
   const int b = off.body_offset();
@@ -723,7 +724,7 @@ TEST_CASE("transport_terms: no effect at fixed lengths, an effect while reeling"
 
 TEST_CASE("the IMEX split adds up to the right-hand side with every effect and both schemes", "[dynamics]") {
   // f_E + f_I = f at a moving, vibrating state: the split may only move terms between the
-  // parts, never lose or double one (drag with wind on cables and body, an external wrench,
+  // parts, never lose or double one (drag with wind on cables and body, body damping, an external wrench,
   // Eq. 8's transport terms, a pulley, Kelvin-Voigt damping, the lumped end masses).
   Case c = LoadCase(Data("fast50m.yaml"));
   c.effects.external_wrench = {true, Eigen::Vector3d(30, -20, 10), Eigen::Vector3d(2, 1, -3)};
@@ -732,6 +733,7 @@ TEST_CASE("the IMEX split adds up to the right-hand side with every effect and b
   c.effects.cable.aero_drag.wind = Eigen::Vector3d(8, -3, 1);
   c.effects.cable.aero_drag.body_cda = Eigen::Vector3d(0.4, 0.4, 0.2);
   c.effects.transport_terms = {true, true};
+  c.effects.body_damping = {true, Eigen::Vector3d(40, 60, 80), Eigen::Vector3d(5, 6, 7)};
   for (Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
     INFO("scheme " << ToString(scheme));
     DynamicOptions o;

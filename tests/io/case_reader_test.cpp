@@ -619,7 +619,7 @@ TEST_CASE("non-physical values are errors, with the line of the key", "[io]") {
   SECTION("a per-cable pulley without a radius") {
     const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
                                      "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      axis: [1, 0, 0]\n");
-    REQUIRE_CASE_ERROR(text, "cables[1].pulley", LineOf(text, "pulley:"));
+    REQUIRE_CASE_ERROR(text, "cables[1].pulley.radius", LineOf(text, "pulley:"));
   }
   SECTION("a negative body damping coefficient") {
     const std::string text = Replace(kBase, "  cable_damping: {coefficient: 5.0}\n",
