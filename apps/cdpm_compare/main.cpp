@@ -138,8 +138,8 @@ int RunStatic(const Case& c, const CompareInputs& in, const StaticDiagnosisOptio
   return 0;
 }
 
-int RunDynamic(const Case& c, const CompareInputs& in, const DynamicDiagnosisOptions& opt,
-               const Outputs& out, const ProgressReporter& progress) {
+int RunDynamic(const Case& c, const CompareInputs& in, const DynamicDiagnosisOptions& opt, const Outputs& out,
+               const ProgressReporter& progress) {
   const DynamicTable table = ReadDynamicTable(in.measured, c);
   CheckNoiseColumns(in.given_noise, table.channels, in.measured);
   const Eigen::VectorXd sigma = DynamicNoise(table, in.given_noise);

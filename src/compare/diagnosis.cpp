@@ -409,8 +409,9 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     KeepLinearEstimate(rk, cd, f);
     return;
   }
-  rk.Progress("step " + std::to_string(rk.step) + ": refitting leader " + std::to_string(k + 1) + " of at most " +
-              std::to_string(std::min(cap, order.size())) + ": " + cd.name + "." + cd.parameter);
+  rk.Progress("step " + std::to_string(rk.step) + ": refitting leader " + std::to_string(k + 1) +
+              " of at most " + std::to_string(std::min(cap, order.size())) + ": " + cd.name + "." +
+              cd.parameter);
   f.refitted = true;
   double x = cd.base, chi2_x = rk.chi2_0;
   Eigen::VectorXd r_x = rk.r0;
@@ -562,8 +563,8 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
       // Refit everything added so far together: each was fitted with the later ones absent,
       // and what it absorbed of their signatures would otherwise be left to other candidates.
       if (opt.progress)
-        opt.progress(std::to_string(live->load()) + " model runs done; step " + std::to_string(d.steps.size()) +
-                     ": joint refit of " + std::to_string(added.size()));
+        opt.progress(std::to_string(live->load()) + " model runs done; step " +
+                     std::to_string(d.steps.size()) + ": joint refit of " + std::to_string(added.size()));
       std::vector<double> se;
       Eigen::VectorXd r;
       const int before = d.model_evaluations;

@@ -188,7 +188,8 @@ std::vector<EffectSpec> BuildRegistry() {
         "besides its cables): force -R diag(translational) R^T v at the centroid and moment -R "
         "diag(rotational) omega_B; a point mass uses world axes";
     s.case_fields = [](Effects& e) {
-      return EffectFields{&e.body_damping.listed, {&e.body_damping.translational, &e.body_damping.rotational}};
+      return EffectFields{&e.body_damping.listed,
+                          {&e.body_damping.translational, &e.body_damping.rotational}};
     };
     s.compared = kDynamics;
     s.fit = [](const Case& c, const FitContext& x) {

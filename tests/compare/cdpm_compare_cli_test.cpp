@@ -265,8 +265,8 @@ TEST_CASE("cdpm_compare: progress lines on stderr when it is a file", "[compare]
     CHECK(screening == 8);
     CHECK(Slurp(log).find("screening 1/8, 7 candidates (about a run each) left") != std::string::npos);
     REQUIRE(!lines.empty());
-    const std::string runs = std::to_string(static_cast<int>(JsonNumber(Slurp((dir / "o" / "report.json").string()),
-                                                                        "model_evaluations")));
+    const std::string runs = std::to_string(
+        static_cast<int>(JsonNumber(Slurp((dir / "o" / "report.json").string()), "model_evaluations")));
     CHECK(lines.back() == "cdpm_compare: fits done, " + runs + " model runs");
   }
   SECTION("every 5 s by default") {

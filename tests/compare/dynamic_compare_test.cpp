@@ -235,7 +235,8 @@ TEST_CASE("sensor model: gain and bias read gain * true + bias per channel", "[c
   Case c = Base();
   const Trajectory tr = Simulate(c, SimulationSettingsFromCase(c));
   REQUIRE(tr.outcome.ok());
-  const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
+  const Eigen::VectorXd t =
+      Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
   const Eigen::MatrixXd truth = SensorReadings(c, tr, t, {"x", "T1", "T2"});
   // A torque proxy on T2 (drum radius 0.02 m, 0.1 N m of friction offset), T1 a load cell off by 3 %.
   c.effects.sensor_gain = {{"T2", 0.02}, {"T1", 1.03}};
@@ -261,7 +262,8 @@ TEST_CASE("dynamic diagnosis: a tension proxy's gain is recovered per channel", 
   truth.effects.sensor_bias = {{"T3", 0.2}};
   const Trajectory tr = Simulate(truth, SimulationSettingsFromCase(truth));
   REQUIRE(tr.outcome.ok());
-  const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
+  const Eigen::VectorXd t =
+      Eigen::Map<const Eigen::VectorXd>(tr.t.data(), static_cast<Eigen::Index>(tr.t.size()));
   const Eigen::MatrixXd record = SensorReadings(truth, tr, t, kChannels);
   DynamicTable clean;
   clean.path = "synthetic";
@@ -279,8 +281,8 @@ TEST_CASE("dynamic diagnosis: a tension proxy's gain is recovered per channel", 
   const DynamicDiagnosis d = DiagnoseDynamic(base, Measure(truth, 71), Sigma(), o);
   REQUIRE_FALSE(d.ranking.empty());
   const CandidateFit& f = d.ranking[0];
-  INFO(f.name << "." << f.parameter << " = " << f.value << " +- " << f.stderr_ << ", error " << d.error << " -> "
-              << f.error_after);
+  INFO(f.name << "." << f.parameter << " = " << f.value << " +- " << f.stderr_ << ", error " << d.error
+              << " -> " << f.error_after);
   CHECK(d.verdict == "sensor_gain");
   CHECK(f.parameter == "T3");
   CHECK(std::abs(f.value - 0.97) < 3.0 * f.stderr_);

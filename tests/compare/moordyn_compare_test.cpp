@@ -64,7 +64,8 @@ TEST_CASE("MoorDyn-made damped record (BA = 50 N s): verdict cable_damping", "[c
     }
     if (f.name == "body_damping" && f.parameter == "translational_z") {
       seen_body = true;
-      INFO("body_damping.translational_z " << f.value << " +- " << f.stderr_ << " vs BA / L = " << 50.0 / 30.0);
+      INFO("body_damping.translational_z " << f.value << " +- " << f.stderr_
+                                           << " vs BA / L = " << 50.0 / 30.0);
       CHECK(std::abs(f.value - 50.0 / 30.0) < 3.0 * f.stderr_);
     }
   }

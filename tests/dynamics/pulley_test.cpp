@@ -171,8 +171,9 @@ TEST_CASE("pulley: a per-cable pulley block gives the dynamics of the equivalent
       "discretization:\n  nodes: 5\n  scheme: lumped\n"
       "initial_state:\n  velocity: [0.05, -0.03, 0.0]\n"
       "simulation:\n  t_end: 0.5\n  output_dt: 0.01\n";
-  std::string per_type = head + "cable_types:\n", per_cable = head + "cable_types:\n  rope:\n    EA: 2.0e4\n"
-                                                                     "    rho: 0.02\ncables:\n";
+  std::string per_type = head + "cable_types:\n", per_cable = head +
+                                                              "cable_types:\n  rope:\n    EA: 2.0e4\n"
+                                                              "    rho: 0.02\ncables:\n";
   for (int j = 0; j < 4; ++j) {
     per_type += "  rope" + std::to_string(j + 1) + ":\n    EA: 2.0e4\n    rho: 0.02\n    effects:\n" +
                 "      pulley: {radius: " + std::to_string(radius[j]) + ", axis: " + axes[j] + "}\n";
@@ -180,12 +181,13 @@ TEST_CASE("pulley: a per-cable pulley block gives the dynamics of the equivalent
   per_type += "cables:\n";
   for (int j = 0; j < 4; ++j) {
     per_type += "  - {type: rope" + std::to_string(j + 1) + ", anchor: " + anchors[j] + "}\n";
-    per_cable += "  - type: rope\n    anchor: " + std::string(anchors[j]) + "\n    pulley: {radius: " +
-                 std::to_string(radius[j]) + ", axis: " + axes[j] + "}\n";
+    per_cable += "  - type: rope\n    anchor: " + std::string(anchors[j]) +
+                 "\n    pulley: {radius: " + std::to_string(radius[j]) + ", axis: " + axes[j] + "}\n";
   }
   per_cable += "effects:\n  pulley: {radius: 0.2}\n";
   const Case a = ParseCase(per_type, "per_type.yaml", "."), b = ParseCase(per_cable, "per_cable.yaml", ".");
-  const Trajectory ta = Simulate(a, SimulationSettingsFromCase(a)), tb = Simulate(b, SimulationSettingsFromCase(b));
+  const Trajectory ta = Simulate(a, SimulationSettingsFromCase(a)),
+                   tb = Simulate(b, SimulationSettingsFromCase(b));
   INFO(ta.outcome.message << " / " << tb.outcome.message);
   REQUIRE(ta.outcome.ok());
   REQUIRE(tb.outcome.ok());

@@ -204,9 +204,11 @@ TEST_CASE("every effect of formats.md section 2 is read", "[io]") {
 }
 
 TEST_CASE("a cable's own pulley block is read and replaces the type's", "[io]") {
-  std::string text = Replace(kBase, "    type: steel\n    anchor: [2, -2, 3]\n",
-                             "    type: steel\n    pulley: {radius: 0.03, axis: [0, 0, 5]}\n    anchor: [2, -2, 3]\n");
-  text = Replace(text, "    diameter: 0.004\n", "    diameter: 0.004\n    effects:\n      pulley: {radius: 0.01}\n");
+  std::string text =
+      Replace(kBase, "    type: steel\n    anchor: [2, -2, 3]\n",
+              "    type: steel\n    pulley: {radius: 0.03, axis: [0, 0, 5]}\n    anchor: [2, -2, 3]\n");
+  text = Replace(text, "    diameter: 0.004\n",
+                 "    diameter: 0.004\n    effects:\n      pulley: {radius: 0.01}\n");
   const cdpm::Case c = Parse(text);
   CHECK_FALSE(c.cables[0].pulley.listed);
   REQUIRE(c.cables[1].pulley.listed);
@@ -602,23 +604,26 @@ TEST_CASE("non-physical values are errors, with the line of the key", "[io]") {
     REQUIRE_CASE_ERROR(text, "effects.length_offset.L0", LineOf(text, "L0"));
   }
   SECTION("a per-cable pulley with a negative radius") {
-    const std::string text =
-        Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n", "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      radius: -0.02\n");
+    const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
+                                     "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      radius: -0.02\n");
     REQUIRE_CASE_ERROR(text, "cables[1].pulley.radius", LineOf(text, "radius: -0.02"));
   }
   SECTION("a per-cable pulley with a zero axis") {
-    const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
-                                     "    attachment: [0.1, -0.1, 0.1]\n    pulley: {radius: 0.02, axis: [0, 0, 0]}\n");
+    const std::string text =
+        Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
+                "    attachment: [0.1, -0.1, 0.1]\n    pulley: {radius: 0.02, axis: [0, 0, 0]}\n");
     REQUIRE_CASE_ERROR(text, "cables[1].pulley.axis", LineOf(text, "pulley:"));
   }
   SECTION("a per-cable pulley with an unknown key") {
-    const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
-                                     "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      radius: 0.02\n      axle: [1, 0, 0]\n");
+    const std::string text =
+        Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
+                "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      radius: 0.02\n      axle: [1, 0, 0]\n");
     REQUIRE_CASE_ERROR(text, "cables[1].pulley.axle", LineOf(text, "axle"));
   }
   SECTION("a per-cable pulley without a radius") {
-    const std::string text = Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
-                                     "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      axis: [1, 0, 0]\n");
+    const std::string text =
+        Replace(kBase, "    attachment: [0.1, -0.1, 0.1]\n",
+                "    attachment: [0.1, -0.1, 0.1]\n    pulley:\n      axis: [1, 0, 0]\n");
     REQUIRE_CASE_ERROR(text, "cables[1].pulley.radius", LineOf(text, "pulley:"));
   }
   SECTION("a negative body damping coefficient") {
@@ -627,8 +632,8 @@ TEST_CASE("non-physical values are errors, with the line of the key", "[io]") {
     REQUIRE_CASE_ERROR(text, "effects.body_damping.translational", LineOf(text, "translational"));
   }
   SECTION("a zero sensor gain") {
-    const std::string text = Replace(kBase, "  cable_damping: {coefficient: 5.0}\n",
-                                     "  sensor_gain:\n    T1: 1.0\n    T2: 0\n");
+    const std::string text =
+        Replace(kBase, "  cable_damping: {coefficient: 5.0}\n", "  sensor_gain:\n    T1: 1.0\n    T2: 0\n");
     REQUIRE_CASE_ERROR(text, "effects.sensor_gain.T2", LineOf(text, "T2: 0"));
   }
   SECTION("a sensor gain for a column that is not measured") {

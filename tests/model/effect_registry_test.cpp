@@ -22,9 +22,9 @@ using cdpm::EffectSpec;
 TEST_CASE("effect registry: every key of formats.md section 2, each once, with fields for every parameter",
           "[model]") {
   const std::set<std::string> formats = {
-      "cable_damping",   "aero_drag", "external_wrench",     "pulley",      "length_offset", "extra_length",
-      "transport_terms", "cable_sag", "geometric_stiffness", "sensor_bias", "sensor_latency",
-      "body_damping",    "sensor_gain"};
+      "cable_damping",   "aero_drag", "external_wrench",     "pulley",      "length_offset",  "extra_length",
+      "transport_terms", "cable_sag", "geometric_stiffness", "sensor_bias", "sensor_latency", "body_damping",
+      "sensor_gain"};
   std::set<std::string> keys;
   cdpm::Effects e;
   cdpm::CableEffects t;
