@@ -235,6 +235,11 @@ std::string ValidateInputs(const IntegratorInfo& info, double t0, const Eigen::V
                            const Eigen::SparseMatrix<double>* pattern) {
   if (std::string e = CheckTimes(t0, y0, times); !e.empty()) return e;
   if (std::string e = CheckSteps(info, opt); !e.empty()) return e;
+  if (info.kind == IntegratorKind::kArkodeImex &&
+      static_cast<bool>(opt.explicit_part) != static_cast<bool>(opt.implicit_part)) {
+    // One part alone would be integrated beside all of f (the missing part's stand-in).
+    return "explicit_part and implicit_part must be given together (or neither: all of f implicit)";
+  }
   if (info.adaptive) {
     if (std::string e = CheckTolerances(y0.size(), opt); !e.empty()) return e;
   }

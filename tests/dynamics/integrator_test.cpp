@@ -894,3 +894,17 @@ TEST_CASE("the coupled system's RHS and analytic Jacobian do not allocate", "[dy
   }
 }
 #endif
+
+TEST_CASE("arkode_imex refuses half a split", "[dynamics]") {
+  // With only one part given, the other would be all of f: f counted twice.
+  const Eigen::SparseMatrix<double> pattern = Dense(1);
+  IntegratorOptions o = Options(IntegratorKind::kArkodeImex, 1e-6, 1e-9, 0);
+  o.explicit_part = [](double, const Ref<const VectorXd>& y, Ref<VectorXd> ydot) {
+    ydot = -y;
+    return true;
+  };
+  const Run r = Integrate(Decay, 0.0, VectorXd::Ones(1), Grid(0.0, 1.0, 4), o, &pattern);
+  CHECK(r.outcome.reason == Reason::kInvalidInput);
+  CHECK_THAT(r.outcome.message, Catch::Contains("explicit_part and implicit_part"));
+  CHECK(r.rhs_calls == 0);
+}
