@@ -24,17 +24,18 @@ SimulationSettings SimulationSettingsFromCase(const Case& c) {
 
 namespace {
 
-// The integrator for "auto" (docs/models.md, Integrators; numbers of FAST 50 m, 14 s line motion):
+// The integrator for "auto" (docs/models.md, Integrators; FAST 50 m, 14 s line motion, idle
+// machine, CPU of the integration):
 //  - arkode_imex when rtol >= kImexRtol and the explicit methods' stability step on the fastest
-//    axial mode, 3.3 / omega_max, is below kImexErkStep: its steps are set by accuracy alone (at
-//    rtol = atol = 1e-5: 2184 at 41 nodes, 3985 at 81; 0.4 % of the vibration amplitude at 21
-//    nodes), each costing about 25 ERK steps, while ERK's are set by stability (102k at 41
-//    nodes, 204k at 81): 3.1 s against 12.6 s at 41 nodes, 12.6 s against 78 s at 81 (loaded
-//    machine, wall; with the case's atol 1e-9, 12.7k IMEX steps and 6.1 s at 41 nodes);
-//  - arkode_erk otherwise: at 21 nodes (stability step 0.48 ms) the two cost the same, and below
-//    rtol 1e-5 the IMEX error test resolves the cables' transverse modes (41 nodes, rtol 1e-6:
-//    22.9k steps, 28 s against ERK's 12.6 s).
-constexpr double kImexRtol = 1e-5, kImexErkStep = 4e-4;  // -, s
+//    axial mode, 3.3 / omega_max, is below kImexErkStep: its steps are set by accuracy (at
+//    rtol = atol = 1e-5: 1925 / 2184 / 3985 at 21 / 41 / 81 nodes; 0.4 % of the vibration
+//    amplitude at 21 nodes), each costing about 25 ERK steps, while ERK's are set by stability
+//    (50k / 102k / 204k): 0.61 s against 1.72 s at 21 nodes (stability step 0.48 ms), 1.79 s
+//    against 6.0 s at 41;
+//  - arkode_erk otherwise: below rtol 1e-5 the IMEX error test resolves the cables' transverse
+//    modes (41 nodes, rtol 1e-6: 22.9k steps, twice ERK's time on a loaded machine), and at 11
+//    nodes (0.96 ms) the two cost about the same.
+constexpr double kImexRtol = 1e-5, kImexErkStep = 7e-4;  // -, s
 // quasi_static has no cable modes, only the body's (2.5-8 Hz on FAST 50 m): CVODE's BDF with the
 // finite-difference body Jacobian took the least CPU on the FAST 50 m 14 s line motion at the
 // case's rtol 1e-6 (0.080 s, 7 287 RHS evaluations; arkode_erk 0.126 s, arkode_dirk 0.76 s,
