@@ -32,17 +32,19 @@ namespace {
 //    amplitude at 21 nodes), each costing about 25 ERK steps, while ERK's are set by stability
 //    (50k / 102k / 204k): 0.61 s against 1.72 s at 21 nodes (stability step 0.48 ms), 1.79 s
 //    against 6.0 s at 41;
+//    and atol >= kImexAtol (m, m/s): at rtol 1e-5 and 21 nodes, atol 1e-6 gives 4256 steps and
+//    0.96 s (0.02 % of the amplitude), atol 1e-9 10.6k steps and 3.2 s, slower than ERK;
 //  - arkode_erk otherwise: below rtol 1e-5 the IMEX error test resolves the cables' transverse
 //    modes (41 nodes, rtol 1e-6: 22.9k steps, twice ERK's time on a loaded machine), and at 11
 //    nodes (0.96 ms) the two cost about the same.
-constexpr double kImexRtol = 1e-5, kImexErkStep = 7e-4;  // -, s
+constexpr double kImexRtol = 1e-5, kImexAtol = 1e-6, kImexErkStep = 7e-4;  // -, -, s
 // quasi_static has no cable modes, only the body's (2.5-8 Hz on FAST 50 m): CVODE's BDF with the
 // finite-difference body Jacobian took the least CPU on the FAST 50 m 14 s line motion at the
 // case's rtol 1e-6 (0.080 s, 7 287 RHS evaluations; arkode_erk 0.126 s, arkode_dirk 0.76 s,
 // rk4 at output_dt / 20 0.36 s), each RHS evaluation being six catenary solves.
 IntegratorKind AutoIntegrator(const SimulationSettings& s, Scheme scheme, double omega_max) {
   if (scheme == Scheme::kQuasiStatic) return IntegratorKind::kCvodeBdf;
-  return s.rtol >= kImexRtol && omega_max > 0.0 && 3.3 / omega_max < kImexErkStep
+  return s.rtol >= kImexRtol && s.atol >= kImexAtol && omega_max > 0.0 && 3.3 / omega_max < kImexErkStep
              ? IntegratorKind::kArkodeImex
              : IntegratorKind::kArkodeErk;
 }
