@@ -29,8 +29,8 @@ namespace {
 //  - arkode_imex when rtol >= kImexRtol and the explicit methods' stability step on the fastest
 //    axial mode, 3.3 / omega_max, is below kImexErkStep: its steps are set by accuracy (at
 //    rtol = atol = 1e-5: 1925 / 2184 / 3985 at 21 / 41 / 81 nodes; 0.4 % of the vibration
-//    amplitude at 21 nodes), each costing about 25 ERK steps, while ERK's are set by stability
-//    (50k / 102k / 204k): 0.61 s against 1.72 s at 21 nodes (stability step 0.48 ms), 1.79 s
+//    amplitude at 21 nodes), each costing about 9 ERK steps (0.32 ms against 35 us), while ERK's are set by
+//    stability (50k / 102k / 204k): 0.61 s against 1.72 s at 21 nodes (stability step 0.48 ms), 1.79 s
 //    against 6.0 s at 41;
 //    and atol >= kImexAtol (m, m/s): at rtol 1e-5 and 21 nodes, atol 1e-6 gives 4256 steps and
 //    0.96 s (0.02 % of the amplitude), atol 1e-9 10.6k steps and 3.2 s, slower than ERK;
@@ -264,16 +264,7 @@ void Integrate(const CableSystem& sys, const SimulationSettings& s, IntegratorOp
   // The IMEX split (CableSystem's RhsPart), each part with its own workspace: ARKStep
   // evaluates them in turn, and the failure message of either is kept.
   CableSystem::Workspace fe_ws = sys.MakeWorkspace(), fi_ws = sys.MakeWorkspace();
-  if (io.kind == IntegratorKind::kArkodeImex) {
-    io.explicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
-                           Eigen::Ref<Eigen::VectorXd> yd) {
-      return sys.EvalRhsPart(t, y, yd, RhsPart::kExplicit, fe_ws);
-    };
-    io.implicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
-                           Eigen::Ref<Eigen::VectorXd> yd) {
-      return sys.EvalRhsPart(t, y, yd, RhsPart::kImplicit, fi_ws);
-    };
-  }
+  if (io.kind == IntegratorKind::kArkodeImex) BindImexSplit(sys, io, fe_ws, fi_ws);
   const Eigen::SparseMatrix<double> pattern = sys.JacobianPattern();
   if (!s.fd_jacobian) {
     io.jacobian = [&sys, &jac_ws](double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* values) {
@@ -387,6 +378,18 @@ void AddStaticReference(const Case& c, const CableSystem& sys, const SimulationS
 }
 
 }  // namespace
+
+void BindImexSplit(const CableSystem& sys, IntegratorOptions& io, CableSystem::Workspace& fe_ws,
+                   CableSystem::Workspace& fi_ws) {
+  io.explicit_part = [&sys, &fe_ws](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                    Eigen::Ref<Eigen::VectorXd> yd) {
+    return sys.EvalRhsPart(t, y, yd, RhsPart::kExplicit, fe_ws);
+  };
+  io.implicit_part = [&sys, &fi_ws](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                    Eigen::Ref<Eigen::VectorXd> yd) {
+    return sys.EvalRhsPart(t, y, yd, RhsPart::kImplicit, fi_ws);
+  };
+}
 
 Trajectory Simulate(const Case& c, const SimulationSettings& s) {
   if (!(s.t_end > 0.0))

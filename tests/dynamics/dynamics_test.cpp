@@ -85,16 +85,7 @@ Run Integrate(const CableSystem& sys, const Eigen::VectorXd& y0, double t_end, d
   }
   // arkode_imex integrates the model's split (CableSystem's RhsPart), as Simulate does.
   CableSystem::Workspace fe_ws = sys.MakeWorkspace(), fi_ws = sys.MakeWorkspace();
-  if (kind == IntegratorKind::kArkodeImex) {
-    opt.explicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
-                            Eigen::Ref<Eigen::VectorXd> yd) {
-      return sys.EvalRhsPart(t, y, yd, RhsPart::kExplicit, fe_ws);
-    };
-    opt.implicit_part = [&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
-                            Eigen::Ref<Eigen::VectorXd> yd) {
-      return sys.EvalRhsPart(t, y, yd, RhsPart::kImplicit, fi_ws);
-    };
-  }
+  if (kind == IntegratorKind::kArkodeImex) BindImexSplit(sys, opt, fe_ws, fi_ws);
   const Eigen::SparseMatrix<double> P = sys.JacobianPattern();
   r.outcome = cdpm::Integrate([&](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                                   Eigen::Ref<Eigen::VectorXd> yd) { return sys.EvalRhs(t, y, yd, ws); },

@@ -84,6 +84,11 @@ struct Trajectory {
 /// find is such a failure (t_reached 0, no samples, the cause in outcome.message).
 Trajectory Simulate(const Case& c, const SimulationSettings& s);
 
+/// Sets io.explicit_part and io.implicit_part to the model's IMEX split (CableSystem::RhsPart),
+/// each evaluated in its own workspace; `sys` and the workspaces must outlive the integration.
+void BindImexSplit(const CableSystem& sys, IntegratorOptions& io, CableSystem::Workspace& fe_ws,
+                   CableSystem::Workspace& fi_ws);
+
 /// Column names of the trajectory table (formats.md section 4 names first).
 std::vector<std::string> TrajectoryColumns(const Case& c);
 /// The table itself, one row per sample.
