@@ -117,8 +117,8 @@ TEST_CASE("a workspace pose does not allocate, for every cable model", "[core]")
 }
 
 TEST_CASE("the dynamic evaluations do not allocate, every scheme", "[core]") {
-  // Right-hand side, Jacobian, end tensions, slack count and energy, each with the caller's
-  // workspace (the model holds no scratch space).
+  // Right-hand side (whole and its two IMEX parts), Jacobian, end tensions, slack count and energy, each with
+  // the caller's workspace (the model holds no scratch space).
   cdpm::Case c = cdpm::LoadCase(Data("fast50m.yaml"));
   for (const cdpm::Scheme scheme :
        {cdpm::Scheme::kDu2012, cdpm::Scheme::kLumped, cdpm::Scheme::kQuasiStatic}) {
@@ -142,6 +142,8 @@ TEST_CASE("the dynamic evaluations do not allocate, every scheme", "[core]") {
       for (int k = 0; k < 50; ++k) {
         const double t = 0.01 * k;
         all = sys.EvalRhs(t, y, ydot, ws) && all;
+        all = sys.EvalRhsPart(t, y, ydot, cdpm::RhsPart::kExplicit, ws) && all;  // the IMEX split
+        all = sys.EvalRhsPart(t, y, ydot, cdpm::RhsPart::kImplicit, ws) && all;
         all = sys.EvalJacobian(t, y, values.data(), ws) && all;
         sys.EndTensions(t, y, TA, TB, ws);
         sum += TA.sum() + TB.sum() + sys.SlackElements(t, y, ws) + sys.Energy(t, y, ws);
