@@ -58,6 +58,10 @@ mapfile -t csvs < <(find data -name '*.csv' | sort)
 seed fuzz_case "" "${yamls[@]}"
 for b in '\001' '\003' '\005'; do seed fuzz_csv "$b" "${csvs[@]}"; done
 for b in '\000' '\001' '\002' '\003'; do seed fuzz_measurements "$b" "${csvs[@]}"; done
+# Inputs that once failed (tests/fuzz/regressions/TARGET/): every run replays them first.
+for t in "${targets[@]}"; do
+  [ -d "tests/fuzz/regressions/$t" ] && cp tests/fuzz/regressions/"$t"/* "$build/corpus/$t/"
+done
 
 mkdir -p "$build/crashes"
 failed=()

@@ -17,16 +17,6 @@ namespace {
 
 const char* kPoseCols[6] = {"x", "y", "z", "alpha", "beta", "gamma"};
 
-bool IsCableColumn(const std::string& name, char prefix, int n) {
-  if (name.size() < 2 || name[0] != prefix || name[1] == '0') return false;
-  int j = 0;
-  for (size_t i = 1; i < name.size(); ++i) {
-    if (!std::isdigit(static_cast<unsigned char>(name[i]))) return false;
-    j = 10 * j + (name[i] - '0');
-  }
-  return j >= 1 && j <= n;
-}
-
 // A time for a message: all its digits that matter ("1e-09", not std::to_string's "0.000000").
 std::string TimeText(double t) {
   char buf[32];
@@ -90,7 +80,7 @@ DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c) {
   std::vector<int> idx;
   for (size_t k = 1; k < csv.columns.size(); ++k) {
     const std::string& name = csv.columns[k];
-    bool measured = IsCableColumn(name, 'T', n) || IsCableColumn(name, 'P', n);
+    bool measured = CableColumnIndex(name, 'T', n) || CableColumnIndex(name, 'P', n);
     for (int p = 0; p < c.dof(); ++p) measured = measured || name == kPoseCols[p];
     if (measured) {
       t.channels.push_back(name);
@@ -98,8 +88,8 @@ DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c) {
       continue;
     }
     // cdpm_dyn's trajectory columns that are not measurements.
-    bool own =
-        IsCableColumn(name, 'L', n) || name == "vib_trans" || name == "vib_rot" || name == "slack_elements";
+    bool own = CableColumnIndex(name, 'L', n) || name == "vib_trans" || name == "vib_rot" ||
+               name == "slack_elements";
     for (int p = 0; p < c.dof(); ++p) own = own || name == std::string(kPoseCols[p]) + "_static";
     if (own) continue;
     throw Error(path, 1, name,

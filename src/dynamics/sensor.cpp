@@ -1,27 +1,31 @@
 #include "cdpm/dynamics/sensor.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "cdpm/core/error.hpp"
 
 namespace cdpm {
 
+int CableColumnIndex(const std::string& name, char prefix, int num_cables) {
+  if (name.size() < 2 || name[0] != prefix || name[1] == '0') return 0;
+  long j = 0;
+  for (size_t i = 1; i < name.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(name[i]))) return 0;
+    j = 10 * j + (name[i] - '0');
+    if (j > num_cables) return 0;  // also keeps j far from overflow
+  }
+  return static_cast<int>(j);
+}
+
 Eigen::VectorXd TrajectoryColumn(const Case& c, const Trajectory& tr, const std::string& column) {
   static const char* kPose[6] = {"x", "y", "z", "alpha", "beta", "gamma"};
   for (int k = 0; k < c.dof(); ++k) {
     if (column == kPose[k]) return tr.pose.col(k);
   }
-  if (column.size() >= 2 && (column[0] == 'T' || column[0] == 'P') && column[1] != '0') {
-    int j = 0;
-    bool digits = true;
-    for (size_t i = 1; i < column.size(); ++i) {
-      digits = digits && std::isdigit(static_cast<unsigned char>(column[i]));
-      if (digits) j = 10 * j + (column[i] - '0');
-    }
-    if (digits && j >= 1 && j <= c.num_cables())
-      return column[0] == 'T' ? tr.T_anchor.col(j - 1) : tr.T_attach.col(j - 1);
-  }
+  if (const int j = CableColumnIndex(column, 'T', c.num_cables())) return tr.T_anchor.col(j - 1);
+  if (const int j = CableColumnIndex(column, 'P', c.num_cables())) return tr.T_attach.col(j - 1);
   throw Error(c.path, 0, column,
               std::string("a measurement column (x, y, z") + (c.dof() == 6 ? ", alpha, beta, gamma" : "") +
                   ", T1..T" + std::to_string(c.num_cables()) + ", P1..P" + std::to_string(c.num_cables()) +

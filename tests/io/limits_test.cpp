@@ -16,6 +16,7 @@
 #include "cdpm/compare/static_compare.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/core/limits.hpp"
+#include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/io/csv.hpp"
 #include "test_support.hpp"
@@ -306,4 +307,15 @@ TEST_CASE("measurement tables: whole-column errors name the line, sizes are boun
   message = error_of(rows, false);
   CHECK_THAT(message, Contains("at most 10000 rows"));
   CHECK_THAT(message, Contains("found 10001 rows"));
+  // A cable number of any length is a column name, not an integer overflow (fuzz_measurements
+  // found "T3000000000" overflowing the parser's int under UBSan).
+  for (const char* name : {"T3000000000", "P99999999999999999999999", "L3000000000"}) {
+    message = error_of(std::string("t,") + name + "\n0,1\n0.1,2\n0.2,1\n0.3,5\n0.4,1\n", true);
+    CHECK_THAT(message, Contains(std::string("key '") + name + "'"));
+  }
+  CHECK(cdpm::CableColumnIndex("T3000000000", 'T', 4) == 0);
+  CHECK(cdpm::CableColumnIndex("T04", 'T', 4) == 0);
+  CHECK(cdpm::CableColumnIndex("T4", 'T', 4) == 4);
+  CHECK(cdpm::CableColumnIndex("T5", 'T', 4) == 0);
+  CHECK(cdpm::CableColumnIndex("P1", 'T', 4) == 0);
 }

@@ -21,6 +21,11 @@
 
 namespace cdpm {
 
+/// The cable number j of a column named `prefix` followed by j (T3, P12, L1), or 0 when `name` is
+/// not such a column of a case with `num_cables` cables (no leading zero, 1 <= j <= num_cables; a
+/// digit string of any length is safe).
+int CableColumnIndex(const std::string& name, char prefix, int num_cables);
+
 /// The true values of a measurement column at the trajectory's samples.
 /// @throws cdpm::Error for a column that is not a measurement column of this case.
 Eigen::VectorXd TrajectoryColumn(const Case& c, const Trajectory& tr, const std::string& column);
