@@ -4,7 +4,7 @@
 // the report is built by cdpm/compare/report.hpp.
 //
 //   cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]
-//                [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] --out DIR
+//                [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] [--keep-outliers] --out DIR
 //   cdpm_compare CASE.yaml --modes [--t T] [--out DIR]      (modal analysis alone)
 //
 // Writes DIR/report.json (formats.md section 5, plus where the model fails and the measured and
@@ -12,6 +12,8 @@
 // error per step; progress on stderr while candidates are fitted (a terminal: one line redrawn
 // in place; a pipe or a log file: a line every --progress-every seconds, default 5, with the
 // model runs done and the candidates left, and a last line when the fits are done).
+// A time series is first screened for isolated bad cells (ExcludeOutliers): each is named on
+// stderr and in report.json's "outliers" and left out of the comparison; --keep-outliers keeps them.
 // Exit status (docs/guarantees.md): 0 done (whatever the verdict), 1 the model cannot be run on
 // the case as given (solver failure), 2 bad input (output paths included: checked before the
 // work), 3 an output could not be written. An earlier DIR/report.json is removed at the start;
@@ -47,7 +49,7 @@ using namespace cdpm;
 constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
     "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
-    "                    [--progress-every SECONDS] --out DIR\n"
+    "                    [--progress-every SECONDS] [--keep-outliers] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
 using cdpm::SplitList;
@@ -140,10 +142,21 @@ int RunStatic(const Case& c, const CompareInputs& in, const StaticDiagnosisOptio
 
 int RunDynamic(const Case& c, const CompareInputs& in, const DynamicDiagnosisOptions& opt, const Outputs& out,
                const ProgressReporter& progress) {
-  const DynamicTable table = ReadDynamicTable(in.measured, c);
+  DynamicTable table = ReadDynamicTable(in.measured, c);
   CheckNoiseColumns(in.given_noise, table.channels, in.measured);
-  const Eigen::VectorXd sigma = DynamicNoise(table, in.given_noise);
-  const DynamicDiagnosis d = DiagnoseDynamic(c, table, sigma, opt);
+  Eigen::VectorXd sigma = DynamicNoise(table, in.given_noise);
+  std::vector<OutlierCell> outliers;
+  if (!in.keep_outliers) {
+    outliers = ExcludeOutliers(table, sigma);
+    if (!outliers.empty()) sigma = DynamicNoise(table, in.given_noise);
+    for (const OutlierCell& oc : outliers)
+      std::fprintf(
+          stderr,
+          "cdpm_compare: %s:%d: %s = %g left out as an outlier (%.0f noise units off its neighbours)\n",
+          in.measured.c_str(), oc.line, oc.channel.c_str(), oc.value, oc.score);
+  }
+  DynamicDiagnosis d = DiagnoseDynamic(c, table, sigma, opt);
+  d.outliers = outliers;
   progress.Done(d.model_evaluations);
   const CompareReport rep = MakeDynamicReport(c, table, d, in);
   out.Write(in.case_path, d, rep);
@@ -159,7 +172,7 @@ int main(int argc, char** argv) {
   InstallSignalCleanup();
   std::map<std::string, double> noise;
   std::vector<std::string> candidates;
-  bool stepwise = false, modes_only = false, modes = true;
+  bool stepwise = false, modes_only = false, modes = true, keep_outliers = false;
   double modes_t = 0.0, progress_every = 5.0;
   int threads = 0;
   try {
@@ -181,6 +194,8 @@ int main(int argc, char** argv) {
         modes_only = true;
       else if (a == "--no-modes")
         modes = false;
+      else if (a == "--keep-outliers")
+        keep_outliers = true;
       else if (a == "--threads") {
         threads =
             static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
@@ -239,7 +254,7 @@ int main(int argc, char** argv) {
     }
     out.Check("report.json");
     const Case c = LoadCase(case_path);
-    const CompareInputs in{case_path, measured, noise};
+    const CompareInputs in{case_path, measured, noise, keep_outliers};
     const bool dynamic = ReadCsv(measured).ColumnIndex("t") >= 0;
     ProgressReporter progress(isatty(STDERR_FILENO) != 0, progress_every);
     if (dynamic) {

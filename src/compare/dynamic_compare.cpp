@@ -5,6 +5,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <limits>
 
 #include "cdpm/core/error.hpp"
 #include "cdpm/core/limits.hpp"
@@ -218,6 +219,104 @@ Eigen::VectorXd DynamicNoise(const DynamicTable& t, const std::map<std::string, 
                   "third differences of zero in " + rows + ": noise-free data");
   }
   return sigma;
+}
+
+namespace {
+
+// How far x[i] lies from the cubic through its four nearest finite neighbours in time (two on
+// each side where they are there, else more on one side; within 6 samples), in units of that
+// difference's spread for white noise of level 1, sqrt(1 + sum of the squared Lagrange weights):
+// sqrt(70 / 36) for the centred stencil on uniform times, sqrt(71) for a one-sided one. Uses the
+// times, so gaps and jittered timestamps are fine. 0 when there are not four neighbours. In long
+// double, whose range keeps the weighted sums finite for any finite double.
+double OutlierScore(const DynamicTable& t, Eigen::Index k, Eigen::Index i) {
+  using LD = long double;
+  const Eigen::MatrixXd& v = t.values;
+  const Eigen::Index K = v.rows();
+  if (!std::isfinite(v(i, k))) return 0.0;
+  Eigen::Index left[4], right[4];
+  int nl_all = 0, nr_all = 0;
+  for (Eigen::Index j = i - 1; j >= std::max<Eigen::Index>(0, i - 6) && nl_all < 4; --j)
+    if (std::isfinite(v(j, k))) left[nl_all++] = j;
+  for (Eigen::Index j = i + 1; j <= std::min(K - 1, i + 6) && nr_all < 4; ++j)
+    if (std::isfinite(v(j, k))) right[nr_all++] = j;
+  int nl = std::min(2, nl_all), nr = std::min(2, nr_all);
+  while (nl + nr < 4 && nl < nl_all) ++nl;
+  while (nl + nr < 4 && nr < nr_all) ++nr;
+  if (nl + nr < 4) return 0.0;
+  Eigen::Index nodes[4];
+  for (int q = 0; q < nl; ++q) nodes[q] = left[q];
+  for (int q = 0; q < nr; ++q) nodes[nl + q] = right[q];
+  LD pred = 0, w2 = 0;
+  for (int q = 0; q < 4; ++q) {
+    LD w = 1;
+    for (int m = 0; m < 4; ++m)
+      if (m != q) w *= (LD{t.t(i)} - t.t(nodes[m])) / (LD{t.t(nodes[q])} - t.t(nodes[m]));
+    pred += w * v(nodes[q], k);
+    w2 += w * w;
+  }
+  const LD e = std::abs(LD{v(i, k)} - pred) / std::sqrt(1 + w2);
+  return static_cast<double>(std::min<LD>(e, std::numeric_limits<double>::max()));
+}
+
+}  // namespace
+
+std::vector<OutlierCell> ExcludeOutliers(DynamicTable& t, const Eigen::VectorXd& sigma, double threshold) {
+  CDPM_DEMAND(sigma.size() == t.values.cols(), "one noise level per channel");
+  constexpr double kBig = std::numeric_limits<double>::max();
+  std::vector<OutlierCell> out;
+  const Eigen::Index K = t.values.rows();
+  for (Eigen::Index k = 0; k < t.values.cols(); ++k) {
+    const double sk = sigma(k);
+    if (!(sk > 0.0) || !std::isfinite(sk)) continue;
+    Eigen::VectorXd score(K);
+    auto score_at = [&](Eigen::Index i) { return std::min(OutlierScore(t, k, i) / sk, kBig); };
+    for (Eigen::Index i = 0; i < K; ++i) score(i) = score_at(i);
+    const long finite = static_cast<long>(t.values.col(k).array().isFinite().count());
+    const long allowed =
+        std::max(1L, static_cast<long>(limits::kMaxOutlierFraction * static_cast<double>(finite)));
+    long removed = 0;
+    for (;;) {
+      Eigen::Index worst = 0;
+      score.maxCoeff(&worst);
+      if (!(score(worst) > threshold)) break;
+      // A bad cell also moves its neighbours' scores (through their stencils): blame the cell of
+      // the five around the worst whose removal leaves the smallest largest score nearby.
+      const Eigen::Index lo = std::max<Eigen::Index>(0, worst - 6), hi = std::min(K - 1, worst + 6);
+      Eigen::Index blame = worst;
+      double best = kBig;
+      for (Eigen::Index j = std::max<Eigen::Index>(0, worst - 2); j <= std::min(K - 1, worst + 2); ++j) {
+        const double saved = t.values(j, k);
+        if (!std::isfinite(saved)) continue;
+        t.values(j, k) = NAN;
+        double rest = 0.0;
+        for (Eigen::Index i = lo; i <= hi; ++i) rest = std::max(rest, score_at(i));
+        t.values(j, k) = saved;
+        if (rest < best) {
+          best = rest;
+          blame = j;
+        }
+      }
+      if (++removed > allowed) {
+        char expected[160], found[200];
+        std::snprintf(
+            expected, sizeof expected,
+            "a channel with at most %ld isolated outliers (%g %% of its cells) against its noise level",
+            allowed, limits::kMaxOutlierFraction * 100.0);
+        std::snprintf(found, sizeof found,
+                      "more than %ld cells further than %g noise units from the cubic through their "
+                      "neighbours, the first at line %d",
+                      allowed, threshold, out.back().line);
+        throw Error(t.path, 1, t.channels[static_cast<size_t>(k)], expected, found);
+      }
+      out.push_back({static_cast<int>(blame) + 2, t.channels[static_cast<size_t>(k)], t.values(blame, k),
+                     score(blame)});
+      t.values(blame, k) = NAN;
+      for (Eigen::Index i = std::max<Eigen::Index>(0, blame - 6); i <= std::min(K - 1, blame + 6); ++i)
+        score(i) = score_at(i);
+    }
+  }
+  return out;
 }
 
 std::vector<Candidate> DynamicCandidates(const Case& c, const DynamicTable& t) {

@@ -315,6 +315,12 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   }
   w.EndArray();
   w.EndObject();
+  w.Key("outliers").BeginArray();
+  for (const OutlierCell& oc : d.outliers) {
+    w.BeginObject().Key("line").Value(oc.line).Key("column").Value(oc.channel);
+    w.Key("value").Value(oc.value).Key("score").Value(oc.score).EndObject();
+  }
+  w.EndArray();
   WriteModes(w, d.modes);
   WriteDiagnosis(w, d);
   w.Key("timeline")
@@ -341,6 +347,15 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   std::string& o = rep.text;
   Appendf(o, "case: %s\nmeasured: %s (%ld samples x %zu channels, %d cells, dynamic)\n\n", case_path.c_str(),
           measured.c_str(), static_cast<long>(table.t.size()), table.channels.size(), d.n);
+  if (!d.outliers.empty()) {
+    Appendf(o,
+            "%zu outlier cell%s left out (more than 10 noise units from the cubic through their neighbours):",
+            d.outliers.size(), d.outliers.size() == 1 ? "" : "s");
+    for (size_t q = 0; q < d.outliers.size() && q < 10; ++q)
+      Appendf(o, " line %d %s = %.6g (%.0f);", d.outliers[q].line, d.outliers[q].channel.c_str(),
+              d.outliers[q].value, d.outliers[q].score);
+    Appendf(o, "%s\n", d.outliers.size() > 10 ? " ... (all in report.json)" : "");
+  }
   Appendf(o, "baseline error %.3f (1.0 = the noise level)\n", d.error);
   Appendf(o,
           "where it fails, per channel: rms, sigma, normalised (forced / free), residual whiteness, input "

@@ -139,6 +139,26 @@ TEST_CASE(
     }
   }
   CHECK(std::sqrt(s2 / cells) < 1.1);
+
+  // One corrupted cell (1e160 in T1 at line 202): named and left out, the verdict unchanged;
+  // kept in with --keep-outliers, an error and no report.
+  Eigen::MatrixXd bad = m;
+  bad(200, 4) = 1e160;
+  const std::string corrupted = (dir / "corrupted.csv").string();
+  WriteCsvAtomically(corrupted, header, bad);
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + corrupted + noise +
+           " --no-modes --out " + (dir / "corrupted").string());
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  CHECK(r.out.find(corrupted + ":202: T1 = 1e+160 left out as an outlier") != std::string::npos);
+  const std::string rc = Slurp((dir / "corrupted" / "report.json").string());
+  CHECK(rc.find("\"outliers\":[{\"line\":202,\"column\":\"T1\"") != std::string::npos);
+  CHECK(rc.find("\"verdict\":\"cable_damping\"") != std::string::npos);
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + corrupted + noise +
+           " --no-modes --keep-outliers --out " + (dir / "kept").string());
+  CHECK(r.status == 2);
+  CHECK(r.out.find("finite sum of squares") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir / "kept" / "report.json"));
   std::filesystem::remove_all(dir);
 }
 

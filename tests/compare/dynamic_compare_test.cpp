@@ -4,6 +4,7 @@
 // runs on the case without it. Truths are the generating values. Each hidden size is 3-10x
 // the smallest detectable one, sqrt(threshold) / |signature| (printed by the tests: the
 // signature norms were measured once on this case and the sizes chosen from them).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -12,6 +13,7 @@
 #include <catch2/catch.hpp>
 
 #include "cdpm/compare/dynamic_compare.hpp"
+#include "cdpm/core/error.hpp"
 #include "cdpm/dynamics/modal.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/io/case_reader.hpp"
@@ -417,4 +419,96 @@ TEST_CASE("modal analysis: hanging mass axial frequency and Kelvin-Voigt damping
 TEST_CASE("dynamic tables: bad columns and times are named", "[compare]") {
   CHECK_THROWS_WITH(ReadDynamicTable(Data("compare/point4_lengths.csv"), Base()),
                     Catch::Matchers::Contains("at least one measured column"));
+}
+
+TEST_CASE("outliers: a smooth noisy record loses no cell, isolated bad cells are found at their line",
+          "[compare]") {
+  // 20 s at 100 Hz of FAST-50m-like tensions: 172 N at 7.8 Hz and 95 N at 2.2 Hz on 6 kN, 3 N of
+  // noise, and a pose-like channel of 5 mm at 0.4 Hz with 0.3 mm of noise.
+  DynamicTable t;
+  t.path = "m.csv";
+  t.channels = {"x", "T1", "T2"};
+  const Eigen::Index K = 2001;
+  t.t = Eigen::VectorXd::LinSpaced(K, 0.0, 20.0);
+  t.values.resize(K, 3);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double pi = 3.141592653589793;
+  for (Eigen::Index i = 0; i < K; ++i) {
+    const double s = t.t(i);
+    t.values(i, 0) = 5e-3 * std::sin(2 * pi * 0.4 * s) + 3e-4 * n(rng);
+    t.values(i, 1) = 6000 + 172 * std::sin(2 * pi * 7.8 * s) + 95 * std::sin(2 * pi * 2.2 * s) + 3 * n(rng);
+    t.values(i, 2) = 6000 + 172 * std::cos(2 * pi * 7.8 * s + 1) + 3 * n(rng);
+  }
+  t.values(700, 2) = NAN;  // a missing cell is not an outlier and does not hide its neighbours'
+  DynamicTable clean = t;
+  const Eigen::VectorXd sigma = DynamicNoise(t, {});
+  CHECK(ExcludeOutliers(clean, sigma).empty());
+
+  DynamicTable bad = t;
+  bad.values(1234, 1) += 100.0;  // 33 noise levels: a load-cell glitch
+  bad.values(702, 2) = 1e160;    // a corrupted cell next to the missing one
+  bad.values(0, 0) = 1e308;      // the first row, only one-sided neighbours
+  bad.values(K - 1, 1) = -5000;  // the last row
+  const Eigen::VectorXd sigma_bad = DynamicNoise(bad, {});
+  for (Eigen::Index k = 0; k < 3; ++k) CHECK(std::abs(sigma_bad(k) / sigma(k) - 1.0) < 0.02);
+  const std::vector<OutlierCell> out = ExcludeOutliers(bad, sigma_bad);
+  REQUIRE(out.size() == 4);
+  std::vector<std::pair<int, std::string>> found;
+  for (const OutlierCell& o : out) found.emplace_back(o.line, o.channel);
+  std::sort(found.begin(), found.end());
+  const std::vector<std::pair<int, std::string>> expected = {
+      {2, "x"}, {704, "T2"}, {1236, "T1"}, {static_cast<int>(K) + 1, "T1"}};
+  for (const auto& [line, col] : found) UNSCOPED_INFO("outlier at line " << line << " " << col);
+  CHECK(found == expected);
+  for (const OutlierCell& o : out) CHECK(o.score > 10.0);
+  CHECK(std::isnan(bad.values(1234, 1)));
+  CHECK(std::isnan(bad.values(0, 0)));
+  // Everything else is untouched.
+  int changed = 0;
+  for (Eigen::Index i = 0; i < K; ++i)
+    for (Eigen::Index k = 0; k < 3; ++k)
+      changed += std::isfinite(t.values(i, k)) && !(bad.values(i, k) == t.values(i, k));
+  CHECK(changed == 4);
+
+  // Many bad cells are not outliers but a channel unlike the model's kind of signal.
+  DynamicTable many = t;
+  for (Eigen::Index i = 10; i < K; i += 80) many.values(i, 1) += 100.0;  // 25 cells, limit 20
+  try {
+    ExcludeOutliers(many, sigma);
+    FAIL("25 bad cells of 2001 were accepted as outliers");
+  } catch (const Error& e) {
+    CHECK_THAT(e.what(), Catch::Matchers::Contains("m.csv:1: key 'T1'"));
+    CHECK_THAT(e.what(), Catch::Matchers::Contains("at most 20 isolated outliers"));
+  }
+}
+
+TEST_CASE("outliers: one corrupted cell changes no verdict", "[compare]") {
+  // The null record and a hidden cable damping record, each with one cell corrupted: a 100 N
+  // spike on a tension of about 30 N (2000 noise levels) and a 1e160 in another run.
+  Case damped = Base();
+  damped.effects.cable.cable_damping = {true, 0.07};
+  for (const bool hidden : {false, true}) {
+    INFO((hidden ? "hidden cable_damping" : "null record"));
+    const DynamicTable clean = Measure(hidden ? damped : Base(), 31);
+    for (const double bad : {100.0, 1e160}) {
+      INFO("corrupted by " << bad);
+      DynamicTable t = clean;
+      t.values(t.values.rows() / 2, 3) += bad;
+      const std::vector<OutlierCell> out = ExcludeOutliers(t, DynamicNoise(t, {}));
+      REQUIRE(out.size() == 1);
+      CHECK(out[0].line == static_cast<int>(t.values.rows() / 2) + 2);
+      CHECK(out[0].channel == "T1");
+      const DynamicDiagnosis d = Run(t);
+      CHECK(d.verdict == (hidden ? "cable_damping" : "none"));
+      if (hidden) {
+        REQUIRE_FALSE(d.ranking.empty());
+        CHECK(std::abs(d.ranking[0].value - 0.07) < 3.0 * d.ranking[0].stderr_);
+      }
+    }
+  }
+  // Kept in, the 1e160 cell gives no verdict but an error naming why.
+  DynamicTable t = Measure(Base(), 31);
+  t.values(t.values.rows() / 2, 3) += 1e160;
+  CHECK_THROWS_WITH(Run(t), Catch::Matchers::Contains("finite sum of squares"));
 }

@@ -47,6 +47,29 @@ DynamicTable ReadDynamicTable(const std::string& path, const Case& c);
 /// The same from a table already read (the messages name csv.path).
 DynamicTable DynamicTableFromCsv(const CsvTable& csv, const Case& c);
 
+/// A measured cell left out of the comparison as an outlier.
+struct OutlierCell {
+  int line = 0;         ///< line of the measurement file (header = 1)
+  std::string channel;  ///< its column
+  double value = 0.0;   ///< as measured
+  double score = 0.0;   ///< |value - prediction from its neighbours| / (that difference's noise)
+};
+
+/// Finds isolated bad samples and removes them from `t` (sets them to NaN = missing), largest
+/// first. A cell's score is its distance from the cubic through its four nearest finite
+/// neighbours in time (two each side where they exist, else one-sided; the times are used, so
+/// gaps and jitter are fine) over that distance's spread for white noise of level sigma:
+/// sqrt(70 / 36) sigma for the centred stencil on uniform times. sigma is the channel's robust
+/// noise level (DynamicNoise: a median of third differences, which a few bad cells cannot move).
+/// A cell scoring above `threshold` is removed; since it also raises its neighbours' scores, the
+/// one of the five around it whose removal leaves the smallest score nearby is blamed. A smooth
+/// signal passes: the centred cubic's own error is h^4 |d4x/dt4| / 6, 1.7 N for a 172 N tension
+/// at 7.8 Hz sampled at 100 Hz, against the 42 N that 3 N of noise allows at the default 10.
+/// More than limits::kMaxOutlierFraction of a channel's cells is not a few bad samples but a
+/// channel unlike the model's kind of signal: @throws cdpm::Error naming the column.
+std::vector<OutlierCell> ExcludeOutliers(DynamicTable& t, const Eigen::VectorXd& sigma,
+                                         double threshold = 10.0);
+
 /// The case with its commanded lengths frozen (see above). @throws cdpm::Error as Simulate.
 Case FreezeCommandedLengths(const Case& c);
 
@@ -129,9 +152,10 @@ struct DynamicDiagnosis : Diagnosis {
   std::vector<BandError> bands;
   std::vector<SpectralPeak> peaks;
   ModalAnalysis modes;
-  Eigen::VectorXd evidence;  ///< per sample: cumulative chi^2 drop of the leader
-  std::string evidence_of;   ///< the leader's name.parameter
-  double seconds = 0.0;      ///< wall time of the diagnosis
+  Eigen::VectorXd evidence;           ///< per sample: cumulative chi^2 drop of the leader
+  std::string evidence_of;            ///< the leader's name.parameter
+  double seconds = 0.0;               ///< wall time of the diagnosis
+  std::vector<OutlierCell> outliers;  ///< cells left out before the diagnosis (ExcludeOutliers)
 };
 
 /// The whole diagnosis. @throws cdpm::Error when the case as given cannot be run.

@@ -20,6 +20,7 @@ namespace cdpm {
 struct CompareInputs {
   std::string case_path, measured;
   std::map<std::string, double> given_noise;
+  bool keep_outliers = false;  ///< --keep-outliers: no ExcludeOutliers before a dynamic diagnosis
 };
 
 /// A finished comparison, ready to be written and printed.

@@ -73,5 +73,7 @@ inline constexpr long kMaxDynamicTableSamples = 100000;
 /// statics of every row (measured: 2.8 s for 200 rows of data/compare/point4.yaml with its 7
 /// candidates, so 2-3 minutes at the limit).
 inline constexpr long kMaxStaticTableRows = 10000;
+/// cdpm_compare: the largest share of a time-series channel's cells that may be outliers.
+inline constexpr double kMaxOutlierFraction = 0.01;
 
 }  // namespace cdpm::limits
