@@ -1,8 +1,7 @@
 // libFuzzer target: the measurement-table readers of cdpm_compare (formats.md section 4) over an
 // in-memory buffer: a static table (one row per pose) and a time series, with their noise
-// estimates, against a point-mass case and a rigid-body case from data/. The first byte picks
-// the case and the kind of table; the rest is the CSV text. Bad input must come back as
-// cdpm::Error.
+// estimates and outlier screen, against a point-mass case and a rigid-body case from data/. The first byte
+// picks the case and the kind of table; the rest is the CSV text. Bad input must come back as cdpm::Error.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -32,8 +31,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const cdpm::CsvTable csv = cdpm::ParseCsv(text, "fuzz.csv");
     if (dynamic) {
-      const cdpm::DynamicTable t = cdpm::DynamicTableFromCsv(csv, c);
-      (void)cdpm::DynamicNoise(t, {});
+      cdpm::DynamicTable t = cdpm::DynamicTableFromCsv(csv, c);
+      const Eigen::VectorXd sigma = cdpm::DynamicNoise(t, {});
+      (void)cdpm::ExcludeOutliers(t, sigma);
     } else {
       const cdpm::StaticTable t = cdpm::StaticTableFromCsv(csv, c);
       (void)cdpm::ChannelNoise(t, {});
