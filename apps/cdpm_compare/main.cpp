@@ -4,7 +4,8 @@
 // the report is built by cdpm/compare/report.hpp.
 //
 //   cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]
-//                [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] [--keep-outliers] --out DIR
+//                [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] [--keep-outliers]
+//                [--no-numerics] --out DIR
 //   cdpm_compare CASE.yaml --modes [--t T] [--out DIR]      (modal analysis alone)
 //
 // Writes DIR/report.json (formats.md section 5, plus where the model fails and the measured and
@@ -49,7 +50,7 @@ using namespace cdpm;
 constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
     "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
-    "                    [--progress-every SECONDS] [--keep-outliers] --out DIR\n"
+    "                    [--progress-every SECONDS] [--keep-outliers] [--no-numerics] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
 using cdpm::SplitList;
@@ -172,7 +173,7 @@ int main(int argc, char** argv) {
   InstallSignalCleanup();
   std::map<std::string, double> noise;
   std::vector<std::string> candidates;
-  bool stepwise = false, modes_only = false, modes = true, keep_outliers = false;
+  bool stepwise = false, modes_only = false, modes = true, keep_outliers = false, numerics = true;
   double modes_t = 0.0, progress_every = 5.0;
   int threads = 0;
   try {
@@ -196,6 +197,8 @@ int main(int argc, char** argv) {
         modes = false;
       else if (a == "--keep-outliers")
         keep_outliers = true;
+      else if (a == "--no-numerics")
+        numerics = false;
       else if (a == "--threads") {
         threads =
             static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
@@ -262,6 +265,7 @@ int main(int argc, char** argv) {
       opt.candidates = candidates;
       opt.stepwise = stepwise;
       opt.modes = modes;
+      opt.numerics = numerics;
       opt.threads = threads;
       opt.progress = progress.Callback();
       return RunDynamic(c, in, opt, out, progress);

@@ -18,6 +18,7 @@ namespace cdpm {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr const char* kDiscretisation = "discretisation";
 
 // Golden-section minimisation on [lo, hi] after a grid (so a non-unimodal chi^2 does not trap
 // it in a far local minimum).
@@ -441,6 +442,30 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
   }
 }
 
+// The pseudo-candidate "discretisation": the part of the residual that the model's own change on
+// refinement explains, fitted linearly (fraction x of that change, within [0, 3]: a second-order
+// scheme's error is ~4/3 of the change on halving its elements, a first-order one's 2x; more is
+// not refinement). No model runs.
+CandidateFit NumericalRival(const Ranking& rk, const Eigen::VectorXd& sig, double threshold) {
+  CandidateFit f;
+  f.name = kDiscretisation;
+  f.parameter = "fraction";
+  f.refitted = true;
+  f.signature = sig;
+  const Eigen::VectorXd sp = rk.Project(sig);
+  const double jj = sp.squaredNorm();
+  f.value = jj > 0.0 ? std::clamp(sp.dot(rk.r0) / jj, 0.0, 3.0) : 0.0;
+  f.stderr_ = jj > 0.0 ? 1.0 / std::sqrt(jj) : NAN;
+  f.residual_after = rk.r0 - f.value * sp;
+  const double chi2 = f.residual_after.squaredNorm();
+  f.delta_chi2 = rk.chi2_0 - chi2;
+  f.score = jj > 0.0 ? std::pow(sp.dot(rk.r0), 2) / jj : 0.0;
+  f.error_after = rk.ErrorOf(chi2);
+  f.bic = chi2 + rk.ln_n;
+  f.significant = f.delta_chi2 > threshold;
+  return f;
+}
+
 // Confounding: pairwise cos^2 and R^2 on all the others.
 void MarkConfounding(std::vector<CandidateFit>& fits, Eigen::Index rows) {
   for (size_t i = 0; i < fits.size(); ++i) {
@@ -502,6 +527,8 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
   const double threshold = SignificanceThreshold(static_cast<int>(n_candidates) * step);
   for (CandidateFit& f : rk.fits) f.significant = f.refitted && f.delta_chi2 > threshold;
+  if (opt.numerical_signature.size() == r0.size())
+    rk.fits.push_back(NumericalRival(rk, opt.numerical_signature, threshold));
 
   MarkConfounding(rk.fits, r0.size());
   std::stable_sort(rk.fits.begin(), rk.fits.end(),
@@ -535,6 +562,20 @@ void Decide(const std::vector<CandidateFit>& fits, double significance_threshold
   if (!alts->empty()) *v = "ambiguous";
 }
 
+// Decide, then: no effect is named for what refinement of the model alone explains (the
+// discretisation pseudo-candidate leads, or rivals the leader).
+void DecideWithNumerics(const std::vector<CandidateFit>& fits, double significance_threshold, std::string* v,
+                        std::vector<std::string>* alts, bool* numerics_limited) {
+  Decide(fits, significance_threshold, v, alts);
+  const bool leads = !fits.empty() && fits[0].significant && fits[0].name == kDiscretisation;
+  const bool rivals = std::find(alts->begin(), alts->end(), kDiscretisation) != alts->end();
+  if (leads || rivals) {
+    *v = "none";
+    *numerics_limited = true;
+    if (leads) alts->clear();
+  }
+}
+
 // Adds the significant leader (stepwise: and the next ones, re-ranked after each addition,
 // everything added refitted jointly) to d.fitted, d.steps and d.residual_after.
 void AddSteps(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
@@ -546,6 +587,17 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
   std::vector<Candidate> added;
   std::vector<double> values;
   while (!fits.empty() && fits[0].significant) {
+    if (d.steps.size() > 0) {
+      // A later step is taken only when the ranking would name it on its own.
+      std::string v;
+      std::vector<std::string> alts;
+      bool limited = false;
+      DecideWithNumerics(fits, d.significance_threshold, &v, &alts, &limited);
+      if (limited) {
+        d.numerics_limited = true;
+        break;
+      }
+    }
     const CandidateFit best = fits[0];
     const auto it = std::find_if(pool.begin(), pool.end(), [&](const Candidate& s) {
       return s.name == best.name && s.parameter == best.parameter;
@@ -609,7 +661,7 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   d.error = std::sqrt(d.chi2 / std::max(1, d.n));
 
   d.ranking = Rank(c, cands, base.r, {}, 1, cands.size(), residuals, opt, d, &live);
-  Decide(d.ranking, d.significance_threshold, &d.verdict, &d.alternatives);
+  DecideWithNumerics(d.ranking, d.significance_threshold, &d.verdict, &d.alternatives, &d.numerics_limited);
   d.fitted = c;
   d.residual_after = base.r;
   if (d.verdict != "none" && d.verdict != "ambiguous") AddSteps(c, cands, residuals, opt, d, &live);

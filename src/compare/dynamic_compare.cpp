@@ -617,6 +617,77 @@ void EvidenceTimeline(const std::vector<std::pair<Eigen::Index, Eigen::Index>>& 
 
 }  // namespace
 
+namespace {
+
+// The case with every element halved (2 n - 1 nodes per cable) and rtol, atol / 10.
+NumericsEstimate EstimateNumerics(const Case& c, const DynamicTable& t, const Eigen::VectorXd& sigma,
+                                  const SimulationSettings& s, const DynamicPrediction& before,
+                                  const std::vector<std::pair<Eigen::Index, Eigen::Index>>& cells) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  NumericsEstimate ne;
+  const bool quasi_static = c.discretization.scheme == Scheme::kQuasiStatic;
+  Case fine = c;
+  long long total = 0;
+  for (Cable& cb : fine.cables) {
+    ne.nodes = std::max(ne.nodes, cb.nodes);
+    if (!quasi_static) cb.nodes = 2 * cb.nodes - 1;
+    ne.refined_nodes = std::max(ne.refined_nodes, cb.nodes);
+    total += cb.nodes;
+  }
+  if (!quasi_static) fine.discretization.nodes = 2 * fine.discretization.nodes - 1;
+  if (ne.refined_nodes > limits::kMaxNodesPerCable || total > limits::kMaxTotalNodes) {
+    ne.message = "twice the nodes exceeds the node limits";
+    return ne;
+  }
+  SimulationSettings sf = s;
+  sf.rtol = std::max(s.rtol / 10.0, 1e-13);
+  sf.atol = s.atol / 10.0;
+  ne.rtol = s.rtol;
+  ne.refined_rtol = sf.rtol;
+  const DynamicPrediction p = PredictDynamic(fine, t, sf);
+  if (!p.ok) {
+    ne.message = "the refined run failed: " + p.message;
+    return ne;
+  }
+  const Eigen::Index C = t.values.cols();
+  ne.signature.resize(static_cast<Eigen::Index>(cells.size()));
+  Eigen::VectorXd s2 = Eigen::VectorXd::Zero(C), mx = Eigen::VectorXd::Zero(C);
+  Eigen::VectorXi n = Eigen::VectorXi::Zero(C);
+  for (size_t q = 0; q < cells.size(); ++q) {
+    const auto [i, k] = cells[q];
+    const double d = (p.values(i, k) - before.values(i, k)) / sigma(k);
+    ne.signature(static_cast<Eigen::Index>(q)) = d;
+    s2(k) += d * d;
+    mx(k) = std::max(mx(k), std::abs(d));
+    ++n(k);
+  }
+  for (Eigen::Index k = 0; k < C; ++k) {
+    ChannelNumerics ch;
+    ch.channel = t.channels[static_cast<size_t>(k)];
+    ch.rms = n(k) ? std::sqrt(s2(k) / n(k)) : 0.0;
+    ch.max = mx(k);
+    if (ch.rms >= ne.worst) {
+      ne.worst = ch.rms;
+      ne.worst_channel = ch.channel;
+    }
+    ne.channels.push_back(ch);
+  }
+  ne.rms = cells.empty() ? 0.0 : ne.signature.norm() / std::sqrt(static_cast<double>(cells.size()));
+  if (quasi_static) {
+    ne.suggested_nodes = 0;
+  } else {
+    // Baseline error ~ 4/3 of the change (second order); elements scale it by (n / N)^2.
+    const double e = 4.0 / 3.0 * ne.worst;
+    ne.suggested_nodes =
+        e <= 0.2 ? ne.nodes : 1 + static_cast<int>(std::ceil((ne.nodes - 1) * std::sqrt(e / 0.2)));
+  }
+  ne.ok = true;
+  ne.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return ne;
+}
+
+}  // namespace
+
 DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const Eigen::VectorXd& sigma,
                                  const DynamicDiagnosisOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -664,7 +735,16 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   };
 
   DynamicDiagnosis d;
+  const DynamicPrediction before = PredictDynamic(c, t, s);
+  if (!before.ok)
+    throw Error(c.path, 0, "", "a model run of the case as given", before.message,
+                ErrorCategory::kSolverFailure);
+  if (opt.numerics) {
+    if (opt.progress) opt.progress("numerics: the baseline again with twice the nodes and rtol / 10");
+    d.numerics = EstimateNumerics(c, t, sigma, s, before, cells);
+  }
   DiagnosisOptions o;
+  if (d.numerics.ok) o.numerical_signature = d.numerics.signature;
   o.set_physics = set_physics;
   o.output_residuals = output_residuals;
   o.candidates = opt.candidates;
@@ -672,12 +752,10 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   o.progress = opt.progress;
   o.grid = 0;
   o.threads = opt.threads;
-  static_cast<Diagnosis&>(d) = Diagnose(c, DynamicCandidates(c, t), residuals, o);
+  static_cast<Diagnosis&>(d) = Diagnose(c, DynamicCandidates(c, t), residuals, o);  // d.numerics stays
   d.channels = t.channels;
   d.sigma = sigma;
 
-  const DynamicPrediction before = PredictDynamic(c, t, s);
-  CDPM_DEMAND(before.ok, "the baseline ran inside Diagnose");
   d.model = before.values;
   const DynamicPrediction after = PredictDynamic(d.fitted, t, s);
   d.model_after = after.ok ? after.values : Eigen::MatrixXd::Constant(K, C, NAN);

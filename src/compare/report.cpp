@@ -52,8 +52,9 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
   w.Key("ranking").BeginArray();
   for (const CandidateFit& f : d.ranking) {
     w.BeginObject().Key("effect").Value(f.name).Key("parameter").Value(f.parameter);
-    w.Key("kind").Value(f.is_parameter ? "parameter" : "effect");
+    w.Key("kind").Value(f.name == "discretisation" ? "numerics" : f.is_parameter ? "parameter" : "effect");
     w.Key("value").Value(f.value).Key("stderr").Value(f.stderr_).Key("error_after").Value(f.error_after);
+    w.Key("explained_fraction").Value(d.chi2 > 0.0 ? std::max(0.0, f.delta_chi2) / d.chi2 : 0.0);
     w.Key("significant")
         .Value(f.significant)
         .Key("delta_chi2")
@@ -72,6 +73,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
   }
   w.EndArray();
   w.Key("verdict").Value(d.verdict);
+  w.Key("numerics_limited").Value(d.numerics_limited);
   std::string kind = "none";
   if (d.verdict == "ambiguous")
     kind = "ambiguous";
@@ -112,6 +114,9 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
   for (const std::string& s : d.alternatives) Appendf(o, " %s", s.c_str());
   Appendf(o, "  (significant: delta chi^2 > %.2f, Bonferroni over %zu candidates)\n",
           d.significance_threshold, d.ranking.size());
+  if (d.numerics_limited)
+    Appendf(o, "  no effect named for what refining the model itself explains (the 'discretisation' row)%s\n",
+            d.steps.empty() ? "" : ": the steps stop there");
   for (const auto& s : d.steps)
     Appendf(o, "step: + %s.%s = %.6g +- %.3g -> error %.3f\n", s.name.c_str(), s.parameter.c_str(), s.value,
             s.stderr_, s.error);
@@ -315,6 +320,16 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   }
   w.EndArray();
   w.EndObject();
+  const NumericsEstimate& ne = d.numerics;
+  w.Key("numerics").BeginObject().Key("ok").Value(ne.ok).Key("message").Value(ne.message);
+  w.Key("nodes").Value(ne.nodes).Key("refined_nodes").Value(ne.refined_nodes);
+  w.Key("rtol").Value(ne.rtol).Key("refined_rtol").Value(ne.refined_rtol);
+  w.Key("rms").Value(ne.rms).Key("worst").Value(ne.worst).Key("worst_channel").Value(ne.worst_channel);
+  w.Key("suggested_nodes").Value(ne.suggested_nodes).Key("seconds").Value(ne.seconds);
+  w.Key("channels").BeginObject();
+  for (const ChannelNumerics& ch : ne.channels)
+    w.Key(ch.channel).BeginObject().Key("rms").Value(ch.rms).Key("max").Value(ch.max).EndObject();
+  w.EndObject().EndObject();
   w.Key("outliers").BeginArray();
   for (const OutlierCell& oc : d.outliers) {
     w.BeginObject().Key("line").Value(oc.line).Key("column").Value(oc.channel);
@@ -357,6 +372,23 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
     Appendf(o, "%s\n", d.outliers.size() > 10 ? " ... (all in report.json)" : "");
   }
   Appendf(o, "baseline error %.3f (1.0 = the noise level)\n", d.error);
+  if (ne.ok) {
+    Appendf(
+        o,
+        "numerics: refining the model (%d -> %d nodes per cable, rtol %.2g -> %.2g) moves it by %.3f noise "
+        "units RMS (worst %s: %.3f RMS, %.3f at most)",
+        ne.nodes, ne.refined_nodes, ne.rtol, ne.refined_rtol, ne.rms, ne.worst_channel.c_str(), ne.worst,
+        [&] {
+          double m = 0.0;
+          for (const ChannelNumerics& ch : ne.channels) m = std::max(m, ch.max);
+          return m;
+        }());
+    if (ne.suggested_nodes > ne.nodes)
+      Appendf(o, "; its own error is ~0.2 noise units at about %d nodes", ne.suggested_nodes);
+    Appendf(o, "\n");
+  } else if (!ne.message.empty()) {
+    Appendf(o, "numerics: not estimated (%s)\n", ne.message.c_str());
+  }
   Appendf(o,
           "where it fails, per channel: rms, sigma, normalised (forced / free), residual whiteness, input "
           "correlation\n");
@@ -381,6 +413,9 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   Appendf(o, "\n");
   PrintModes(o, d.modes, 8);
   PrintDiagnosis(o, d);
+  if (d.numerics_limited && ne.suggested_nodes > ne.nodes)
+    Appendf(o, "  refine to about %d nodes per cable (discretization.nodes) and compare again\n",
+            ne.suggested_nodes);
   Appendf(o, "diagnosis: %d model runs, %.1f s\n", d.model_evaluations, d.seconds);
   return rep;
 }

@@ -294,7 +294,8 @@ TEST_CASE("cdpm_compare: progress lines on stderr when it is a file", "[compare]
     const std::vector<std::string> lines = lines_of(Slurp(log));
     INFO(Slurp(log));
     REQUIRE(lines.size() >= 2);
-    CHECK(lines.front().find("model runs done; step 1: screening 1/8") != std::string::npos);
+    // The first update: the numerical-error run before the candidates.
+    CHECK(lines.front() == "cdpm_compare: numerics: the baseline again with twice the nodes and rtol / 10");
     CHECK(lines.back().rfind("cdpm_compare: fits done, ", 0) == 0);
   }
   SECTION("a negative interval is bad input") {

@@ -512,3 +512,78 @@ TEST_CASE("outliers: one corrupted cell changes no verdict", "[compare]") {
   t.values(t.values.rows() / 2, 3) += 1e160;
   CHECK_THROWS_WITH(Run(t), Catch::Matchers::Contains("finite sum of squares"));
 }
+
+namespace {
+Case Lumped(int nodes) {
+  Case c = Base();
+  c.discretization.scheme = Scheme::kLumped;
+  c.discretization.nodes = nodes;
+  for (Cable& cb : c.cables) cb.nodes = nodes;
+  return c;
+}
+}  // namespace
+
+// Excluded from the sanitizer run (its name starts with "release-only:"): two runs at 33 and 65 nodes.
+TEST_CASE("release-only: the lumped 33-node generator of the numerics test is converged", "[compare]") {
+  const Case fine = Lumped(33), finer = Lumped(65);
+  const Trajectory a = Simulate(fine, SimulationSettingsFromCase(fine));
+  const Trajectory b = Simulate(finer, SimulationSettingsFromCase(finer));
+  REQUIRE(a.outcome.ok());
+  REQUIRE(b.outcome.ok());
+  const Eigen::VectorXd tt =
+      Eigen::Map<const Eigen::VectorXd>(a.t.data(), static_cast<Eigen::Index>(a.t.size()));
+  const Eigen::MatrixXd ra = SensorReadings(fine, a, tt, kChannels),
+                        rb = SensorReadings(finer, b, tt, kChannels);
+  for (Eigen::Index k = 0; k < ra.cols(); ++k) {
+    const double rms =
+        std::sqrt((ra.col(k) - rb.col(k)).squaredNorm() / static_cast<double>(ra.rows())) / Sigma()(k);
+    INFO(kChannels[static_cast<size_t>(k)] << ": 33 vs 65 nodes " << rms << " noise units RMS");
+    CHECK(rms < 1.0);
+  }
+}
+
+TEST_CASE("numerics: a record of a converged model is no effect for a coarse one", "[compare]") {
+  // The rig simulated by cdpm's other scheme (lumped) at 33 nodes per cable, diagnosed with the
+  // case's own du2012 at 5 nodes. The generator is converged well below what is tested: at 65
+  // nodes its readings move by at most 0.6 noise units RMS (the tensions; checked below), the
+  // 5-node model by tens (the test above).
+
+  const Case fine = Lumped(33);
+  const DynamicTable t = Measure(fine, 41);
+  DynamicDiagnosisOptions o;
+  o.modes = false;
+  const DynamicDiagnosis d = DiagnoseDynamic(Base(), t, Sigma(), o);
+  INFO("verdict " << d.verdict << ", error " << d.error << ", numerics " << d.numerics.rms << " RMS, worst "
+                  << d.numerics.worst << " (" << d.numerics.worst_channel << "), suggested nodes "
+                  << d.numerics.suggested_nodes);
+  REQUIRE(d.numerics.ok);
+  CHECK(d.numerics.nodes == 5);
+  CHECK(d.numerics.refined_nodes == 9);
+  CHECK(d.numerics.worst > 10.0);  // the 5-node model moves by tens of noise units on refinement
+  CHECK(d.numerics.suggested_nodes > 9);
+  CHECK(d.verdict == "none");
+  CHECK(d.numerics_limited);
+  CHECK(d.steps.empty());
+  REQUIRE_FALSE(d.ranking.empty());
+  CHECK(d.ranking[0].name == "discretisation");
+  // Second order: the 5-node model's error is ~4/3 of its change on halving the elements.
+  CHECK(d.ranking[0].value > 1.1);
+  CHECK(d.ranking[0].value < 1.8);
+  // Without the estimate the same record names an effect that is not there (issue 12's first row).
+  o.numerics = false;
+  const DynamicDiagnosis blind = DiagnoseDynamic(Base(), t, Sigma(), o);
+  CHECK(blind.verdict != "none");
+  CHECK_FALSE(blind.numerics_limited);
+
+  // A real effect well above the numerical error is still named: mass +5 % in the same generator.
+  Case heavy = fine;
+  heavy.end_effector.mass *= 1.05;
+  o.numerics = true;
+  const DynamicDiagnosis dm = DiagnoseDynamic(Base(), Measure(heavy, 42), Sigma(), o);
+  REQUIRE_FALSE(dm.ranking.empty());
+  INFO("mass record: verdict " << dm.verdict << ", " << dm.ranking[0].name << " " << dm.ranking[0].value);
+  CHECK(dm.verdict == "mass");
+  CHECK_FALSE(dm.numerics_limited);
+  // Fitted by the 5-node model, whose own error biases it (+5.9 %): within 25 % of the truth.
+  CHECK(std::abs(dm.ranking[0].value / 0.05 - 1.0) < 0.25);
+}

@@ -112,6 +112,12 @@ struct DiagnosisOptions {
   /// that differ from it in output-side effects only (a time series reuses the simulation).
   std::function<void(const Case&)> set_physics;
   ResidualFunction output_residuals;
+  /// Optional: the whitened change of the model on refinement (NumericsEstimate::signature), in
+  /// the residuals' cell order. It competes in every ranking as the pseudo-candidate
+  /// "discretisation" (parameter "fraction": how much of that change the residual holds, fitted
+  /// linearly within [0, 3], no model runs). It is never a step: when it leads, or rivals the
+  /// leader as "ambiguous" would, the verdict is "none" and Diagnosis::numerics_limited is set.
+  Eigen::VectorXd numerical_signature;
 };
 
 struct Diagnosis {
@@ -127,6 +133,9 @@ struct Diagnosis {
   Eigen::VectorXd residual_after;       ///< whitened residuals of `fitted`
   double significance_threshold = 0.0;  ///< delta chi^2 needed
   int model_evaluations = 0;
+  /// The misfit (or the rest of it, stepwise) is what refinement of the model itself changes:
+  /// no effect named for it (see DiagnosisOptions::numerical_signature).
+  bool numerics_limited = false;
 };
 
 /// A candidate (see Candidate) in one call.

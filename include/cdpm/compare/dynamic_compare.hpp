@@ -135,11 +135,39 @@ struct ChannelDiagnostics {
   double xcorr_lag = 0.0;   ///< s, residual lagging the input when positive
 };
 
+/// How much the model itself moves when it is refined: the baseline against a run with about
+/// twice the nodes per cable (2 n - 1: every element halved; the quasi_static scheme has no
+/// nodes to refine) and rtol and atol / 10, in noise units over the measured cells. Its whitened
+/// difference competes in the diagnosis as the pseudo-candidate "discretisation" (see
+/// DiagnosisOptions::numerical_signature): a misfit that refinement alone explains names no effect.
+struct ChannelNumerics {
+  std::string channel;
+  double rms = 0.0;  ///< RMS of (refined - baseline) / sigma over the channel's measured cells
+  double max = 0.0;  ///< largest |refined - baseline| / sigma
+};
+struct NumericsEstimate {
+  bool ok = false;  ///< false: not estimated (message says why)
+  std::string message;
+  int nodes = 0, refined_nodes = 0;  ///< largest nodes per cable, baseline and refined
+  double rtol = 0.0, refined_rtol = 0.0;
+  std::vector<ChannelNumerics> channels;
+  double rms = 0.0;    ///< over every measured cell
+  double worst = 0.0;  ///< the largest channel rms
+  std::string worst_channel;
+  /// Nodes per cable at which the baseline's own error would be about 0.2 noise units RMS in
+  /// the worst channel (second-order convergence: the baseline's error is ~4/3 of the change);
+  /// the baseline's nodes when it is there already; 0 for the quasi_static scheme.
+  int suggested_nodes = 0;
+  Eigen::VectorXd signature;  ///< (refined - baseline) / sigma over the measured cells, sample-major
+  double seconds = 0.0;
+};
+
 struct DynamicDiagnosisOptions {
   std::vector<std::string> candidates;  ///< empty = all
   bool stepwise = false;
-  bool modes = true;  ///< modal analysis at the initial pose
-  int threads = 1;    ///< model runs in parallel (0: all cores)
+  bool numerics = true;  ///< estimate the model's own numerical error first (NumericsEstimate)
+  bool modes = true;     ///< modal analysis at the initial pose
+  int threads = 1;       ///< model runs in parallel (0: all cores)
   std::function<void(const std::string&)> progress;
 };
 
@@ -156,6 +184,7 @@ struct DynamicDiagnosis : Diagnosis {
   std::string evidence_of;            ///< the leader's name.parameter
   double seconds = 0.0;               ///< wall time of the diagnosis
   std::vector<OutlierCell> outliers;  ///< cells left out before the diagnosis (ExcludeOutliers)
+  NumericsEstimate numerics;
 };
 
 /// The whole diagnosis. @throws cdpm::Error when the case as given cannot be run.
