@@ -20,6 +20,10 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr const char* kDiscretisation = "discretisation";
 
+std::string FitLabel(const CandidateFit& f) {
+  return f.parameter.empty() ? f.name : f.name + "." + f.parameter;
+}
+
 // Golden-section minimisation on [lo, hi] after a grid (so a non-unimodal chi^2 does not trap
 // it in a far local minimum).
 double MinimiseOnGrid(const std::function<double(double)>& f, double lo, double hi, int grid, double* fmin) {
@@ -430,6 +434,8 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     GaussNewtonRefit(cd, f, ev, &x, &chi2_x, &r_x);
   }
   f.value = x;
+  const double tol = 1e-9 * (cd.hi - cd.lo);
+  f.at_bound = !cd.discrete && x != cd.base && (x <= cd.lo + tol || x >= cd.hi - tol);
   f.delta_chi2 = rk.chi2_0 - chi2_x;
   f.error_after = rk.ErrorOf(chi2_x);
   f.bic = chi2_x + rk.ln_n;
@@ -567,12 +573,68 @@ void Decide(const std::vector<CandidateFit>& fits, double significance_threshold
 void DecideWithNumerics(const std::vector<CandidateFit>& fits, double significance_threshold, std::string* v,
                         std::vector<std::string>* alts, bool* numerics_limited) {
   Decide(fits, significance_threshold, v, alts);
+  if (!fits.empty() && fits[0].significant && fits[0].at_bound) {
+    *v = "none";
+    alts->clear();
+    return;
+  }
   const bool leads = !fits.empty() && fits[0].significant && fits[0].name == kDiscretisation;
   const bool rivals = std::find(alts->begin(), alts->end(), kDiscretisation) != alts->end();
   if (leads || rivals) {
     *v = "none";
     *numerics_limited = true;
     if (leads) alts->clear();
+  }
+}
+
+// Out of sample: the steps refitted jointly on the cells not held out, then judged on the held-out
+// ones against the baseline there.
+void CheckHoldout(const Case& c, const std::vector<Candidate>& added, const std::vector<double>& values,
+                  const ResidualFunction& residuals, const DiagnosisOptions& opt, Diagnosis& d,
+                  std::atomic<int>* live) {
+  const std::vector<char>& h = opt.holdout;
+  if (static_cast<Eigen::Index>(h.size()) != d.residual.size()) return;
+  auto part = [&](const Eigen::VectorXd& r, bool held) {
+    double s = 0.0;
+    int n = 0;
+    for (Eigen::Index q = 0; q < r.size(); ++q) {
+      if ((h[static_cast<size_t>(q)] != 0) != held) continue;
+      s += r(q) * r(q);
+      ++n;
+    }
+    return std::make_pair(s, n);
+  };
+  const auto [s_before, n_held] = part(d.residual, true);
+  if (n_held == 0 || n_held == d.residual.size()) return;
+  const ResidualFunction fit_part = [&](const Case& k) {
+    ResidualSet rs = residuals(k);
+    if (!rs.ok) return rs;
+    Eigen::VectorXd r(rs.r.size() - n_held);
+    Eigen::Index m = 0;
+    for (Eigen::Index q = 0; q < rs.r.size(); ++q)
+      if (!h[static_cast<size_t>(q)]) r(m++) = rs.r(q);
+    rs.r = r;
+    return rs;
+  };
+  if (opt.progress)
+    opt.progress(std::to_string(live->load()) + " model runs done; out-of-sample check of " +
+                 std::to_string(added.size()) + " step(s)");
+  std::vector<double> v = values, se;
+  Eigen::VectorXd r_fit;
+  const int before = d.model_evaluations;
+  const bool ok = JointRefit(c, added, fit_part, &v, &se, &r_fit, &d.model_evaluations);
+  Case k = c;
+  for (size_t i = 0; i < added.size(); ++i) added[i].apply(k, v[i]);
+  ++d.model_evaluations;
+  const ResidualSet all = ok ? residuals(k) : ResidualSet{};
+  *live += d.model_evaluations - before;
+  d.holdout_cells = n_held;
+  d.holdout_error_before = std::sqrt(s_before / n_held);
+  d.holdout_error_after = ok && all.ok ? std::sqrt(part(all.r, true).first / n_held) : NAN;
+  if (!(d.holdout_error_after < d.holdout_error_before)) {
+    d.holdout_rejected = true;
+    d.verdict = "none";
+    d.alternatives.clear();
   }
 }
 
@@ -593,10 +655,9 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
       std::vector<std::string> alts;
       bool limited = false;
       DecideWithNumerics(fits, d.significance_threshold, &v, &alts, &limited);
-      if (limited) {
-        d.numerics_limited = true;
-        break;
-      }
+      if (limited) d.numerics_limited = true;
+      if (fits[0].at_bound) d.bound_limited = FitLabel(fits[0]);
+      if (v == "none") break;
     }
     const CandidateFit best = fits[0];
     const auto it = std::find_if(pool.begin(), pool.end(), [&](const Candidate& s) {
@@ -639,6 +700,7 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
                 cands.size(), residuals, opt, d, live);
   }
   d.fitted = current;
+  if (!opt.holdout.empty() && !added.empty()) CheckHoldout(c, added, values, residuals, opt, d, live);
 }
 
 }  // namespace
@@ -662,6 +724,8 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
 
   d.ranking = Rank(c, cands, base.r, {}, 1, cands.size(), residuals, opt, d, &live);
   DecideWithNumerics(d.ranking, d.significance_threshold, &d.verdict, &d.alternatives, &d.numerics_limited);
+  if (!d.ranking.empty() && d.ranking[0].significant && d.ranking[0].at_bound)
+    d.bound_limited = FitLabel(d.ranking[0]);
   d.fitted = c;
   d.residual_after = base.r;
   if (d.verdict != "none" && d.verdict != "ambiguous") AddSteps(c, cands, residuals, opt, d, &live);

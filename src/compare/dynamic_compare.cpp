@@ -745,6 +745,10 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   }
   DiagnosisOptions o;
   if (d.numerics.ok) o.numerical_signature = d.numerics.signature;
+  // Out of sample: the steps are refitted on the first 70 % of the record and must predict the rest.
+  const double t_split = t.t(0) + 0.7 * (t.t(K - 1) - t.t(0));
+  o.holdout.reserve(cells.size());
+  for (const auto& [i, k] : cells) o.holdout.push_back(t.t(i) > t_split ? 1 : 0);
   o.set_physics = set_physics;
   o.output_residuals = output_residuals;
   o.candidates = opt.candidates;

@@ -68,12 +68,17 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
         .Value(f.confounding)
         .Key("confounded_with")
         .Value(f.confounded_with);
-    w.Key("absorbed").Value(f.absorbed);
+    w.Key("absorbed").Value(f.absorbed).Key("at_bound").Value(f.at_bound);
     w.EndObject();
   }
   w.EndArray();
   w.Key("verdict").Value(d.verdict);
-  w.Key("numerics_limited").Value(d.numerics_limited);
+  w.Key("numerics_limited").Value(d.numerics_limited).Key("bound_limited").Value(d.bound_limited);
+  w.Key("holdout_error_before")
+      .Value(d.holdout_error_before)
+      .Key("holdout_error_after")
+      .Value(d.holdout_error_after);
+  w.Key("holdout_cells").Value(d.holdout_cells).Key("holdout_rejected").Value(d.holdout_rejected);
   std::string kind = "none";
   if (d.verdict == "ambiguous")
     kind = "ambiguous";
@@ -107,6 +112,7 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
             (Label(f) + (f.is_parameter ? " (param)" : "")).c_str(), f.value, f.stderr_, f.error_after,
             f.delta_chi2, f.significant ? "yes" : "no", f.refitted ? (f.probe ? "probe" : "refit") : "lin",
             f.confounding, f.confounded_with.c_str(), f.absorbed);
+    if (f.at_bound) Appendf(o, "%-28s   ^ at a bound of its range\n", "");
   }
   Appendf(o, "\nverdict: %s", d.verdict.c_str());
   if (d.verdict != "none" && d.verdict != "ambiguous" && !d.ranking.empty())
@@ -114,6 +120,15 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
   for (const std::string& s : d.alternatives) Appendf(o, " %s", s.c_str());
   Appendf(o, "  (significant: delta chi^2 > %.2f, Bonferroni over %zu candidates)\n",
           d.significance_threshold, d.ranking.size());
+  if (!d.bound_limited.empty())
+    Appendf(
+        o, "  %s was fitted at a bound of its range: the misfit is outside that candidate's model or range\n",
+        d.bound_limited.c_str());
+  if (d.holdout_cells > 0)
+    Appendf(
+        o, "  out of sample: refitted without the last %d cells, the steps take their error %.3f -> %.3f%s\n",
+        d.holdout_cells, d.holdout_error_before, d.holdout_error_after,
+        d.holdout_rejected ? ": not confirmed, no verdict" : "");
   if (d.numerics_limited)
     Appendf(o, "  no effect named for what refining the model itself explains (the 'discretisation' row)%s\n",
             d.steps.empty() ? "" : ": the steps stop there");

@@ -81,7 +81,10 @@ struct CandidateFit {
   bool significant = false;
   double confounding = 0.0;  ///< largest cos^2 between its signature and another candidate's
   std::string confounded_with;
-  double absorbed = 0.0;           ///< R^2 of its signature on all the other signatures together
+  double absorbed = 0.0;  ///< R^2 of its signature on all the other signatures together
+  /// The fit ended at a bound of the candidate's range (not its base value): the misfit is
+  /// outside that candidate's model or range, and it is never the verdict by itself.
+  bool at_bound = false;
   Eigen::VectorXd signature;       ///< whitened d(model)/dx at the base value (the probe's secant)
   Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
 };
@@ -118,6 +121,10 @@ struct DiagnosisOptions {
   /// linearly within [0, 3], no model runs). It is never a step: when it leads, or rivals the
   /// leader as "ambiguous" would, the verdict is "none" and Diagnosis::numerics_limited is set.
   Eigen::VectorXd numerical_signature;
+  /// Optional, one flag per residual cell (1 = held out): out-of-sample check of the steps. The
+  /// steps are refitted jointly on the other cells only and must lower the error on the held-out
+  /// ones (Diagnosis::holdout_error_*); when they do not, the verdict is "none".
+  std::vector<char> holdout;
 };
 
 struct Diagnosis {
@@ -136,6 +143,13 @@ struct Diagnosis {
   /// The misfit (or the rest of it, stepwise) is what refinement of the model itself changes:
   /// no effect named for it (see DiagnosisOptions::numerical_signature).
   bool numerics_limited = false;
+  /// The leader's fit is at a bound of its range (its name): no verdict (see CandidateFit::at_bound).
+  std::string bound_limited;
+  /// DiagnosisOptions::holdout: error (as `error`) over the held-out cells of the baseline and of
+  /// the steps refitted without them; NaN when there was no holdout or no step.
+  double holdout_error_before = NAN, holdout_error_after = NAN;
+  int holdout_cells = 0;
+  bool holdout_rejected = false;  ///< the steps did not lower the held-out error: verdict "none"
 };
 
 /// A candidate (see Candidate) in one call.

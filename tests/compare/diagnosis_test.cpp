@@ -1,0 +1,123 @@
+// The shared diagnosis (cdpm/compare/diagnosis.hpp) on a linear model with known answers: the
+// "model" reads two numbers off the case (the end-effector pose's x and y) and predicts
+// x * s1 + y * s2 for fixed signatures s1, s2 over N cells; the measurement is built from them
+// with unit Gaussian noise. No simulation: each property is exact and the tests take
+// milliseconds.
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "cdpm/compare/diagnosis.hpp"
+
+using namespace cdpm;
+
+namespace {
+
+constexpr int kN = 2000;
+
+Eigen::VectorXd Signature(double f, double phase) {
+  Eigen::VectorXd s(kN);
+  for (int i = 0; i < kN; ++i) s(i) = 0.2 * std::sin(f * i + phase);
+  return s;
+}
+
+struct Linear {
+  Eigen::VectorXd s1 = Signature(0.013, 0.0), s2 = Signature(0.031, 1.0), y;
+  Linear(const Eigen::VectorXd& truth, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, 1.0);
+    y = truth;
+    for (int i = 0; i < kN; ++i) y(i) += n(rng);
+  }
+  ResidualFunction Residuals() const {
+    return [this](const Case& c) {
+      ResidualSet rs;
+      rs.r = y - c.end_effector.pose(0) * s1 - c.end_effector.pose(1) * s2;
+      return rs;
+    };
+  }
+  static std::vector<Candidate> Candidates(double hi) {
+    return {MakeCandidate("a", "p", 0.0, hi, false, 0.0, [](Case& c, double v) { c.end_effector.pose(0) = v; }),
+            MakeCandidate("b", "q", 0.0, hi, false, 0.0, [](Case& c, double v) { c.end_effector.pose(1) = v; })};
+  }
+};
+
+}  // namespace
+
+TEST_CASE("diagnosis: a fit at the bound of its range is reported and is not the verdict", "[compare]") {
+  const Linear m(Signature(0.013, 0.0) * 5.0, 1);  // the truth, 5, is outside [0, 1]
+  DiagnosisOptions o;
+  Diagnosis d = Diagnose(Case{}, Linear::Candidates(1.0), m.Residuals(), o);
+  REQUIRE_FALSE(d.ranking.empty());
+  CHECK(d.ranking[0].name == "a");
+  CHECK(d.ranking[0].value == Approx(1.0));
+  CHECK(d.ranking[0].at_bound);
+  CHECK(d.ranking[0].significant);
+  CHECK(d.verdict == "none");
+  CHECK(d.bound_limited == "a.p");
+  CHECK(d.steps.empty());
+  // Within a range that holds it, the same record names it, fitted to its value.
+  d = Diagnose(Case{}, Linear::Candidates(10.0), m.Residuals(), o);
+  CHECK(d.verdict == "a");
+  CHECK_FALSE(d.ranking[0].at_bound);
+  CHECK(std::abs(d.ranking[0].value - 5.0) < 3.0 * d.ranking[0].stderr_);
+  CHECK(d.bound_limited.empty());
+}
+
+TEST_CASE("diagnosis: a step is named only when it also predicts the held-out cells", "[compare]") {
+  const Eigen::VectorXd s1 = Signature(0.013, 0.0);
+  std::vector<char> held(kN, 0);
+  for (int i = 1400; i < kN; ++i) held[static_cast<size_t>(i)] = 1;  // the last 30 %
+  DiagnosisOptions o;
+  o.holdout = held;
+  // An effect present throughout: confirmed, the held-out error falls to the noise.
+  {
+    const Linear m(s1 * 2.0, 2);
+    const Diagnosis d = Diagnose(Case{}, Linear::Candidates(10.0), m.Residuals(), o);
+    INFO("held-out error " << d.holdout_error_before << " -> " << d.holdout_error_after);
+    CHECK(d.verdict == "a");
+    CHECK_FALSE(d.holdout_rejected);
+    CHECK(d.holdout_cells == 600);
+    CHECK(d.holdout_error_after < d.holdout_error_before);
+    CHECK(d.holdout_error_after < 1.1);
+  }
+  // A misfit that looks like the effect in the first 70 % and its opposite later (not this
+  // effect): significant on the whole record (fitted ~0.4 x 2), but refitted on the first part
+  // it predicts the rest worse than the baseline does. No verdict.
+  {
+    Eigen::VectorXd truth = s1 * 2.0;
+    truth.tail(600) *= -1.0;
+    const Linear m(truth, 3);
+    const Diagnosis d = Diagnose(Case{}, Linear::Candidates(10.0), m.Residuals(), o);
+    INFO("held-out error " << d.holdout_error_before << " -> " << d.holdout_error_after);
+    REQUIRE_FALSE(d.ranking.empty());
+    CHECK(d.ranking[0].significant);
+    CHECK(d.holdout_rejected);
+    CHECK(d.holdout_error_after > d.holdout_error_before);
+    CHECK(d.verdict == "none");
+  }
+}
+
+TEST_CASE("diagnosis: a misfit that refinement explains names no effect", "[compare]") {
+  // The model's change on refinement (numerical_signature) looks like candidate a's: the
+  // residual, made of it, is not an effect.
+  const Eigen::VectorXd s1 = Signature(0.013, 0.0), s2 = Signature(0.031, 1.0);
+  const Eigen::VectorXd num = 0.9 * s1 + 0.3 * s2;
+  const Linear m(num * 1.33, 4);
+  DiagnosisOptions o;
+  o.numerical_signature = num;
+  const Diagnosis d = Diagnose(Case{}, Linear::Candidates(10.0), m.Residuals(), o);
+  REQUIRE_FALSE(d.ranking.empty());
+  CHECK(d.ranking[0].name == "discretisation");
+  CHECK(std::abs(d.ranking[0].value - 1.33) < 3.0 * d.ranking[0].stderr_);
+  CHECK(d.verdict == "none");
+  CHECK(d.numerics_limited);
+  CHECK(d.steps.empty());
+  // Without it, the same residual is named a (partly explained).
+  o.numerical_signature.resize(0);
+  const Diagnosis blind = Diagnose(Case{}, Linear::Candidates(10.0), m.Residuals(), o);
+  CHECK(blind.verdict == "a");
+}
