@@ -127,6 +127,37 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
         J.Add(row, b, A.leftCols(nb));
       }
     };
+    // Adds the derivatives of a force on the body at this attachment with respect to node k's
+    // r and v (k = n: the body's own states through G_r, G_v).
+    const Eigen::Matrix3d Sd_RT = Skew(d.attach_B) * R.transpose();
+    auto body_body = [&](const Eigen::Matrix<double, 3, 13>& df_body) {
+      dF_body += df_body;
+      if (rigid_) dMB_body += Sd_RT * df_body;
+    };
+    auto body_node = [&](int k, const Eigen::Matrix3d& A_r, const Eigen::Matrix3d& A_v) {
+      if (k <= 0) return;  // the anchor is fixed
+      if (k == n) {
+        body_body(A_r * Gr + A_v * Gv);
+        return;
+      }
+      const int col = d.offset + 6 * (k - 1);
+      if (rigid_) {
+        Eigen::Matrix<double, 6, 3> Gk, Gc;
+        Gk << R.transpose() * A_r, Sd_RT * A_r;
+        Gc << R.transpose() * A_v, Sd_RT * A_v;
+        const Eigen::Matrix<double, 6, 3> Ak = E * Gk, Ac = E * Gc;
+        J.Add(b + 3, col, Ak.topRows<3>());
+        J.Add(b + 3, col + 3, Ac.topRows<3>());
+        J.Add(b + 10, col, Ak.bottomRows<3>());
+        J.Add(b + 10, col + 3, Ac.bottomRows<3>());
+      } else {
+        const Eigen::Matrix3d Et = E.topLeftCorner<3, 3>();
+        J.Add(b + 3, col, Et * A_r);
+        J.Add(b + 3, col + 3, Et * A_v);
+      }
+    };
+    const Eigen::Matrix3d Z3 = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d f_string = Eigen::Vector3d::Zero();  // string_damping's reaction on the body
     for (int i = 1; i < n; ++i) {
       const int row = d.offset + 6 * (i - 1);
       J.AddIdentity(row, row + 3, 3, 1.0);  // r_i' = v_i
@@ -162,36 +193,49 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
           add_node(i, jn, A_r, A_v);
         }
       }
+      if (d.string_c > 0.0) {
+        // f_i = -c l P w, w = v_i - (1 - s) v_0 - s v_n, P = I - t t^T, t along r_{i+1} - r_{i-1}
+        // (v_0: the anchor, fixed; tc = t). Its reaction -s f_i acts on the body.
+        const double s = static_cast<double>(i) / n, cl = d.string_c * l;
+        const Eigen::Vector3d dr = ws.R_.col(i + 1) - ws.R_.col(i - 1);
+        const double len = dr.norm();
+        const Eigen::Vector3d tc = dr / len;
+        const Eigen::Vector3d w = ws.V_.col(i) - (1.0 - s) * ws.V_.col(0) - s * ws.V_.col(n);
+        const Eigen::Matrix3d P = I3 - tc * tc.transpose();
+        const Eigen::Vector3d Pw = P * w;
+        const Eigen::Matrix3d G = cl * (tc.dot(w) * P + tc * Pw.transpose()) / len;  // d f_i / d dr
+        f_string += s * cl * Pw;
+        add_node(i, i, Z3, -cl * P / m);
+        add_node(i, n, Z3, s * cl * P / m);
+        add_node(i, i + 1, G / m, Z3);
+        add_node(i, i - 1, -G / m, Z3);
+        body_node(i, Z3, s * cl * P);
+        body_node(n, Z3, -s * s * cl * P);
+        body_node(i + 1, -s * G, Z3);
+        body_node(i - 1, s * G, Z3);
+      }
+      if (d.friction && i == 1) {
+        // f_1 = -F(v) u, v = reel rate + u . (v_1 - v_0) - l' (element 1, its chord u).
+        const TensionElement<double>& e1 = elements[j][1];
+        double slope = 0.0;
+        const double F =
+            FrictionForce(d, ws.Ld_(j) + e1.u.dot(e1.dv) - (ws.Ld_(j) + ws.pulley_dLd_(j)) / n, &slope);
+        const Eigen::Matrix3d P = I3 - e1.u * e1.u.transpose();
+        const Eigen::Matrix3d A_r = -slope * e1.u * (P * e1.dv).transpose() / e1.len - F * P / e1.len;
+        add_node(1, 1, A_r / m, -slope * e1.u * e1.u.transpose() / m);
+      }
     }
     // The end force on the body, f = -T u of element n (nodes n-1, n), plus the weight of the
     // half segment riding on it (lumped; constant in y).
     Eigen::Matrix3d Kn, Cn;
     elements[j][n].Tangent(p, Kn, Cn);
-    const Eigen::Vector3d f = -elements[j][n].T * elements[j][n].u + m_end(j) * g_;
+    const Eigen::Vector3d f = -elements[j][n].T * elements[j][n].u + m_end(j) * g_ + f_string;
     // df/dr_{n-1} = K, df/dv_{n-1} = C; df/d body = -K G_r - C G_v. The body's accelerations
     // are E G (SolveBody) with G = [R^T F; M_B - ...] the body-frame generalised force.
-    const int col = d.offset + 6 * (n - 2);
-    if (rigid_) {
-      // M_B = sum d_j x (R^T f_j) + R^T m_ext.
-      const Eigen::Matrix3d Sd_RT = Skew(d.attach_B) * R.transpose();
-      Eigen::Matrix<double, 6, 3> Gk, Gc;
-      Gk << R.transpose() * Kn, Sd_RT * Kn;
-      Gc << R.transpose() * Cn, Sd_RT * Cn;
-      const Eigen::Matrix<double, 6, 3> Ak = E * Gk, Ac = E * Gc;
-      J.Add(b + 3, col, Ak.topRows<3>());
-      J.Add(b + 3, col + 3, Ac.topRows<3>());
-      J.Add(b + 10, col, Ak.bottomRows<3>());
-      J.Add(b + 10, col + 3, Ac.bottomRows<3>());
-      const Eigen::Matrix<double, 3, 13> df_body = -Kn * Gr - Cn * Gv;
-      dF_body += df_body;
-      dMB_body += Sd_RT * df_body;
-      dMB_body.block<3, 4>(0, 6) += Skew(d.attach_B) * DRotTDq(q, f);
-    } else {
-      const Eigen::Matrix3d Et = E.topLeftCorner<3, 3>();
-      J.Add(b + 3, col, Et * Kn);
-      J.Add(b + 3, col + 3, Et * Cn);
-      dF_body += -Kn * Gr - Cn * Gv;
-    }
+    // M_B = sum d_j x (R^T f_j) + R^T m_ext.
+    body_node(n - 1, Kn, Cn);
+    body_body(-Kn * Gr - Cn * Gv);
+    if (rigid_) dMB_body.block<3, 4>(0, 6) += Skew(d.attach_B) * DRotTDq(q, f);
   }
 
   // Body rows.

@@ -63,6 +63,20 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
     d.EA = type.EA;
     d.rho = type.rho;
     d.c = e.cable_damping.listed ? e.cable_damping.coefficient : 0.0;
+    if (e.string_damping.listed) d.string_c = e.string_damping.coefficient;
+    if (e.pulley_friction.listed) {
+      d.fric_v = e.pulley_friction.viscous;
+      d.fric_c = e.pulley_friction.coulomb;
+      d.fric_eps = e.pulley_friction.velocity_scale;
+      d.friction = d.fric_v > 0.0 || d.fric_c > 0.0;
+    }
+    if (quasi_static_ && (d.string_c > 0.0 || d.friction)) {
+      // The quasi_static scheme has no cable nodes: neither loss has anything to act on.
+      throw Error(
+          c.path, 0, d.string_c > 0.0 ? "effects.string_damping" : "effects.pulley_friction",
+          "scheme du2012 or lumped (the quasi_static scheme has no cable nodes and does not model it)",
+          "scheme quasi_static with cable " + c.cables[j].name + " damped");
+    }
     d.diameter = type.diameter.value_or(0.0);
     if (e.aero_drag.listed) {
       d.air = e.aero_drag.air_density;
@@ -154,6 +168,22 @@ void CableSystem::AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen:
   M -= R * damp_r_.cwiseProduct(R.transpose() * twist.tail<3>());
 }
 
+Eigen::Vector3d CableSystem::StringDampingForce(const CableData& d, int i, double l,
+                                                const Eigen::Matrix3Xd& R, const Eigen::Matrix3Xd& V) {
+  // The node's velocity relative to the chord's motion (the end velocities interpolated at the
+  // node), its part normal to the local chord.
+  const double s = static_cast<double>(i) / d.n;
+  const Eigen::Vector3d w = V.col(i) - (1.0 - s) * V.col(0) - s * V.col(d.n);
+  const Eigen::Vector3d t = (R.col(i + 1) - R.col(i - 1)).normalized();
+  return -d.string_c * l * (w - t * t.dot(w));
+}
+
+double CableSystem::FrictionForce(const CableData& d, double v, double* slope) {
+  const double th = std::tanh(v / d.fric_eps);
+  if (slope) *slope = d.fric_v + d.fric_c * (1.0 - th * th) / d.fric_eps;
+  return d.fric_v * v + d.fric_c * th;
+}
+
 void CableSystem::FillNodes(int j, const Eigen::Ref<const Eigen::VectorXd>& y, const Pose& pose,
                             const Vector6d& twist, Workspace& ws) const {
   const CableData& d = cables_[j];
@@ -203,7 +233,8 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   const Eigen::Matrix3Xd& V = ws.V_;
   const double compression = terms.compression;
   const Eigen::Vector3d g = terms.weight * g_;
-  if (d.pulley) {  // the wrapped arc (FillNodes): free length and its rate
+  const double reel_rate = Ld;  // pulley_friction: the reel's own rate, before the wrap's
+  if (d.pulley) {               // the wrapped arc (FillNodes): free length and its rate
     L += ws.pulley_dL_(j);
     Ld += ws.pulley_dLd_(j);
   }
@@ -218,6 +249,14 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   const double m_end = end_mass_ ? 0.5 * d.rho * l : 0.0;
   ws.m_end_(j) = m_end;
   f_body = forcing ? Eigen::Vector3d(m_end * g) : Eigen::Vector3d::Zero();
+  // string_damping (explicit): the force on each interior node, its reaction on the body through
+  // the interpolation that defines the chord's motion (the anchor's goes to the ground).
+  const bool strings = forcing && d.string_c > 0.0;
+  auto string_force = [&](int i) {
+    const Eigen::Vector3d f = StringDampingForce(d, i, l, R, V);
+    f_body -= (static_cast<double>(i) / n) * f;
+    return f;
+  };
   if (!elastic) {  // the explicit part alone: no element, no kernel
     for (int i = 1; i < n; ++i) {
       const int k = d.offset + 6 * (i - 1);
@@ -230,6 +269,7 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
                                       : rs;
         a += NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), t.normalized()) / d.rho;
       }
+      if (strings) a += string_force(i) / (d.rho * l);
       if (transport_ && scheme_ == Scheme::kDu2012) {  // Eq. 8: r_ss sdot^2 + r_s sddot
         const double sd = i * ld, sdd = i * Ldd / n;
         a -= (R.col(i + 1) - 2.0 * R.col(i) + R.col(i - 1)) / (l * l) * (sd * sd) + rs * sdd;
@@ -256,6 +296,11 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
   if (T_attach) *T_attach = el[n].T;
   f_body -= el[n].T * el[n].u;
   const Eigen::Vector3d g_part = forcing ? g : Eigen::Vector3d::Zero();
+  // pulley_friction (implicit, a stiff dashpot): on node 1 along element 1, opposing the travel
+  // over the wheel (the reel rate plus the element's elongation rate; the anchor takes the reaction).
+  const Eigen::Vector3d f_fric =
+      d.friction ? Eigen::Vector3d(-FrictionForce(d, reel_rate + el[1].u.dot(el[1].dv) - ld) * el[1].u)
+                 : Eigen::Vector3d::Zero();
 
   if (scheme_ == Scheme::kLumped) {
     for (int k = 2; k < n; ++k) element(k);
@@ -266,6 +311,8 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
         const Eigen::Vector3d t = (el[i].u + el[i + 1].u).normalized();
         F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), t);
       }
+      if (strings) F += string_force(i);
+      if (i == 1) F += f_fric;
       const int k = d.offset + 6 * (i - 1);
       ydot.segment<3>(k) = V.col(i);
       ydot.segment<3>(k + 3) = F * inv_m;
@@ -280,6 +327,8 @@ void CableSystem::CableRhs(int j, double L, double Ld, double Ldd, Eigen::Ref<Ei
       const double m = K.m(i);
       Eigen::Vector3d F = K.InternalForce(i, R, V) + m * g_part;
       if (drag) F += l * NormalDrag(d.air, d.cd, d.diameter, d.wind - V.col(i), K.rs(i).normalized());
+      if (strings) F += string_force(i);
+      if (i == 1) F += f_fric;
       Eigen::Vector3d a = F / m;
       if (transport_ && forcing) {  // Eq. 8: r_ss sdot^2 + r_s sddot
         const double sd = K.sdot(i), sdd = i * Ldd / n;
@@ -468,8 +517,10 @@ Eigen::SparseMatrix<double> CableSystem::JacobianPattern() const {
       identity(ri, ri + 3, 3);
       for (int k = std::max(1, i - reach); k <= std::min(d.n - 1, i + reach); ++k)
         block(ri + 3, 3, d.offset + 6 * (k - 1), 6);
-      if (i >= d.n - reach) block(ri + 3, 3, b, nb);  // the attachment moves with the body
-      if (i == d.n - 1) block(b + 3, nb - 3, ri, 6);  // the end force depends on the last node
+      // The attachment moves with the body; string_damping: every node sees the chord's motion,
+      // and the body every node's reaction.
+      if (i >= d.n - reach || d.string_c > 0.0) block(ri + 3, 3, b, nb);
+      if (i == d.n - 1 || d.string_c > 0.0) block(b + 3, nb - 3, ri, 6);
     }
   }
   identity(b, b, 3);

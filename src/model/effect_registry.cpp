@@ -103,6 +103,86 @@ std::vector<EffectSpec> BuildRegistry() {
   }
   {
     EffectSpec s;
+    s.key = "string_damping";
+    s.scope = EffectScope::kCaseOrCableType;
+    s.subsystems = kDynamics;
+    s.params = {Number("coefficient", "N s/m^2", R::kNonNegative, true,
+                       "transverse damping coefficient per unit unstretched length")};
+    s.physics =
+        "transverse (string) damping of the cable nodes (du2012, lumped; not the quasi_static scheme, "
+        "which has no nodes): force -coefficient * l * P (v_i - v_chord) on interior node i (l its "
+        "unstretched length, v_chord the linear interpolation of the two end velocities at the node, "
+        "P the projector normal to the local chord r_{i+1} - r_{i-1}), its reaction on the body through "
+        "the same interpolation; modal damping ratio coefficient / (2 rho omega) of a string mode; no "
+        "force on a straight cable moving rigidly";
+    s.cable_fields = [](CableEffects& e) {
+      return EffectFields{&e.string_damping.listed, {&e.string_damping.coefficient}};
+    };
+    s.compared = kDynamics;
+    s.fit = [](const Case& c, const FitContext& x) -> std::vector<EffectFit> {
+      if (c.discretization.scheme == Scheme::kQuasiStatic) return {};
+      // Up to 10 % of critical on the first string mode of the longest span at a tension of the
+      // weight shared by the cables: omega_1 = (pi / span) sqrt(T / rho), c = 2 zeta rho omega_1.
+      double rho = 0.0;
+      for (const CableType& t : c.cable_types) rho = std::max(rho, t.rho);
+      const double span = std::max(x.span, 1e-3);
+      const double T = x.weight > 0.0 ? x.weight / std::max(c.num_cables(), 1) : 1e-3 * x.ea_min;
+      const double hi = 0.2 * M_PI * std::sqrt(std::max(T, 0.0) * rho) / span;
+      if (!(hi > 0.0)) return {};
+      const double b = EffectValue(c, *FindEffect("string_damping"), "coefficient");
+      return {Fit("coefficient", 0.0, std::max(hi, b), b)};
+    };
+    r.push_back(std::move(s));
+  }
+  {
+    EffectSpec s;
+    s.key = "pulley_friction";
+    s.scope = EffectScope::kCaseOrCableType;
+    s.subsystems = kDynamics;
+    s.params = {Number("viscous", "N s/m", R::kNonNegative, false, "viscous friction coefficient"),
+                Number("coulomb", "N", R::kNonNegative, false, "Coulomb friction force"),
+                Number("velocity_scale", "m/s", R::kNonNegative, false,
+                       "regularisation of the Coulomb part, > 0 (default 0.001)")};
+    s.physics =
+        "friction on the cable's travel over the wheel at the anchor (du2012, lumped; not the "
+        "quasi_static scheme): travel v = reel rate dL/dt + elongation rate of the anchor-side element "
+        "(its unstretched length l + extra_length: the cable stored behind the wheel), friction "
+        "F = viscous v + coulomb tanh(v / velocity_scale) along that element on its outer node, opposing "
+        "v (reaction on the anchor); a dashpot in parallel with the anchor-side element, so give "
+        "extra_length for the stored cable (without it the element is 1/(nodes-1) of the cable); the "
+        "tension outputs stay the elements' tensions";
+    s.cable_fields = [](CableEffects& e) {
+      PulleyFrictionEffect& f = e.pulley_friction;
+      return EffectFields{&f.listed, {&f.viscous, &f.coulomb, &f.velocity_scale}};
+    };
+    s.compared = kDynamics;
+    s.fit = [](const Case& c, const FitContext& x) -> std::vector<EffectFit> {
+      if (c.discretization.scheme == Scheme::kQuasiStatic) return {};
+      // Up to critical damping of the bounce of the mass on one cable (k = EA / span), and a
+      // Coulomb force of up to 10 % of the weight.
+      const double span = std::max(x.span, 1e-3);
+      const double hi_v = 2.0 * std::sqrt(std::max(x.ea_min, 0.0) / span * c.end_effector.mass);
+      const EffectSpec& spec = *FindEffect("pulley_friction");
+      std::vector<EffectFit> v;
+      const double bv = EffectValue(c, spec, "viscous"), bc = EffectValue(c, spec, "coulomb");
+      if (hi_v > 0.0) v.push_back(Fit("viscous", 0.0, std::max(hi_v, bv), bv));
+      if (x.weight > 0.0) v.push_back(Fit("coulomb", 0.0, std::max(0.1 * x.weight, bc), bc));
+      return v;
+    };
+    s.check = [](const Case& c, const EffectProblems& problems) {
+      auto one = [&](const PulleyFrictionEffect& f, const std::string& where) {
+        if (f.listed && !(f.velocity_scale > 0.0))
+          problems.Fail(where + ".pulley_friction.velocity_scale", "a positive velocity (m/s)",
+                        std::to_string(f.velocity_scale));
+      };
+      one(c.effects.cable.pulley_friction, "effects");
+      for (const CableType& t : c.cable_types)
+        one(t.effects.pulley_friction, "cable_types." + t.name + ".effects");
+    };
+    r.push_back(std::move(s));
+  }
+  {
+    EffectSpec s;
     s.key = "aero_drag";
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kDynamics;

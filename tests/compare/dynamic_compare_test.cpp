@@ -15,6 +15,7 @@
 #include "cdpm/dynamics/modal.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/io/case_reader.hpp"
+#include "cdpm/model/effect_registry.hpp"
 
 using namespace cdpm;
 
@@ -417,4 +418,36 @@ TEST_CASE("modal analysis: hanging mass axial frequency and Kelvin-Voigt damping
 TEST_CASE("dynamic tables: bad columns and times are named", "[compare]") {
   CHECK_THROWS_WITH(ReadDynamicTable(Data("compare/point4_lengths.csv"), Base()),
                     Catch::Matchers::Contains("at least one measured column"));
+}
+
+TEST_CASE("dynamic diagnosis finds hidden cable losses: string damping and pulley friction", "[compare]") {
+  // Each loss hidden in the record at about half its candidate's upper bound, the diagnosis run
+  // on the case without it among the damping candidates (the other losses are its confounders).
+  struct Hidden {
+    std::string name, parameter;
+    double value;
+  };
+  const Hidden hidden[] = {{"string_damping", "coefficient", 0.12}, {"pulley_friction", "coulomb", 0.8}};
+  const Hidden& h = hidden[GENERATE(0, 1)];
+  INFO(h.name << "." << h.parameter << " = " << h.value);
+  Case truth = Base();
+  SetEffectValue(truth, *FindEffect(h.name), h.parameter, h.value);
+  DynamicDiagnosisOptions o;
+  o.modes = false;
+  o.candidates = {"string_damping", "pulley_friction", "cable_damping", "body_damping"};
+  const DynamicDiagnosis d = DiagnoseDynamic(Base(), Measure(truth, 97), Sigma(), o);
+  REQUIRE_FALSE(d.ranking.empty());
+  for (size_t k = 0; k < std::min<size_t>(4, d.ranking.size()); ++k) {
+    const CandidateFit& f = d.ranking[k];
+    UNSCOPED_INFO(f.name << "." << f.parameter << ": " << f.value << " +- " << f.stderr_ << ", dchi2 "
+                         << f.delta_chi2 << ", error after " << f.error_after << ", conf " << f.confounding
+                         << " (" << f.confounded_with << ")");
+  }
+  UNSCOPED_INFO("verdict " << d.verdict << ", error " << d.error << ", " << d.model_evaluations << " runs");
+  const CandidateFit& f = d.ranking[0];
+  CHECK(d.verdict == h.name);
+  CHECK(f.parameter == h.parameter);
+  CHECK(std::abs(f.value - h.value) < 3.0 * f.stderr_);
+  CHECK(std::abs(f.value / h.value - 1.0) < 0.1);
+  CHECK(f.error_after <= 1.2);
 }

@@ -118,13 +118,20 @@ TEST_CASE("a workspace pose does not allocate, for every cable model", "[core]")
 
 TEST_CASE("the dynamic evaluations do not allocate, every scheme", "[core]") {
   // Right-hand side (whole and its two IMEX parts), Jacobian, end tensions, slack count and energy, each with
-  // the caller's workspace (the model holds no scratch space).
+  // the caller's workspace (the model holds no scratch space); string damping and pulley friction on.
   cdpm::Case c = cdpm::LoadCase(Data("fast50m.yaml"));
   for (const cdpm::Scheme scheme :
        {cdpm::Scheme::kDu2012, cdpm::Scheme::kLumped, cdpm::Scheme::kQuasiStatic}) {
     INFO(cdpm::ToString(scheme));
     cdpm::DynamicOptions o;
     o.scheme = scheme;
+    if (scheme != cdpm::Scheme::kQuasiStatic) {  // the losses on the nodes (quasi_static refuses them)
+      c.effects.cable.string_damping = {true, 30.0};
+      c.effects.cable.pulley_friction = {true, 500.0, 100.0, 0.01};
+    } else {
+      c.effects.cable.string_damping = {};
+      c.effects.cable.pulley_friction = {};
+    }
     const cdpm::CableSystem sys(
         c, cdpm::MakeLengthSchedule(c, cdpm::InitialLengths(c, cdpm::CableModel::kCatenary)), o);
     cdpm::CableSystem::Workspace ws = sys.MakeWorkspace();

@@ -1,9 +1,11 @@
 // Dynamics of the coupled system checked against physics: equilibrium, closed-form string and
 // hanging-mass frequencies, energy conservation, Kelvin-Voigt damping, external wrench.
 #include <cmath>
+#include <complex>
 #include <string>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <catch2/catch.hpp>
 
 #include "cdpm/dynamics/cable_system.hpp"
@@ -472,6 +474,229 @@ TEST_CASE("body_damping: the force and moment follow the body axes", "[dynamics]
   CHECK((got_w - dw).norm() < 1e-9 * dw.norm());
 }
 
+// ---------------------------------------------------------------- string_damping, pulley_friction
+
+TEST_CASE(
+    "string_damping: first-mode free decay of a taut string gives zeta = c / (2 rho omega_1) within 3 %",
+    "[dynamics]") {
+  // The taut string of the frequency test above (no gravity, a practically immovable end mass,
+  // chord 1 m, tension T), its first mode excited: the transverse force -c l P (v - v_chord) per
+  // node of mass rho l damps every mode at the rate c / rho, so zeta_1 = c / (2 rho omega_1) with
+  // omega_1 = (pi / chord) sqrt(T / rho_stretched) of the continuous string.
+  const double EA = 1e4, rho = 1.0, chord = 1.0, L = 0.99, zeta_target = 0.02;
+  const double T = EA * (chord - L) / L;
+  const double w1 = M_PI / chord * std::sqrt(T / (rho * L / chord));
+  const double coeff = 2.0 * zeta_target * rho * w1;
+  const Scheme scheme = GENERATE(Scheme::kLumped, Scheme::kDu2012);
+  INFO("scheme " << ToString(scheme));
+  Case c = OneCable(EA, rho, L, {0, 0, 0}, {chord, 0, 0}, 1e12, {0, 0, 0}, 41, scheme);
+  c.effects.cable.string_damping = {true, coeff};
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
+  const int n = sys.nodes(0) - 1;
+  Eigen::VectorXd y0 = Eigen::VectorXd::Zero(sys.size());
+  for (int i = 1; i < n; ++i) {
+    y0(sys.node_offset(0) + 6 * (i - 1)) = chord * i / n;
+    y0(sys.node_offset(0) + 6 * (i - 1) + 1) = 1e-4 * std::sin(M_PI * i / n);
+  }
+  y0(sys.body_offset()) = chord;
+  const double period = 2.0 * M_PI / w1;
+  const Run r = Integrate(sys, y0, 8.0 * period, period / 200.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-13);
+  REQUIRE(r.outcome.ok());
+  std::vector<double> s;  // the first mode's coordinate
+  for (const auto& y : r.y) {
+    double proj = 0.0;
+    for (int i = 1; i < n; ++i) proj += y(sys.node_offset(0) + 6 * (i - 1) + 1) * std::sin(M_PI * i / n);
+    s.push_back(proj);
+  }
+  int n_peaks = 0;
+  const double zeta = DecayRatio(s, 0.0, &n_peaks);
+  INFO("peaks " << n_peaks << ", measured zeta " << zeta << " vs c / (2 rho omega_1) = " << zeta_target);
+  REQUIRE(n_peaks >= 10);
+  CHECK(std::abs(zeta / zeta_target - 1.0) < 0.03);
+}
+
+TEST_CASE(
+    "string_damping: no force on a cable moving with its chord, else exactly -c l P w on the "
+    "nodes and its reaction on the body",
+    "[dynamics]") {
+  // A curved cable (so its local chords are not the end-to-end chord) to a point mass, at a
+  // state built by hand (no equilibrium needed). (1) The cable moves with its chord: the anchor
+  // is fixed, the body moves at U and every node at (i / n) U (the anchor's and the body's
+  // velocities interpolated; a rigid swing of a straight cable about its anchor is one such
+  // motion, a translation with both ends another where the anchor can move, e.g. a pulley's exit):
+  // the effect changes nothing. (2) One node moves across the cable besides: its
+  // acceleration changes by -c P w / rho (P normal to its local chord), the other nodes' not at
+  // all, and the body's by s c l P w / M (s = i / n, du2012: no end masses).
+  const Eigen::Vector3d end(3.0, 0.0, -9.0), bulge(0.8, 0.2, 0.3);
+  auto at = [&](double s) { return Eigen::Vector3d(s * end + std::sin(M_PI * s) * bulge); };
+  double arc = 0.0;  // the curve's length at the 8 segments: the cable 0.1 % shorter (taut)
+  for (int i = 0; i < 8; ++i) arc += (at((i + 1) / 8.0) - at(i / 8.0)).norm();
+  const double EA = 1e5, rho = 0.5, M = 2.0, c_t = 3.0, L = arc / 1.001;
+  Case off = OneCable(EA, rho, L, {0, 0, 0}, end, M, {0, 0, -9.81}, 9, Scheme::kDu2012);
+  Case on = off;
+  on.effects.cable.string_damping = {true, c_t};
+  const Eigen::VectorXd L0 = Eigen::VectorXd::Constant(1, L);
+  const CableSystem a(off, MakeLengthSchedule(off, L0)), b(on, MakeLengthSchedule(on, L0));
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(a.size());
+  for (int i = 1; i < a.nodes(0) - 1; ++i) {
+    const double s = static_cast<double>(i) / (a.nodes(0) - 1);
+    y.segment<3>(a.node_offset(0) + 6 * (i - 1)) = at(s);
+  }
+  y.segment<3>(a.body_offset()) = end;
+  const int n = a.nodes(0) - 1, bo = a.body_offset();
+  const Eigen::Vector3d U(0.3, -0.7, 0.2);
+  for (int i = 1; i < n; ++i) y.segment<3>(a.node_offset(0) + 6 * (i - 1) + 3) = (double(i) / n) * U;
+  y.segment<3>(bo + 3) = U;
+  CableSystem::Workspace ws = a.MakeWorkspace();
+  Eigen::VectorXd fa(a.size()), fb(b.size());
+  REQUIRE(a.EvalRhs(0.0, y, fa, ws));
+  REQUIRE(b.EvalRhs(0.0, y, fb, ws));
+  CHECK((fb - fa).lpNorm<Eigen::Infinity>() <= 1e-12 * fa.lpNorm<Eigen::Infinity>());
+  // (2) node 4 gets an extra velocity dv; the rest still moves with the chord.
+  const int i = 4;
+  const Eigen::Vector3d dv(0.1, 0.05, -0.2);
+  y.segment<3>(a.node_offset(0) + 6 * (i - 1) + 3) += dv;
+  REQUIRE(a.EvalRhs(0.0, y, fa, ws));
+  REQUIRE(b.EvalRhs(0.0, y, fb, ws));
+  const Eigen::Matrix3Xd R = a.NodePositions(0, y, ws);
+  const Eigen::Vector3d t = (R.col(i + 1) - R.col(i - 1)).normalized();
+  const Eigen::Vector3d Pw = dv - t * t.dot(dv);
+  const double l = L / n, s = static_cast<double>(i) / n;
+  for (int k = 1; k < n; ++k) {
+    const Eigen::Vector3d got =
+        fb.segment<3>(a.node_offset(0) + 6 * (k - 1) + 3) - fa.segment<3>(a.node_offset(0) + 6 * (k - 1) + 3);
+    const Eigen::Vector3d want = k == i ? Eigen::Vector3d(-c_t * Pw / rho) : Eigen::Vector3d::Zero();
+    INFO("node " << k << ": " << got.transpose() << " expected " << want.transpose());
+    CHECK((got - want).norm() <= 1e-9 * (c_t * Pw.norm() / rho));
+  }
+  const Eigen::Vector3d got_body = fb.segment<3>(bo + 3) - fa.segment<3>(bo + 3);
+  const Eigen::Vector3d want_body = s * c_t * l * Pw / M;
+  INFO("body " << got_body.transpose() << " expected " << want_body.transpose());
+  CHECK((got_body - want_body).norm() <= 1e-9 * want_body.norm());
+}
+
+namespace {
+
+// A point mass M on one vertical cable (span L, EA) with a stored length E behind the anchor
+// (extra_length) and pulley_friction; nodes 9 (element 1 of unstretched length l = L / 8, plus
+// E). Returns the free bounce z(t) after a downward push and the body's equilibrium height.
+struct Bounce {
+  std::vector<double> z;
+  double z_eq = 0.0, period = 0.0;
+};
+Bounce FreeBounce(Scheme scheme, double E, double viscous, double coulomb, double push, int periods) {
+  const double EA = 2e4, rho = 0.002, L = 1.5, M = 2.0, g = 9.81;
+  Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 9, scheme);
+  c.effects.cable.extra_length = {true, E};
+  c.effects.cable.pulley_friction.listed = true;
+  c.effects.cable.pulley_friction.viscous = viscous;
+  c.effects.cable.pulley_friction.coulomb = coulomb;
+  c.effects.cable.pulley_friction.velocity_scale = 1e-3;
+  const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
+  bool ok = false;
+  std::string msg;
+  Eigen::VectorXd y0 = cdpm::test::SolvedState(
+      sys.SolveEquilibrium(0.0, Pose::FromPosition({0, 0, -L - (L + E) * M * g / EA})), &ok, &msg);
+  INFO(msg);
+  REQUIRE(ok);
+  Bounce out;
+  out.z_eq = sys.BodyPose(y0).p_W.z();
+  Vector6d twist = Vector6d::Zero();
+  twist(2) = -push;
+  sys.ApplyInitialOffset(y0, Vector6d::Zero(), twist);
+  // The nodes move as in the bounce: node i by the compliance share (E + i l) / (L + E).
+  const int n = sys.nodes(0) - 1;
+  for (int i = 1; i < n; ++i) y0(sys.node_offset(0) + 6 * (i - 1) + 5) = -push * (E + i * L / n) / (L + E);
+  const double k = EA / (L + E);
+  out.period = 2.0 * M_PI / std::sqrt(k / M);
+  const Run r =
+      Integrate(sys, y0, periods * out.period, out.period / 400.0, IntegratorKind::kCvodeBdf, 1e-9, 1e-13);
+  REQUIRE(r.outcome.ok());
+  for (const Eigen::VectorXd& y : r.y) out.z.push_back(sys.BodyPose(y).p_W.z());
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("pulley_friction, viscous: the bounce decays at the damping ratio of its closed form within 3 %",
+          "[dynamics]") {
+  // The friction is a dashpot c in parallel with the anchor-side element (stiffness k1 = EA /
+  // (l + E)), in series with the rest of the cable (kr = EA / (L - l)), the mass M at the end
+  // (cable mass 0.2 % of M, neglected): M c s^3 + M (kr + k1) s^2 + kr c s + kr k1 = 0, whose
+  // complex pair gives zeta = -Re s / |s|. (For small c it is a spring-mass-dashpot with
+  // k = EA / (L + E) and c_eff = c ((l + E) / (L + E))^2.) The lumped scheme, whose elements are
+  // these springs, with a stored length E = L and with none (the element is then 1/8 of the
+  // cable). du2012 is not tested against it: its tensions live on the nodes (central
+  // differences, the anchor's strain one-sided), so a dashpot across the first node pair is not
+  // one of its elements (measured: 1.9x this zeta at E = 0, 9 nodes; docs/models.md).
+  const double E = GENERATE(1.5, 0.0);
+  INFO("stored length " << E << " m");
+  const double EA = 2e4, L = 1.5, M = 2.0, l = L / 8.0, c = E > 0.0 ? 20.0 : 100.0;
+  const double k1 = EA / (l + E), kr = EA / (L - l);
+  Eigen::Matrix3d companion = Eigen::Matrix3d::Zero();  // s^3 + a2 s^2 + a1 s + a0
+  const double a2 = (kr + k1) / c, a1 = kr / M, a0 = kr * k1 / (M * c);
+  companion << -a2, -a1, -a0, 1, 0, 0, 0, 1, 0;
+  const Eigen::EigenSolver<Eigen::Matrix3d> es(companion);
+  std::complex<double> s_osc(0.0, 0.0);
+  for (int r = 0; r < 3; ++r)
+    if (es.eigenvalues()(r).imag() > 0.0) s_osc = es.eigenvalues()(r);
+  REQUIRE(s_osc.imag() > 0.0);
+  const double zeta_exact = -s_osc.real() / std::abs(s_osc);
+  const double phi = (l + E) / (L + E);
+  const double zeta_small = c * phi * phi / (2.0 * std::sqrt(EA / (L + E) * M));
+  const Bounce b = FreeBounce(Scheme::kLumped, E, c, 0.0, 0.05, 8);
+  int n_peaks = 0;
+  const double zeta = DecayRatio(b.z, b.z_eq, &n_peaks);
+  INFO("peaks " << n_peaks << ", measured zeta " << zeta << " vs the cubic's " << zeta_exact
+                << " (small-c spring-mass-dashpot " << zeta_small << ")");
+  REQUIRE(n_peaks >= 10);
+  CHECK(std::abs(zeta / zeta_exact - 1.0) < 0.03);
+}
+
+TEST_CASE(
+    "pulley_friction, Coulomb: the bounce amplitude falls linearly, by 4 F_c phi / k per period, within 10 %",
+    "[dynamics]") {
+  // With a long stored length E the anchor-side element is nearly all of the cable's compliance:
+  // the Coulomb force F_c (regularised over 1 mm/s, far below the travel speed) acts as on a
+  // spring-mass with k = EA / (L + E), through the element's share phi = (l + E) / (L + E) of the
+  // compliance; a spring-mass with Coulomb friction loses 4 F_c / k of amplitude per period.
+  // (lumped: the stored length is the anchor-side element; see the viscous test for du2012.)
+  const double EA = 2e4, L = 1.5, E = 30.0, l = L / 8.0, Fc = 0.05;
+  const double k = EA / (L + E), phi = (l + E) / (L + E);
+  const double drop_exact = 4.0 * Fc * phi / k;
+  const Bounce b = FreeBounce(Scheme::kLumped, E, 0.0, Fc, 0.09, 6);
+  // The upper peaks of z - z_eq (one per period) after the first.
+  std::vector<double> peaks;
+  for (size_t i = 1; i + 1 < b.z.size(); ++i) {
+    const double x = b.z[i] - b.z_eq;
+    if (x > 0.0 && x > b.z[i - 1] - b.z_eq && x >= b.z[i + 1] - b.z_eq) peaks.push_back(x);
+  }
+  REQUIRE(peaks.size() >= 5);
+  std::vector<double> drops;
+  for (size_t i = 1; i < peaks.size(); ++i) drops.push_back(peaks[i - 1] - peaks[i]);
+  const double drop = (peaks.front() - peaks.back()) / static_cast<double>(peaks.size() - 1);
+  INFO("peaks " << peaks.size() << " from " << peaks.front() << " m, mean drop per period " << drop
+                << " m vs 4 F_c phi / k = " << drop_exact);
+  CHECK(std::abs(drop / drop_exact - 1.0) < 0.1);
+  // Linear, not exponential: every period loses the same amount.
+  for (const double d : drops) CHECK(std::abs(d / drop_exact - 1.0) < 0.1);
+}
+
+TEST_CASE("string_damping and pulley_friction are refused by the quasi_static scheme", "[dynamics]") {
+  for (const bool strings : {true, false}) {
+    Case c = OneCable(1e5, 0.5, 10.0, {0, 0, 0}, {0, 0, -10.0}, 2.0, {0, 0, -9.81}, 9, Scheme::kQuasiStatic);
+    if (strings) {
+      c.effects.cable.string_damping = {true, 1.0};
+    } else {
+      c.effects.cable.pulley_friction.listed = true;
+      c.effects.cable.pulley_friction.viscous = 1.0;
+    }
+    const std::string key = strings ? "effects.string_damping" : "effects.pulley_friction";
+    CHECK_THROWS_WITH(CableSystem(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, 10.0))),
+                      Catch::Contains(key) && Catch::Contains("quasi_static"));
+  }
+}
+
 namespace {
 
 void CheckEnergyConserved(IntegratorKind kind) {
@@ -716,7 +941,8 @@ TEST_CASE("transport_terms: no effect at fixed lengths, an effect while reeling"
 TEST_CASE("the IMEX split adds up to the right-hand side with every effect and both schemes", "[dynamics]") {
   // f_E + f_I = f at a moving, vibrating state: the split may only move terms between the
   // parts, never lose or double one (drag with wind on cables and body, body damping, an external wrench,
-  // Eq. 8's transport terms, a pulley, Kelvin-Voigt damping, the lumped end masses).
+  // Eq. 8's transport terms, a pulley, Kelvin-Voigt damping, string damping, pulley friction, the
+  // lumped end masses).
   Case c = LoadCase(Data("fast50m.yaml"));
   c.effects.external_wrench = {true, Eigen::Vector3d(30, -20, 10), Eigen::Vector3d(2, 1, -3)};
   c.effects.cable.cable_damping = {true, 500.0};
@@ -725,6 +951,8 @@ TEST_CASE("the IMEX split adds up to the right-hand side with every effect and b
   c.effects.cable.aero_drag.body_cda = Eigen::Vector3d(0.4, 0.4, 0.2);
   c.effects.transport_terms = {true, true};
   c.effects.body_damping = {true, Eigen::Vector3d(40, 60, 80), Eigen::Vector3d(5, 6, 7)};
+  c.effects.cable.string_damping = {true, 30.0};                 // explicit
+  c.effects.cable.pulley_friction = {true, 500.0, 100.0, 0.01};  // implicit
   for (Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
     INFO("scheme " << ToString(scheme));
     DynamicOptions o;

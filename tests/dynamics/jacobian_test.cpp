@@ -94,6 +94,10 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (FAST 50 m, both s
   c.effects.body_damping.listed = true;
   c.effects.body_damping.translational = Eigen::Vector3d(300.0, 800.0, 2000.0);
   c.effects.body_damping.rotational = Eigen::Vector3d(100.0, 400.0, 900.0);
+  // Transverse string damping (every node sees the body through the chord's motion, the body
+  // every node) and pulley friction on the anchor-side element, its tanh smooth at this scale.
+  c.effects.cable.string_damping = {true, 40.0};
+  c.effects.cable.pulley_friction = {true, 800.0, 200.0, 0.02};
   for (const Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
     DYNAMIC_SECTION(ToString(scheme)) {
       DynamicOptions o;
@@ -127,6 +131,8 @@ TEST_CASE("analytic Jacobian equals the finite-difference one (point mass on one
       "cables:\n  - name: c1\n    type: t\n    anchor: [0, 0, 0]\n    length: 10.0\n"
       "effects:\n  cable_damping: {coefficient: 50.0}\n"
       "  body_damping: {translational: [3.0, 5.0, 8.0]}\n"
+      "  string_damping: {coefficient: 2.0}\n"
+      "  pulley_friction: {viscous: 30.0, coulomb: 2.0, velocity_scale: 0.02}\n"
       "discretization:\n  nodes: 7\n";
   const Case c = ParseCase(yaml, "one_cable.yaml", ".");
   for (const Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {

@@ -216,6 +216,23 @@ TEST_CASE("Validate rejects non-physical parameters, naming the key", "[model]")
     c.effects.body_damping.rotational.z() = 0.1;
     REQUIRE_INVALID(c, "effects.body_damping.rotational");
   }
+  SECTION("string damping and pulley friction: coefficients >= 0, a positive velocity scale") {
+    c.effects.cable.string_damping = {true, -0.1};
+    REQUIRE_INVALID(c, "effects.string_damping.coefficient");
+    c = MakeRigidCase();
+    c.cable_types[0].effects.pulley_friction = {true, -1.0, 0.0, 1e-3};
+    REQUIRE_INVALID(c, "cable_types.steel.effects.pulley_friction.viscous");
+    c = MakeRigidCase();
+    c.effects.cable.pulley_friction = {true, 1.0, 0.5, 0.0};
+    REQUIRE_INVALID(c, "effects.pulley_friction.velocity_scale");
+    c = MakeRigidCase();
+    c.cable_types[0].effects.pulley_friction = {true, 1.0, 0.5, 0.0};
+    REQUIRE_INVALID(c, "cable_types.steel.effects.pulley_friction.velocity_scale");
+    c = MakeRigidCase();
+    c.effects.cable.pulley_friction = {true, 1.0, 0.5, 1e-3};
+    c.effects.cable.string_damping = {true, 0.1};
+    CHECK_NOTHROW(cdpm::Validate(c));
+  }
   SECTION("sensor gains: finite, nonzero, on measured columns") {
     c.effects.sensor_gain = {{"T1", 0.0}};
     REQUIRE_INVALID(c, "effects.sensor_gain.T1");

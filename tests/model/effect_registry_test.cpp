@@ -21,10 +21,11 @@ using cdpm::EffectSpec;
 
 TEST_CASE("effect registry: every key of formats.md section 2, each once, with fields for every parameter",
           "[model]") {
-  const std::set<std::string> formats = {
-      "cable_damping",   "aero_drag", "external_wrench",     "pulley",      "length_offset",  "extra_length",
-      "transport_terms", "cable_sag", "geometric_stiffness", "sensor_bias", "sensor_latency", "body_damping",
-      "sensor_gain"};
+  const std::set<std::string> formats = {"cable_damping",   "aero_drag",      "external_wrench",
+                                         "pulley",          "length_offset",  "extra_length",
+                                         "transport_terms", "cable_sag",      "geometric_stiffness",
+                                         "sensor_bias",     "sensor_latency", "body_damping",
+                                         "sensor_gain",     "string_damping", "pulley_friction"};
   std::set<std::string> keys;
   cdpm::Effects e;
   cdpm::CableEffects t;
@@ -184,4 +185,41 @@ TEST_CASE("effect registry: body_damping and sensor_gain candidates", "[model]")
   cdpm::SetEffectValue(c, gain, "T1", 0.9);
   CHECK(cdpm::EffectValue(c, gain, "T1") == 0.9);
   CHECK(c.effects.sensor_gain.size() == 2);
+}
+
+TEST_CASE("effect registry: string_damping and pulley_friction candidates", "[model]") {
+  cdpm::Case c;
+  c.end_effector.mass = 2.0;
+  c.cable_types.resize(1);
+  c.cable_types[0].rho = 0.01;
+  c.cables.resize(4);
+  cdpm::FitContext x;
+  x.dynamic = true;
+  x.span = 1.5;
+  x.weight = 2.0 * 9.81;
+  x.ea_min = 2e4;
+  const EffectSpec& strings = *cdpm::FindEffect("string_damping");
+  std::vector<cdpm::EffectFit> fits = strings.fit(c, x);
+  REQUIRE(fits.size() == 1);
+  // 10 % of critical on the first string mode at the weight's share of tension: 2 zeta rho omega_1.
+  const double T = 2.0 * 9.81 / 4.0, w1 = M_PI / 1.5 * std::sqrt(T / 0.01);
+  CHECK(fits[0].hi == Approx(2.0 * 0.1 * 0.01 * w1));
+  CHECK(fits[0].lo == 0.0);
+  CHECK(fits[0].base == 0.0);
+  const EffectSpec& friction = *cdpm::FindEffect("pulley_friction");
+  fits = friction.fit(c, x);
+  REQUIRE(fits.size() == 2);
+  CHECK(fits[0].parameter == "viscous");
+  CHECK(fits[0].hi == Approx(2.0 * std::sqrt(2e4 / 1.5 * 2.0)));  // critical for the bounce
+  CHECK(fits[1].parameter == "coulomb");
+  CHECK(fits[1].hi == Approx(0.1 * 2.0 * 9.81));
+  cdpm::SetEffectValue(c, friction, "coulomb", 0.3);
+  CHECK(c.effects.cable.pulley_friction.listed);
+  CHECK(c.effects.cable.pulley_friction.coulomb == 0.3);
+  CHECK(c.effects.cable.pulley_friction.velocity_scale == 1e-3);  // the documented default
+  CHECK(cdpm::EffectValue(c, friction, "coulomb") == 0.3);
+  // The quasi_static scheme models neither: no candidates.
+  c.discretization.scheme = cdpm::Scheme::kQuasiStatic;
+  CHECK(strings.fit(c, x).empty());
+  CHECK(friction.fit(c, x).empty());
 }

@@ -119,9 +119,10 @@ struct EquilibriumResult {
 /// The additive split f = f_E + f_I of the right-hand side for IMEX methods (arkode_imex):
 ///  - kImplicit: the stiff part: x' = v for the cable nodes and the body (incl. the quaternion
 ///    kinematics), the cables' elastic forces (axial tension along the segments, its geometric
-///    transverse part, Kelvin-Voigt damping, Eq. 16's convective term) on the nodes, and the
+///    transverse part, Kelvin-Voigt damping, Eq. 16's convective term) and the pulley_friction
+///    (a stiff dashpot on the anchor-side element, like the Kelvin-Voigt damping) on the nodes, and the
 ///    cables' wrench on the body through its 6x6 mass matrix;
-///  - kExplicit: the rest: gravity, drag (cables and body), the external wrench, Eq. 8's
+///  - kExplicit: the rest: gravity, drag (cables and body), string_damping, the external wrench, Eq. 8's
 ///    transport terms and the body's gyroscopic and centripetal terms;
 ///  - kFull: their sum (what EvalRhs gives), bit for bit up to the order of the additions.
 /// quasi_static has no cable states: all of f is its implicit part (the explicit one is zero).
@@ -252,6 +253,9 @@ class CableSystem {
     int n = 0;       // segments
     int offset = 0;  // state index of node 1
     double EA = 0, rho = 0, c = 0, diameter = 0, cd = 0, air = 0, extra = 0;
+    double string_c = 0;                             // string_damping coefficient, N s/m^2 (0: off)
+    double fric_v = 0, fric_c = 0, fric_eps = 1e-3;  // pulley_friction: N s/m, N, m/s
+    bool friction = false;                           // pulley_friction acts
     Eigen::Vector3d wind = Eigen::Vector3d::Zero();
     Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
     Eigen::Vector3d attach_B = Eigen::Vector3d::Zero();
@@ -277,6 +281,12 @@ class CableSystem {
   // want_E (the Jacobian needs it, the RHS does not).
   BodyAccel SolveBody(const Pose& pose, const Eigen::Vector3d& w_B, const Eigen::Vector3d& F_W,
                       const Eigen::Vector3d& M_B, const Eigen::VectorXd& m_end, bool want_E) const;
+  // string_damping: the force on interior node i of cable d (l the unstretched segment length).
+  static Eigen::Vector3d StringDampingForce(const CableData& d, int i, double l, const Eigen::Matrix3Xd& R,
+                                            const Eigen::Matrix3Xd& V);
+  // pulley_friction: the friction force F(v) = viscous v + coulomb tanh(v / velocity_scale) at
+  // the travel v over the wheel; dF/dv into *slope when given.
+  static double FrictionForce(const CableData& d, double v, double* slope = nullptr);
   // Adds the body_damping force (world, at the centroid) and moment (world) at this pose and twist.
   void AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F, Eigen::Vector3d& M) const;
   // The equilibrium from state y with the given weight scale (one nested solve).

@@ -42,6 +42,22 @@ struct CableDampingEffect {
   bool listed = false;
   double coefficient = 0.0; /* N s */
 };
+/// Transverse (string) damping: a viscous force -coefficient * l * P (v_i - v_chord,i) on every
+/// interior node (l its unstretched length, v_chord,i the linear interpolation of the two end
+/// velocities at the node, P the projector normal to the local chord r_{i+1} - r_{i-1}).
+struct StringDampingEffect {
+  bool listed = false;
+  double coefficient = 0.0; /* N s/m^2, per unit unstretched length */
+};
+/// Friction on the cable's travel over the wheel at the anchor: F(v) = viscous v + coulomb
+/// tanh(v / velocity_scale) along the anchor-side element, opposing v, with v = the reel rate
+/// plus the elongation rate of the anchor-side element (the cable stored behind the wheel).
+struct PulleyFrictionEffect {
+  bool listed = false;
+  double viscous = 0.0;          ///< N s/m
+  double coulomb = 0.0;          ///< N
+  double velocity_scale = 1e-3;  ///< m/s, regularisation of the Coulomb part
+};
 /// Quadratic drag on cable nodes (normal component) and on the end-effector.
 struct AeroDragEffect {
   bool listed = false;
@@ -104,6 +120,8 @@ struct CableEffects {
   PulleyEffect pulley;
   ExtraLengthEffect extra_length;
   CableSagEffect cable_sag;
+  StringDampingEffect string_damping;
+  PulleyFrictionEffect pulley_friction;
 };
 
 struct Effects {
