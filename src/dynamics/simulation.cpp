@@ -88,7 +88,13 @@ FastestMode FastestAxialMode(const Case& c, const CableSystem& sys, double t_end
       const double l = L(j) / (sys.nodes(j) - 1);
       const CableEffects e = ResolveCableEffects(c, j);
       const double damping = e.cable_damping.listed ? e.cable_damping.coefficient : 0.0;
-      const double lambda = std::max(2.0 * std::sqrt(ty.EA / ty.rho) / l, 4.0 * damping / (ty.rho * l * l));
+      double lambda = std::max(2.0 * std::sqrt(ty.EA / ty.rho) / l, 4.0 * damping / (ty.rho * l * l));
+      // The losses' own rates: pulley_friction's dashpot (its tanh's slope at rest) on node 1's
+      // mass, string_damping's c / rho on every node.
+      const PulleyFrictionEffect& f = e.pulley_friction;
+      if (f.listed && f.velocity_scale > 0.0)
+        lambda = std::max(lambda, (f.viscous + f.coulomb / f.velocity_scale) / (ty.rho * l));
+      if (e.string_damping.listed) lambda = std::max(lambda, e.string_damping.coefficient / ty.rho);
       if (lambda > m.omega) m = {lambda, l, j};
     }
     if (t >= t_end) break;

@@ -161,10 +161,14 @@ TEST_CASE("every effect of formats.md section 2 is read", "[io]") {
   sensor_latency: {seconds: 0.02}
   body_damping: {translational: [0.1, 0.2, 0.3], rotational: [0.01, 0.02, 0.03]}
   sensor_gain: {T1: 0.02, P2: 1.1}
+  string_damping: {coefficient: 0.05}
+  pulley_friction: {viscous: 2.0, coulomb: 0.1, velocity_scale: 0.002}
 )";
   const std::string per_type = R"(    diameter: 0.004
     effects:
       cable_damping: {coefficient: 9.0}
+      string_damping: {coefficient: 0.07}
+      pulley_friction: {coulomb: 0.3}
       aero_drag: {air_density: 1.0, cable_cd: 1.0}
       pulley: {radius: 0.1}
       extra_length: {length: 1.0}
@@ -201,6 +205,14 @@ TEST_CASE("every effect of formats.md section 2 is read", "[io]") {
   CHECK(resolved.pulley.radius == 0.1);
   CHECK_FALSE(resolved.pulley.axis.has_value());
   CHECK(resolved.aero_drag.body_cda == V(0.1, 0.2, 0.3));
+  CHECK(e.cable.string_damping.coefficient == 0.05);
+  CHECK(e.cable.pulley_friction.viscous == 2.0);
+  CHECK(e.cable.pulley_friction.velocity_scale == 0.002);
+  CHECK(resolved.string_damping.coefficient == 0.07);
+  // The type's friction replaces the case-wide one, its velocity_scale the default.
+  CHECK(resolved.pulley_friction.viscous == 0.0);
+  CHECK(resolved.pulley_friction.coulomb == 0.3);
+  CHECK(resolved.pulley_friction.velocity_scale == 1e-3);
 }
 
 TEST_CASE("a cable's own pulley block is read and replaces the type's", "[io]") {
