@@ -421,8 +421,9 @@ TEST_CASE("dynamic tables: bad columns and times are named", "[compare]") {
 }
 
 TEST_CASE("dynamic diagnosis finds hidden cable losses: string damping and pulley friction", "[compare]") {
-  // Each loss hidden in the record at about half its candidate's upper bound, the diagnosis run
-  // on the case without it among the damping candidates (the other losses are its confounders).
+  // Each loss hidden in the record (string damping at 0.43 of its candidate's upper bound, a
+  // Coulomb friction of 0.8 N at every pulley, 8 % of its bound), the diagnosis run on the case
+  // without it among the damping candidates (the other losses are its confounders).
   struct Hidden {
     std::string name, parameter;
     double value;

@@ -651,6 +651,21 @@ TEST_CASE("pulley_friction, viscous: the bounce decays at the damping ratio of i
                 << " (small-c spring-mass-dashpot " << zeta_small << ")");
   REQUIRE(n_peaks >= 10);
   CHECK(std::abs(zeta / zeta_exact - 1.0) < 0.03);
+  // The modal analysis (eigenvalues of the analytic Jacobian at the equilibrium) gives the same.
+  Case k = OneCable(EA, 0.002, L, {0, 0, 0}, {0, 0, -L - (L + E) * M * 9.81 / EA}, M, {0, 0, -9.81}, 9,
+                    Scheme::kLumped);
+  k.effects.cable.extra_length = {E > 0.0, E};
+  k.effects.cable.pulley_friction = {true, c, 0.0, 1e-3};
+  const ModalAnalysis m = CalcModes(k);
+  INFO(m.message);
+  REQUIRE(m.ok);
+  double zeta_modal = 0.0, best = 0.0;
+  for (const Mode& mode : m.modes) {
+    const double share = std::abs(mode.body_shape(2)) * mode.body_fraction;
+    if (share > best) best = share, zeta_modal = mode.damping_ratio;
+  }
+  INFO("modal zeta of the bounce " << zeta_modal);
+  CHECK(std::abs(zeta_modal / zeta_exact - 1.0) < 0.01);
 }
 
 TEST_CASE(
