@@ -211,6 +211,15 @@ int main(int argc, char** argv) {
     w.Key("tension_max").Value(std::max(tr.T_anchor.maxCoeff(), tr.T_attach.maxCoeff()));
     w.Key("slack_samples").Value(slack_samples);
     w.Key("static_reference_failures").Value(tr.static_reference_failures);
+    if (const auto& ip = tr.initial_projection) {
+      // How far initial_state (pose, pose_offset, velocity) was moved onto the cables.
+      w.Key("initial_state_projection").BeginObject();
+      w.Key("taut_cables_held").Value(ip->constraints);
+      w.Key("translation").Value(ip->translation).Key("rotation").Value(ip->rotation);
+      w.Key("velocity_change").Value(ip->velocity_change);
+      w.Key("angular_velocity_change").Value(ip->angular_velocity_change);
+      w.EndObject();
+    }
     w.Key("wall_seconds").Value(tr.wall_seconds).Key("real_time_factor").Value(tr.t.back() / tr.wall_seconds);
     w.Key("steps")
         .Value(static_cast<double>(st.steps))

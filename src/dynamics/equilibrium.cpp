@@ -68,7 +68,7 @@ EquilibriumResult CableSystem::Equilibrate(double t, const Eigen::VectorXd& y,
 
 EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd& y_start,
                                                  const EquilibriumOptions& opt, double weight,
-                                                 EquilibriumStats& stats) const {
+                                                 EquilibriumStats& stats, bool body_fixed) const {
   EquilibriumResult res;
   res.y = y_start;
   res.wrench_residual = std::numeric_limits<double>::quiet_NaN();
@@ -171,6 +171,13 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
       last_end[j] = end;
       return true;
     };
+    if (body_fixed && last_x[j].size() != m) {
+      // The nodes of the given state first (ConsistentState spreads the equilibrium's along the
+      // body's move: closer than a catenary that ignores a pulley's wrap).
+      Eigen::VectorXd x0(m);
+      for (int i = 1; i < d.n; ++i) x0.segment<3>(3 * (i - 1)) = y_start.segment<3>(d.offset + 6 * (i - 1));
+      if (attempt(x0, false)) return true;
+    }
     if (last_x[j].size() == m) {
       Eigen::VectorXd x = last_x[j];
       const Eigen::Vector3d shift = end - last_end[j];
@@ -234,8 +241,31 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
     }
     return f.allFinite();
   };
-  internal::KinsolSolver outer(nb);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(nb);
+  if (body_fixed) {
+    // The nodes only (ConsistentState): every cable solved once with the body at y_start's pose;
+    // the wrench left on the body is reported, not balanced.
+    Eigen::VectorXd f0(nb);
+    bool have0 = false;
+    try {
+      have0 = wrench(x, f0);
+    } catch (const BudgetSpent&) {
+      res.status = EquilibriumStatus::kBudgetExceeded;
+      res.message =
+          "cable node statics: gave up after " + std::to_string(opt.max_cable_solves) + " cable node solves";
+      return res;
+    }
+    if (!have0) {
+      res.status = EquilibriumStatus::kCableFailure;
+      res.message =
+          "cable node statics with the body held: " + (failure.empty() ? "non-finite forces" : failure);
+      return res;
+    }
+    res.wrench_residual = f0.cwiseAbs().maxCoeff();
+    res.status = EquilibriumStatus::kOk;
+    return res;
+  }
+  internal::KinsolSolver outer(nb);
   // The wrench balance has the noise floor above (~1e-12 of the weight for a light cable under
   // a light body, the aero_drag test, to 1e-9 at thousands of nodes), where KINSOL's Newton
   // grinds without converging. It stops at max(1e-10, 3 x the floor) and accepts max(1e-8,

@@ -152,10 +152,16 @@ std::vector<double> OutputTimes(const Case& c, const SimulationSettings& s) {
 }
 
 // The state at t = 0: the static equilibrium of the discretised system (from the case's pose,
-// robustly started), then the optional pose offset and velocity. `y_static` is the equilibrium.
-// Returns false with `why` when the equilibrium solver fails: a solver failure, not bad input.
+// robustly started); then, with initial_state.pose (absolute), the nearest state consistent
+// with the cables (CableSystem::ConsistentState: the pose and twist projected onto the taut
+// cables' chord lengths, the nodes in static equilibrium with the body held there), into
+// `projection`; with pose_offset (from that equilibrium) or velocity alone, that pose and twist
+// as given with the nodes in static equilibrium for the pose.
+// `y_static` is the equilibrium. Returns false with `why` when a solver fails: a solver
+// failure, not bad input.
 bool SolveInitialState(const Case& c, const CableSystem& sys, const SimulationSettings& s,
-                       Eigen::VectorXd& y0, Eigen::VectorXd& y_static, std::string& why) {
+                       Eigen::VectorXd& y0, Eigen::VectorXd& y_static, std::string& why,
+                       std::optional<ConsistentStateResult>& projection) {
   const int dof = c.dof();
   const Pose guess =
       dof == 6 ? Pose::FromVector(c.end_effector.pose) : Pose::FromPosition(c.end_effector.pose.head<3>());
@@ -171,23 +177,41 @@ bool SolveInitialState(const Case& c, const CableSystem& sys, const SimulationSe
   }
   y0 = eq.y;
   y_static = eq.y;
-  if (c.initial_state.pose_offset.squaredNorm() > 0.0 || c.initial_state.velocity.squaredNorm() > 0.0) {
-    Vector6d off = c.initial_state.pose_offset, vel = c.initial_state.velocity;
-    if (dof == 3) {
-      off.tail<3>().setZero();
-      vel.tail<3>().setZero();
-    }
-    // The case gives the offset as [dx dy dz dalpha dbeta dgamma]: apply it in Euler angles.
+  const InitialState& is = c.initial_state;
+  if (!is.pose && is.pose_offset.squaredNorm() == 0.0 && is.velocity.squaredNorm() == 0.0) return true;
+  Vector6d vel = is.velocity;
+  if (dof == 3) vel.tail<3>().setZero();
+  Pose target;
+  if (is.pose) {
+    target = dof == 6 ? Pose::FromVector(*is.pose) : Pose::FromPosition(is.pose->head<3>());
+  } else {
+    // The case gives the offset as [dx dy dz dalpha dbeta dgamma]: applied in Euler angles.
     const Vector6d q = sys.BodyPose(y0).ToVector();
-    Vector6d twist_off = Vector6d::Zero();
-    twist_off.head<3>() = off.head<3>();
-    if (dof == 6) {
-      const Eigen::Matrix3d R0 = RotationFromEulerXYZ(q.tail<3>());
-      const Eigen::Matrix3d R1 = RotationFromEulerXYZ(q.tail<3>() + off.tail<3>());
-      twist_off.tail<3>() = LogSO3(R1 * R0.transpose());
-    }
-    sys.ApplyInitialOffset(y0, twist_off, vel);
+    Vector6d off = is.pose_offset;
+    if (dof == 3) off.tail<3>().setZero();
+    target = dof == 6 ? Pose::FromVector(q + off) : Pose::FromPosition(q.head<3>() + off.head<3>());
   }
+  // A measured pose is projected; an offset (Du et al.'s initial pose error: the cables
+  // stretched on purpose) and a velocity alone are kept as given, the nodes on their static
+  // shapes for that pose either way.
+  const bool project = is.pose.has_value();
+  ConsistentStateResult cs = sys.ConsistentState(0.0, eq.y, target, vel, eo, project);
+  if (!cs.ok) {
+    why = "the consistent initial state at t = 0 failed: " + cs.message;
+    return false;
+  }
+  y0 = cs.y;
+  if (s.status && project) {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "initial state: moved onto the cables (%d taut cables held): %.3g m, %.3g rad; "
+                  "velocity changed by %.3g m/s, angular velocity by %.3g rad/s",
+                  cs.constraints, cs.translation, cs.rotation, cs.velocity_change,
+                  cs.angular_velocity_change);
+    s.status(buf);
+  }
+  cs.y.resize(0);  // the report only
+  projection = std::move(cs);
   return true;
 }
 
@@ -414,7 +438,7 @@ Trajectory Simulate(const Case& c, const SimulationSettings& s) {
   tr.nodes = sys.nodes(0);
   Eigen::VectorXd y0, y_static0;
   std::string why;
-  if (!SolveInitialState(c, sys, s, y0, y_static0, why)) {
+  if (!SolveInitialState(c, sys, s, y0, y_static0, why, tr.initial_projection)) {
     // A solver failure, not bad input: reported like a failed integration at t = 0.
     tr.outcome.reason = IntegrationReason::kInitialStateFailure;
     tr.outcome.t_reached = 0.0;

@@ -648,8 +648,15 @@ class Parser {
   }
 
   void ReadInitialState(const Field& f, InitialState& s) {
-    const Entries m = ReadMap(f, {"equilibrium", "pose_offset", "velocity"});
+    const Entries m = ReadMap(f, {"equilibrium", "pose", "pose_offset", "velocity"});
     if (const Field* eq = m.Find("equilibrium")) s.equilibrium = ReadBool(*eq);
+    if (const Field* pose = m.Find("pose")) {
+      if (m.Find("pose_offset")) {
+        Fail(*pose, "either pose (absolute) or pose_offset (from the equilibrium), not both",
+             "both initial_state.pose and initial_state.pose_offset");
+      }
+      s.pose = ReadPose(*pose);
+    }
     if (const Field* offset = m.Find("pose_offset")) s.pose_offset = ReadPose(*offset);
     if (const Field* velocity = m.Find("velocity")) s.velocity = ReadTwist(*velocity);
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 #include <string>
 
@@ -309,6 +310,40 @@ class Checker {
                  FormatNumber(chord) + " m)");
       }
     }
+    CheckReachableLengths(pose);
+  }
+
+  /// A free length no configuration can make taut: cable j's attachment is at most
+  /// |a_j - a_k| + |d_j - d_k| + 1.1 L_k from its anchor for every other cable k with a given
+  /// length (triangle inequality through cable k, stretched by at most 10 %). A free length
+  /// above the smallest such reach is slack in every configuration: a typo or a unit error (the
+  /// cable would hang in a loop below the body, where the node solves fail with a KINSOL
+  /// message), caught before the solvers.
+  void CheckReachableLengths(const Pose& pose) const {
+    const auto n = c_.cables.size();
+    for (std::size_t j = 0; j < n; ++j) {
+      const Cable& cj = c_.cables[j];
+      if (!cj.length) continue;
+      double reach = std::numeric_limits<double>::infinity();
+      std::size_t via = j;
+      for (std::size_t k = 0; k < n; ++k) {
+        const Cable& ck = c_.cables[k];
+        if (k == j || !ck.length) continue;
+        const double r = (cj.anchor_W - ck.anchor_W).norm() + (cj.attachment_B - ck.attachment_B).norm() +
+                         1.1 * *ck.length;
+        if (r < reach) {
+          reach = r;
+          via = k;
+        }
+      }
+      if (!(*cj.length > reach)) continue;
+      const double chord = (pose.Transform(cj.attachment_B) - cj.anchor_W).norm();
+      Fail(Index("cables", j) + ".length",
+           "a free length the cable can be taut at: at most " + FormatNumber(reach) +
+               " m, the farthest its attachment gets from its anchor while cable " + c_.cables[via].name +
+               " holds (anchor-attachment distance at end_effector.pose " + FormatNumber(chord) + " m)",
+           FormatNumber(*cj.length) + " m");
+    }
   }
 
   /// The parameters of every effect at one place of the case file: `prefix` is "effects" or
@@ -491,6 +526,14 @@ class Checker {
 
   void CheckInitialState() const {
     const InitialState& s = c_.initial_state;
+    if (s.pose) {
+      Finite("initial_state.pose", *s.pose);
+      NoAngles("initial_state.pose", *s.pose, "angles");
+      if (!s.pose_offset.isZero(0.0)) {
+        Fail("initial_state.pose", "either pose (absolute) or pose_offset (from the equilibrium), not both",
+             "both given");
+      }
+    }
     Finite("initial_state.pose_offset", s.pose_offset);
     NoAngles("initial_state.pose_offset", s.pose_offset, "angle offsets");
     Finite("initial_state.velocity", s.velocity);

@@ -229,6 +229,23 @@ TEST_CASE("drive: a length table relative to the case file", "[io]") {
   CHECK(c.drive.lengths.L(1, 3) == 3.2);
 }
 
+TEST_CASE("initial_state.pose: an absolute measured pose, exclusive with pose_offset", "[io]") {
+  const cdpm::Case c = Parse(kBase + "initial_state:\n  pose: [0.1, 0.2, 1.3, 0.01, 0.02, 0.03]\n");
+  REQUIRE(c.initial_state.pose.has_value());
+  CHECK(*c.initial_state.pose == Q(0.1, 0.2, 1.3, 0.01, 0.02, 0.03));
+  CHECK_FALSE(Parse(kBase).initial_state.pose.has_value());
+  {
+    const std::string text =
+        kBase + "initial_state:\n  pose_offset: [0, 0, 0.01, 0, 0, 0]\n  pose: [0, 0, 1, 0, 0, 0]\n";
+    REQUIRE_CASE_ERROR(text, "initial_state.pose", LineOf(text, "pose: [0, 0, 1"));
+    REQUIRE_THROWS_WITH(Parse(text), Contains("not both"));
+  }
+  {
+    const std::string text = kBase + "initial_state:\n  pose: [0, 0, 1]\n";  // a rigid body needs 6
+    REQUIRE_CASE_ERROR(text, "initial_state.pose", LineOf(text, "pose: [0, 0, 1]"));
+  }
+}
+
 TEST_CASE("initial state and workspace sections", "[io]") {
   const std::string extra = R"(initial_state:
   equilibrium: false

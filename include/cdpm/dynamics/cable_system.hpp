@@ -89,6 +89,23 @@ struct EquilibriumOptions {
   std::function<void(const std::string& what)> progress;
 };
 
+/// A state projected onto the cables' constraints (CableSystem::ConsistentState) and how far
+/// the given one was moved.
+struct ConsistentStateResult {
+  bool ok = false;
+  std::string message;                   ///< the cause, when not ok
+  Eigen::VectorXd y;                     ///< the consistent state
+  Pose pose;                             ///< its body pose
+  Vector6d twist = Vector6d::Zero();     ///< its body twist [v; omega], world axes
+  double translation = 0.0;              ///< m, |p - p_given|
+  double rotation = 0.0;                 ///< rad, angle of R R_given^T (0 for a point mass)
+  double velocity_change = 0.0;          ///< m/s, |v - v_given|
+  double angular_velocity_change = 0.0;  ///< rad/s, |omega - omega_given|
+  double length_scale = 0.0;             ///< m, L_w: the rotation weight of the projection's metric
+  int constraints = 0;                   ///< cables held at their chord length (taut at the equilibrium)
+  double constraint_residual = 0.0;      ///< m, max |chord - equilibrium chord| after (a)
+};
+
 enum class EquilibriumStatus {
   kOk,
   kNoConvergence,   ///< the wrench balance did not converge within its iterations
@@ -242,6 +259,29 @@ class CableSystem {
   /// solve (KINSOL, band matrix, never dense) for its nodes, outside the body's wrench balance.
   EquilibriumResult Equilibrate(double t, const Eigen::VectorXd& y, const EquilibriumOptions& opt = {}) const;
 
+  /// The state at time t nearest to a given body pose and twist that is consistent with the
+  /// cables, from the static equilibrium `y_static` at t (docs/models.md, Initial state):
+  ///  (a) the pose projected (Gauss-Newton, weighted least squares |dp|^2 + L_w^2 |dtheta|^2,
+  ///      L_w the rms attachment radius) onto the poses where every cable taut at y_static keeps
+  ///      its chord length there (with a pulley: chord plus wrapped arc); with fewer taut cables
+  ///      than degrees of freedom the other directions keep the given pose;
+  ///  (b) the twist projected (least squares, same metric) onto the null space of those cables'
+  ///      chord-rate Jacobian;
+  ///  (c) the cable nodes in static equilibrium with the body held at that pose (the banded node
+  ///      solves of Equilibrate), the node velocities i / n of their attachment's velocity;
+  ///  (d) the pose moved along the stretching directions (~0.1 mm) until no taut chord
+  ///      accelerates at rest (J M^-1 F = 0): the tensions the swing needs there, so that the
+  ///      stiff axial modes start at rest.
+  /// quasi_static has no nodes: (a), (b) and (d) only. With `project` false the pose and twist
+  /// are kept as given (initial_state.pose_offset: Du et al.'s initial pose error, cables
+  /// stretched) and only (c) is done: the nodes on their static shapes for that pose.
+  ConsistentStateResult ConsistentState(double t, const Eigen::VectorXd& y_static, const Pose& pose,
+                                        const Vector6d& twist, const EquilibriumOptions& opt = {},
+                                        bool project = true) const;
+  /// Chord length of cable j at this pose (m): anchor to attachment; with a pulley the exit
+  /// point's tangent to the attachment plus the wrapped arc's change r (beta - beta_ref).
+  double ChordLength(int j, const Pose& pose) const;
+
   /// Moves the body by a world twist offset [dp; dtheta] and gives it a twist [v; omega]
   /// (world), shifting each cable's nodes by i/n of the attachment's displacement/velocity
   /// (initial_state.pose_offset / velocity).
@@ -280,8 +320,9 @@ class CableSystem {
   // Adds the body_damping force (world, at the centroid) and moment (world) at this pose and twist.
   void AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F, Eigen::Vector3d& M) const;
   // The equilibrium from state y with the given weight scale (one nested solve).
+  // body_fixed: the nodes only, the body held at y's pose (no wrench balance).
   EquilibriumResult EquilibrateScaled(double t, const Eigen::VectorXd& y, const EquilibriumOptions& opt,
-                                      double weight, EquilibriumStats& stats) const;
+                                      double weight, EquilibriumStats& stats, bool body_fixed = false) const;
   // y with the body at `pose`, zero velocities and the nodes on their elastic catenaries.
   Eigen::VectorXd StartState(double t, const Pose& pose, Workspace& ws) const;
   // The body pose on straight elastic cables near `guess` (minimum of their potential energy).

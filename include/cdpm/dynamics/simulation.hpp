@@ -5,6 +5,7 @@
 /// user looks at: pose and cable tensions over time, the static pose along the path and the
 /// vibration about it.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,9 @@ struct Trajectory {
   double wall_seconds = 0.0;             ///< integration only
   double cpu_seconds = 0.0;              ///< integration only, process CPU time (robust on a busy machine)
   int nodes = 0;                         ///< nodes of cable 1
+  /// The t = 0 state given by initial_state (pose, pose_offset, velocity) as projected onto the
+  /// cables (CableSystem::ConsistentState): how far it was moved. Unset without those keys.
+  std::optional<ConsistentStateResult> initial_projection;
 };
 
 /// Runs the case. @throws cdpm::Error for bad input (settings, drive, more than

@@ -190,8 +190,12 @@ struct Drive {
   std::vector<SineDrive> sine;
 };
 
+/// The state at t = 0 (docs/formats.md, initial_state). `pose` (absolute, measured) or
+/// `pose_offset` (from the t = 0 static equilibrium) and `velocity` are projected onto the
+/// states consistent with the cables (CableSystem::ConsistentState) before the run starts.
 struct InitialState {
   bool equilibrium = true;
+  std::optional<Vector6d> pose;  ///< x y z alpha beta gamma (point mass: angles 0), absolute
   Vector6d pose_offset = Vector6d::Zero();
   Vector6d velocity = Vector6d::Zero();  ///< vx vy vz wx wy wz, world axes
 };
