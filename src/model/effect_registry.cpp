@@ -536,20 +536,27 @@ std::vector<CorrectionSpec> BuildCorrections() {
                [](Case& k, const Case& base, const std::string&, double x) {
                  k.end_effector.inertia_B = base.end_effector.inertia_B * (1.0 + x);
                }});
-  r.push_back({"initial_offset", "initial_state.pose_offset component x, y or z (time series)",
+  // With a measured initial_state.pose the offset moves that pose (x the change, m), else it is
+  // initial_state.pose_offset itself (x its value, m).
+  r.push_back({"initial_offset",
+               "initial_state.pose_offset component x, y or z, or the change of initial_state.pose's "
+               "(time series)",
                [](const Case& c, const FitContext& x) {
                  std::vector<EffectFit> v;
                  if (!x.dynamic) return v;
                  for (int a = 0; a < 3; ++a) {
-                   const double b = c.initial_state.pose_offset(a);
+                   const double b = c.initial_state.pose ? 0.0 : c.initial_state.pose_offset(a);
                    v.push_back(Fit(kAxes[a], b - 0.05 * x.span, b + 0.05 * x.span, b));
                  }
                  return v;
                },
-               [](Case& k, const Case&, const std::string& parameter, double x) {
+               [](Case& k, const Case& base, const std::string& parameter, double x) {
                  for (int a = 0; a < 3; ++a) {
                    if (parameter == kAxes[a]) {
-                     k.initial_state.pose_offset(a) = x;
+                     if (base.initial_state.pose)
+                       (*k.initial_state.pose)(a) = (*base.initial_state.pose)(a) + x;
+                     else
+                       k.initial_state.pose_offset(a) = x;
                      return;
                    }
                  }

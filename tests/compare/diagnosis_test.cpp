@@ -40,8 +40,9 @@ struct Linear {
     };
   }
   static std::vector<Candidate> Candidates(double hi) {
-    return {MakeCandidate("a", "p", 0.0, hi, false, 0.0, [](Case& c, double v) { c.end_effector.pose(0) = v; }),
-            MakeCandidate("b", "q", 0.0, hi, false, 0.0, [](Case& c, double v) { c.end_effector.pose(1) = v; })};
+    return {
+        MakeCandidate("a", "p", 0.0, hi, false, 0.0, [](Case& c, double v) { c.end_effector.pose(0) = v; }),
+        MakeCandidate("b", "q", 0.0, hi, false, 0.0, [](Case& c, double v) { c.end_effector.pose(1) = v; })};
   }
 };
 
