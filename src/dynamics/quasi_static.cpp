@@ -127,6 +127,7 @@ bool CableSystem::QuasiStaticRhs(double t, const Eigen::Ref<const Eigen::VectorX
   const Vector6d twist = BodyTwist(y);
   Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
   if (air_density_ > 0.0) F += BodyDrag(air_density_, body_cda_, wind_ - twist.head<3>());
+  if (body_damping_) AddBodyDamping(pose, twist, F, M);
   if (!QuasiStaticCables(pose, twist, F, M, ws)) return false;
   ydot.head<3>() = twist.head<3>();
   const Eigen::Vector3d w = rigid_ ? Eigen::Vector3d(y.segment<3>(10)) : Eigen::Vector3d::Zero();

@@ -354,13 +354,16 @@ TEST_CASE("body_damping: free decay of a mass on a light cable gives zeta = c / 
   // body_damping.translational: the axial bounce (k = EA / L, m = M + rho L / 3, Rayleigh's
   // effective mass of the cable) and the pendulum swing (k = M g / L_stretched, m = M).
   const double EA = 2e4, rho = 0.01, L = 1.5, M = 2.0, g = 9.81, zeta_target = 0.02;
+  // Every scheme (quasi_static ignored body_damping once: a rig record made with a full scheme
+  // then differed from it by 20 noise units).
+  const Scheme scheme = GENERATE(Scheme::kLumped, Scheme::kDu2012, Scheme::kQuasiStatic);
   const std::string mode = GENERATE(std::string("axial"), std::string("pendulum"));
-  INFO(mode << " mode");
+  INFO(mode << " mode, scheme " << static_cast<int>(scheme));
   const bool axial = mode == "axial";
   const double L_stretched = L * (1.0 + (M + 0.5 * rho * L) * g / EA);
   const double k = axial ? EA / L : M * g / L_stretched, m = axial ? M + rho * L / 3.0 : M;
   const double coeff = zeta_target * 2.0 * std::sqrt(k * m);
-  Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 9, Scheme::kLumped);
+  Case c = OneCable(EA, rho, L, {0, 0, 0}, {0, 0, -L}, M, {0, 0, -g}, 9, scheme);
   c.effects.body_damping.listed = true;
   c.effects.body_damping.translational = axial ? Eigen::Vector3d(0, 0, coeff) : Eigen::Vector3d(coeff, 0, 0);
   const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, L)));
@@ -403,7 +406,8 @@ TEST_CASE("body_damping: torsional decay of a quadrifilar pendulum gives zeta = 
       "end_effector:\n  type: rigid_body\n  mass: 2.0\n  inertia: [0.02, 0.02, 0.03]\n"
       "  pose: [0, 0, 0, 0, 0, 0]\n"
       "cable_types:\n  t:\n    EA: 5.0e4\n    rho: 0.005\n"
-      "discretization:\n  nodes: 5\n  scheme: lumped\ncables:\n";
+      "discretization:\n  nodes: 5\n  scheme: " +
+      std::string(GENERATE("lumped", "quasi_static")) + "\ncables:\n";
   const double at[4][2] = {{r, 0}, {0, r}, {-r, 0}, {0, -r}};
   for (const auto& a : at) {
     yaml += "  - type: t\n    anchor: [" + std::to_string(a[0]) + ", " + std::to_string(a[1]) +
