@@ -417,7 +417,7 @@ class Parser {
   // ---------------------------------------------------------------- sections
 
   void ReadEndEffector(const Field& f, EndEffector& ee) {
-    const Entries m = ReadMap(f, {"type", "mass", "inertia", "pose"});
+    const Entries m = ReadMap(f, {"type", "mass", "inertia", "com", "pose"});
     ee.type = ReadEnum(Require(m, "type", "rigid_body or point_mass"), EndEffectorTypeFromString,
                        "rigid_body, point_mass");
     point_mass_ = ee.type == EndEffectorType::kPointMass;
@@ -430,9 +430,14 @@ class Parser {
       if (const Field* inertia = m.Find("inertia")) {
         Fail(*inertia, "no inertia for a point_mass (remove the key)");
       }
+      if (const Field* com = m.Find("com")) {
+        Fail(*com, "no com for a point_mass (its mass sits at its position; remove the key)");
+      }
       ee.inertia_B.setZero();
+      ee.com_B.setZero();
       return;
     }
+    if (const Field* com = m.Find("com")) ee.com_B = ReadVector3(*com, "[x, y, z] (m, body frame)");
     const Field& inertia = Require(m, "inertia", kInertia);
     if (!inertia.node.IsSequence() || (inertia.node.size() != 3 && inertia.node.size() != 6)) {
       Fail(inertia, kInertia);

@@ -86,6 +86,7 @@ void WriteModel(YAML::Node& root, const Case& original, const Case& fitted) {
     }
     root["end_effector"]["inertia"] = FlowList(v);
   }
+  if (ee.com_B != original.end_effector.com_B) root["end_effector"]["com"] = FlowList(ee.com_B);
   for (int j = 0; j < fitted.num_cables(); ++j) {
     // A fitted case-wide pulley clears the per-cable ones (SetEffectValue).
     YAML::Node cable = root["cables"][static_cast<std::size_t>(j)];

@@ -217,7 +217,11 @@ class Checker {
     Positive("end_effector.mass", ee.mass, "kg");
     Finite("end_effector.pose", ee.pose);
     NoAngles("end_effector.pose", ee.pose, "angles");
-    if (IsPointMass()) return;
+    if (IsPointMass()) {
+      if (!ee.com_B.isZero(0.0)) Fail("end_effector.com", "no com for a point_mass", FormatNumbers(ee.com_B));
+      return;
+    }
+    Finite("end_effector.com", ee.com_B);
 
     const std::string key = "end_effector.inertia";
     const Eigen::Matrix3d& I = ee.inertia_B;

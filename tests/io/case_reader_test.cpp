@@ -146,6 +146,27 @@ TEST_CASE("inertia with 6 values is [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]", "[io]") {
   CHECK(c.end_effector.inertia_B == I);
 }
 
+TEST_CASE("end_effector.com is the centre of mass in the body frame, zero by default", "[io]") {
+  CHECK(Parse(kBase).end_effector.com_B == V(0, 0, 0));
+  const std::string with = Replace(kBase, "  inertia: [1.0, 1.0, 1.5]\n",
+                                   "  inertia: [1.0, 1.0, 1.5]\n  com: [0.01, -0.02, -0.3]\n");
+  CHECK(Parse(with).end_effector.com_B == V(0.01, -0.02, -0.3));
+  SECTION("two numbers") {
+    const std::string text = Replace(with, "com: [0.01, -0.02, -0.3]", "com: [0.01, -0.02]");
+    REQUIRE_CASE_ERROR(text, "end_effector.com", LineOf(text, "com:"));
+    REQUIRE_THROWS_WITH(Parse(text), Contains("expected a list of 3 numbers"));
+  }
+  SECTION("a scalar") {
+    const std::string text = Replace(with, "com: [0.01, -0.02, -0.3]", "com: 0.3");
+    REQUIRE_CASE_ERROR(text, "end_effector.com", LineOf(text, "com:"));
+  }
+  SECTION("non-finite") {
+    const std::string text = Replace(with, "com: [0.01, -0.02, -0.3]", "com: [0.01, .nan, -0.3]");
+    REQUIRE_CASE_ERROR(text, "end_effector.com[1]", LineOf(text, "com:"));
+    REQUIRE_THROWS_WITH(Parse(text), Contains("expected a finite number"));
+  }
+}
+
 TEST_CASE("every effect of formats.md section 2 is read", "[io]") {
   const std::string effects = R"(effects:
   cable_damping: {coefficient: 5.0}
@@ -761,6 +782,11 @@ TEST_CASE("point-mass cases reject rigid-body keys", "[io]") {
   SECTION("inertia") {
     const std::string text = Replace(kPointBase, "  mass: 1.0\n", "  mass: 1.0\n  inertia: [1, 1, 1]\n");
     REQUIRE_CASE_ERROR(text, "end_effector.inertia", LineOf(text, "inertia"));
+  }
+  SECTION("com") {
+    const std::string text = Replace(kPointBase, "  mass: 1.0\n", "  mass: 1.0\n  com: [0, 0, 0]\n");
+    REQUIRE_CASE_ERROR(text, "end_effector.com", LineOf(text, "com:"));
+    REQUIRE_THROWS_WITH(Parse(text), Contains("no com for a point_mass"));
   }
   SECTION("a nonzero attachment") {
     const std::string text =

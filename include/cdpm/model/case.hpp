@@ -66,14 +66,16 @@ struct AeroDragEffect {
   double cable_cd = 0.0;                               ///< -, normal drag coefficient
   Eigen::Vector3d body_cda = Eigen::Vector3d::Zero();  ///< m^2, Cd * area per world axis
 };
-/// Constant wrench on the end-effector at its centroid, world frame.
+/// Constant wrench on the end-effector at its body-frame origin (the centroid unless
+/// end_effector.com moves the centre of mass), world frame.
 struct ExternalWrenchEffect {
   bool listed = false;
   Eigen::Vector3d force = Eigen::Vector3d::Zero();   ///< N
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  ///< N m
 };
 /// Viscous damping of the end-effector's motion, per body axis: force -R diag(translational) R^T v
-/// on the centroid and moment -R diag(rotational) omega_B (a point mass: world axes, no moment).
+/// on the body-frame origin (with its velocity v) and moment -R diag(rotational) omega_B (a point
+/// mass: world axes, no moment).
 struct BodyDampingEffect {
   bool listed = false;
   Eigen::Vector3d translational = Eigen::Vector3d::Zero();  ///< N s/m, body axes
@@ -167,8 +169,11 @@ struct Cable {
 struct EndEffector {
   EndEffectorType type = EndEffectorType::kRigidBody;
   double mass = 0.0;                                    ///< kg
-  Eigen::Matrix3d inertia_B = Eigen::Matrix3d::Zero();  ///< kg m^2, about the centroid, body axes
-  Vector6d pose = Vector6d::Zero();                     ///< x y z alpha beta gamma (point mass: angles 0)
+  Eigen::Matrix3d inertia_B = Eigen::Matrix3d::Zero();  ///< kg m^2, about the centre of mass, body axes
+  /// m, body frame: the centre of mass (end_effector.com; zero for a point mass). The body frame
+  /// (its pose, the attachments) is the tracked frame; gravity acts at com_B.
+  Eigen::Vector3d com_B = Eigen::Vector3d::Zero();
+  Vector6d pose = Vector6d::Zero();  ///< x y z alpha beta gamma of the body frame (point mass: angles 0)
 };
 
 struct Discretization {
