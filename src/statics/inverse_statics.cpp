@@ -101,7 +101,7 @@ StaticsResult SolveInverseStatics(const Case& c, const StaticSettings& s, const 
   StaticsResult res;
   res.pose = pose;
   const int n = c.num_cables(), dof = c.dof();
-  const Vector6d load = LoadWrench(c, s);
+  const Vector6d load = LoadWrench(c, s, pose);
   const Eigen::VectorXd F = -load.head(dof);
 
   // 1. Straight cables: the tension distribution decides feasibility and starts the rest.
@@ -285,8 +285,9 @@ StaticsResult SolveForwardStatics(const Case& c, const StaticSettings& s, const 
                                   const Pose& guess) {
   StaticsResult res;
   const int n = c.num_cables(), dof = c.dof();
-  const Vector6d load = LoadWrench(c, s);
-  const double scale = std::max(load.head(dof).norm(), 1e-300);
+  // The weight's moment about the origin turns with the body (end_effector.com): the load is
+  // evaluated at every iterate, its scale at the guess.
+  const double scale = std::max(LoadWrench(c, s, guess).head(dof).norm(), 1e-300);
   std::vector<CatenaryGuess> guesses(n);
   auto pose_of = [&](const Eigen::VectorXd& x) {
     Pose p = guess;
@@ -304,7 +305,7 @@ StaticsResult SolveForwardStatics(const Case& c, const StaticSettings& s, const 
   auto residual = [&](const Eigen::VectorXd& x, Eigen::VectorXd& f) -> bool {
     CableWrench w;
     if (!eval(x, w)) return false;
-    f = (w.wrench.head(dof) + load.head(dof)) / scale;
+    f = (w.wrench.head(dof) + LoadWrench(c, s, pose_of(x)).head(dof)) / scale;
     last = std::move(w);
     return true;
   };

@@ -54,9 +54,14 @@ CableSpan MakeSpan(const Case& c, const StaticSettings& s, const Pose& pose, int
   return sp;
 }
 
-Vector6d LoadWrench(const Case& c, const StaticSettings& s) {
+Eigen::Vector3d WeightMoment(const Case& c, const Eigen::Matrix3d& R_WB) {
+  if (c.end_effector.type == EndEffectorType::kPointMass) return Eigen::Vector3d::Zero();
+  return (R_WB * c.end_effector.com_B).cross(c.end_effector.mass * c.gravity);
+}
+
+Vector6d LoadWrench(const Case& c, const StaticSettings& s, const Pose& pose) {
   Vector6d w;
-  w << c.end_effector.mass * c.gravity + s.external_force, s.external_torque;
+  w << c.end_effector.mass * c.gravity + s.external_force, s.external_torque + WeightMoment(c, pose.R_WB);
   return w;
 }
 

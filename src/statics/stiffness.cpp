@@ -27,6 +27,12 @@ Stiffness CalcStiffness(const Case& c, const Pose& pose, const std::vector<Cable
     out.K_geometric += Jj.transpose() * lateral * Jj;
     if (dof == 6) out.K_geometric.bottomRightCorner<3, 3>() -= Skew(sol.f_B) * Skew(r);
   }
+  if (dof == 6) {
+    // The weight at the centre of mass (end_effector.com): its moment (R com) x m g about the
+    // origin turns with the body, the same moment-arm term as a cable's.
+    const Eigen::Vector3d r_c = pose.R_WB * c.end_effector.com_B;
+    out.K_geometric.bottomRightCorner<3, 3>() -= Skew(c.end_effector.mass * c.gravity) * Skew(r_c);
+  }
   out.K = terms.geometric_factor * out.K_geometric;
   if (terms.elastic) out.K += out.K_elastic;
   const Eigen::MatrixXd sym = 0.5 * (out.K + out.K.transpose());

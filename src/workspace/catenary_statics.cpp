@@ -55,7 +55,13 @@ CatenaryInverseStatics::CatenaryInverseStatics(const Case& c, const StaticSettin
     extra_[j] = sp.extra_length;
     up_ = sp.up;
   }
-  load_ = LoadWrench(c, s);
+  // Without the weight's moment, which LoadAt adds for the pose's orientation.
+  load_ = LoadWrench(c, s, origin);
+  load_.tail<3>() -= WeightMoment(c, origin.R_WB);
+  if (!point_mass_) {
+    com_B_ = c.end_effector.com_B;
+    weight_W_ = c.end_effector.mass * c.gravity;
+  }
 }
 
 void CatenaryInverseStatics::Solve(const Pose& pose, CatenaryStaticsResult& out) const {
@@ -90,8 +96,9 @@ class CatenaryInverseStatics::Solver {
         n_(p.n_),
         redundant_(kMaybeRedundant && p.n_ > D),
         m_(redundant_ ? n_ + D : n_),
+        load_(p.LoadAt(pose)),
         A_(D, n_),
-        F_(-p.load_.template head<D>()),
+        F_(-load_.template head<D>()),
         tau_(VecN::Zero(n_)),
         x_(m_),
         f_(m_),
@@ -100,7 +107,7 @@ class CatenaryInverseStatics::Solver {
         J_(m_, m_),
         cur_(&out.cables),
         trial_(&out.work),
-        scale_(std::max(p.load_.template head<D>().norm(), 1e-300)) {
+        scale_(std::max(load_.template head<D>().norm(), 1e-300)) {
     out_.iterations = 0;
     out_.residual = std::numeric_limits<double>::infinity();
     out_.lengths.resize(n_);
@@ -184,7 +191,7 @@ class CatenaryInverseStatics::Solver {
         if constexpr (D == 6) AB.col(j).template tail<3>() = r_[j].cross(fhat);
       }
       VecD mu;
-      if (!internal::SolveNormal<D>(AB * AB.transpose(), VecD(-p_.load_.template head<D>()), mu)) break;
+      if (!internal::SolveNormal<D>(AB * AB.transpose(), VecD(-load_.template head<D>()), mu)) break;
       const VecN TB = AB.transpose() * mu;
       bool positive = true;  // a loop: GCC 12 warns about TB.minCoeff() on the dynamic size
       for (int j = 0; j < n_; ++j) positive = positive && TB(j) > 0.0;
@@ -230,7 +237,7 @@ class CatenaryInverseStatics::Solver {
 
   // Residual at xv with the cables solved into `cs`; false when a cable model fails.
   bool Evaluate(const Vec& xv, Solutions& cs, Vec& fv) {
-    VecD W = p_.load_.template head<D>();
+    VecD W = load_.template head<D>();
     for (int j = 0; j < n_; ++j) {
       if (!(xv(j) > 0.0)) return false;
       CableSpan sp;
@@ -483,6 +490,7 @@ class CatenaryInverseStatics::Solver {
   const bool redundant_;
   const int m_;
   std::array<Eigen::Vector3d, kMaxWorkspaceCables> B_, r_;  // attachments (world), their lever arms
+  const Vector6d load_;                                     // the load at this pose (LoadAt)
   MatA A_;                                                  // unit chord wrenches
   VecD F_;                                                  // the straight start's load
   VecN tau_;                                                // chord tensions of the start

@@ -139,7 +139,10 @@ struct PoseEvaluator::Data {
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  // m/s^2
   double g = 0.0;
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-  Vector6d load = Vector6d::Zero();  // LoadWrench
+  Vector6d load = Vector6d::Zero();  // LoadWrench without the weight's moment
+  // end_effector.com and the weight m g (rigid body): the weight's moment (R com) x m g about
+  // the origin is added per pose (Demand).
+  Eigen::Vector3d com_B = Eigen::Vector3d::Zero(), weight_W = Eigen::Vector3d::Zero();
   double geometric = 0.0;
   double t_min = 0.0;
   std::optional<double> eta0;
@@ -188,6 +191,12 @@ void AddCableStiffness(Eigen::Matrix<double, D, D>& K, const Eigen::Matrix3d& K3
     K.template bottomRightCorner<3, 3>() -= Sr * K3Sr;
     K.template bottomRightCorner<3, 3>() -= geometric * Skew(f_B) * Sr;
   }
+}
+
+// Adds the weight's moment-arm term at the centre of mass r_c = R com (as CalcStiffness).
+template <int D>
+void AddWeightStiffness(Eigen::Matrix<double, D, D>& K, const Data& d, const Eigen::Vector3d& r_c) {
+  if constexpr (D == 6) K.template bottomRightCorner<3, 3>() -= d.geometric * Skew(d.weight_W) * Skew(r_c);
 }
 
 // Common tail: tension statistics, eta, pass flags.
@@ -246,6 +255,7 @@ struct Kernel {
     MatA A;
     VecN chord;
     std::array<Eigen::Vector3d, NMax> r;
+    Eigen::Vector3d r_c = Eigen::Vector3d::Zero();  // the centre of mass's arm, world
   };
 
   static void MakeGeometry(const Data& d, const Vector6d& q, Geometry& g) {
@@ -268,6 +278,8 @@ struct Kernel {
       g.chord(j) = c;
       g.r[j] = r;
     }
+    if constexpr (D == 6)
+      g.r_c = d.orientation_fixed ? Eigen::Vector3d(d.R_fixed * d.com_B) : Eigen::Vector3d(R * d.com_B);
   }
 
   // Least 2-norm tensions tau = A^+ F through the D x D normal matrix (n > D) or the square
@@ -318,7 +330,13 @@ struct Kernel {
     }
   };
 
-  static VecD Demand(const Data& d) { return -d.load.template head<D>(); }
+  // The load the cables balance: gravity (its moment at the centre of mass arm r_c) and the
+  // external wrench.
+  static VecD Demand(const Data& d, const Eigen::Vector3d& r_c) {
+    VecD F = -d.load.template head<D>();
+    if constexpr (D == 6) F.template tail<3>() -= r_c.cross(d.weight_W);
+    return F;
+  }
 
   static bool Feasible(const Data& d, const MatA& A, const VecN& tau) {
     if (tau.minCoeff() > d.t_min) return true;
@@ -331,7 +349,7 @@ struct Kernel {
     const int n = d.n;
     Geometry g;
     MakeGeometry(d, q, g);
-    VecD F = Demand(d);
+    VecD F = Demand(d, g.r_c);
     if (d.model == WorkspaceModel::kStraight) {
       double mass = 0.0;
       for (int j = 0; j < n; ++j) mass += d.rho[j] * g.chord(j);
@@ -382,6 +400,7 @@ struct Kernel {
           AddCableStiffness<D>(K, K3, g.r[j], t * u, d.geometric);
         }
       }
+      AddWeightStiffness<D>(K, d, g.r_c);
       out.stiffness = StiffnessValue<D>(d, K);
     }
     Finish(d, tau.data(), tau.data(), out);
@@ -394,7 +413,7 @@ struct Kernel {
     MakeGeometry(d, q, g);
     LeastNorm ln;
     ln.Factor(g.A);
-    const VecD F0 = Demand(d);
+    const VecD F0 = Demand(d, g.r_c);
     VecN l = g.chord, tau(n), peak(n);
     std::array<double, NMax> X{}, Z{};
     for (int j = 0; j < n; ++j) {
@@ -446,6 +465,7 @@ struct Kernel {
             (d.EA[j] / l(j)) * uu + d.geometric * (t / c) * (Eigen::Matrix3d::Identity() - uu);
         AddCableStiffness<D>(K, K3, g.r[j], t * u, d.geometric);
       }
+      AddWeightStiffness<D>(K, d, g.r_c);
       out.stiffness = StiffnessValue<D>(d, K);
     }
     Finish(d, tau.data(), peak.data(), out);
@@ -495,6 +515,7 @@ struct Kernel {
     }
     out.status = tau.minCoeff() > 0.0 ? PoseStatus::kOk : PoseStatus::kSlack;
     out.feasible = Feasible(d, AB, tau) ? 1 : 0;
+    if constexpr (D == 6) AddWeightStiffness<D>(K, d, Eigen::Vector3d(pose.R_WB * d.com_B));
     out.stiffness = d.stiffness ? StiffnessValue<D>(d, K) : kNaN;
     Finish(d, tau.data(), peak.data(), out);
   }
@@ -556,7 +577,12 @@ PoseEvaluator::PoseEvaluator(const Case& c, WorkspaceModel model, bool stiffness
   d->gravity = c.gravity;
   d->g = c.gravity.norm();
   d->up = d->g > 0.0 ? Eigen::Vector3d(-c.gravity / d->g) : Eigen::Vector3d::UnitZ();
-  d->load = LoadWrench(c, s);
+  d->load = LoadWrench(c, s, Pose{});
+  d->load.tail<3>() -= WeightMoment(c, Eigen::Matrix3d::Identity());  // Demand adds it per pose
+  if (!d->point_mass) {
+    d->com_B = c.end_effector.com_B;
+    d->weight_W = c.end_effector.mass * c.gravity;
+  }
   d->geometric = s.geometric_factor;
   d->t_min = cr.min_tension.value_or(0.0);
   d->eta0 = cr.max_tension_ratio;

@@ -178,6 +178,36 @@ TEST_CASE("manipulator stiffness matches finite differences of the cable wrench"
   }
 }
 
+TEST_CASE("with end_effector.com the stiffness includes the weight's moment arm", "[statics]") {
+  // The centre of mass 0.12 m below the origin: the weight's moment (R c) x m g about the origin
+  // turns with the body. K = -d(cable wrench + load)/d twist must hold with the load's part, and
+  // at the equilibrium (inverse statics) the total is symmetric: it is the Hessian of the
+  // potential energy, whose weight term is -m g . (p + R c).
+  Case c = LoadCase(Data("fast50m.yaml"));
+  c.end_effector.com_B = Eigen::Vector3d(0.02, -0.04, -0.12);
+  for (CableModel m : {CableModel::kStraight, CableModel::kCatenary}) {
+    const StaticSettings s = StaticSettingsFromCase(c, m);
+    const Pose pose = Pose::FromVector(kQ2);
+    const StaticsResult inv = SolveInverseStatics(c, s, pose);
+    REQUIRE(inv.ok());
+    const Stiffness K = CalcStiffness(c, pose, inv.cables, {true, 1.0});
+    auto wrench = [&](const Eigen::VectorXd& twist) {
+      const Pose q = pose.Perturbed(twist);
+      return Eigen::VectorXd(CalcCableWrench(c, s, q, inv.lengths).wrench + LoadWrench(c, s, q));
+    };
+    const auto check = cdpm::testing::CheckJacobian(wrench, Eigen::VectorXd::Zero(6), -K.K,
+                                                    {.tolerance = 1e-6, .floor_fraction = 1e-2});
+    INFO("model " << ToString(m) << "\n" << check);
+    CHECK(check.ok);
+    CHECK((K.K - K.K.transpose()).norm() < 1e-8 * K.K.norm());
+    // Without the weight's term it is not symmetric: the term matters at this size.
+    Case centred = c;
+    centred.end_effector.com_B.setZero();
+    const Stiffness K0 = CalcStiffness(centred, pose, inv.cables, {true, 1.0});
+    CHECK((K0.K - K0.K.transpose()).norm() > 1e-5 * K0.K.norm());
+  }
+}
+
 TEST_CASE("tension distribution: determined, least-norm and bounded", "[statics]") {
   // Point mass hanging from four symmetric cables: least-norm gives equal tensions.
   Eigen::MatrixXd A(3, 4);

@@ -256,6 +256,11 @@ TEST_CASE("catenary: the allocation-free statics agree with SolveInverseStatics 
     c.workspace.region.size = {1, 1, 1};
     c.workspace.orientation_fixed = false;
     c.workspace.angle_ranges << 0.06, -0.10, 3.08, 0.10, -0.06, 3.14;
+    // Also with the centre of mass off the body origin (end_effector.com): the weight's moment
+    // turns with the orientation, in the load and in the stiffness.
+    const double com = GENERATE(0.0, 1.0);
+    c.end_effector.com_B = com * Eigen::Vector3d(0.02, -0.04, -0.12);
+    INFO("com " << c.end_effector.com_B.transpose());
     const cdpm::StaticSettings s = cdpm::StaticSettingsFromCase(c, cdpm::CableModel::kCatenary);
     const cdpm::CatenaryInverseStatics fast(c, s);
     const PoseEvaluator ev(c, WorkspaceModel::kCatenary);

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// Poses of the end-effector: position of the centroid and orientation.
+/// Poses of the end-effector: position of the body frame's origin (the tracked frame; the
+/// centroid unless end_effector.com moves the centre of mass) and orientation.
 /// Orientation is stored as a rotation matrix (no gimbal lock); X-Y-Z Euler angles
 /// (alpha, beta, gamma) are used only at input and output, with
 /// T = Rx(alpha) Ry(beta) Rz(gamma) as in Du et al. Eq. 30.
@@ -36,7 +37,7 @@ Eigen::Vector3d LogSO3(const Eigen::Matrix3d& R);
 /// Left Jacobian of SO(3): Exp(theta + d) ~= Exp(J_l(theta) d) Exp(theta) for small d.
 Eigen::Matrix3d LeftJacobianSO3(const Eigen::Vector3d& theta);
 
-/// Pose of the end-effector's body frame: centroid position p_W (m) and rotation R_WB.
+/// Pose of the end-effector's body frame: origin position p_W (m) and rotation R_WB.
 struct Pose {
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R_WB = Eigen::Matrix3d::Identity();

@@ -22,7 +22,7 @@ struct StaticSettings {
   std::vector<double> weight_factor;  ///< per cable, fraction of rho |g| carried (0..1)
   std::vector<double> extra_length;   ///< per cable, m (extra_length effect)
   double geometric_factor = 0.0;      ///< fraction of the geometric stiffness included
-  Eigen::Vector3d external_force = Eigen::Vector3d::Zero();   ///< N, world, at the centroid
+  Eigen::Vector3d external_force = Eigen::Vector3d::Zero();   ///< N, world, at the body-frame origin
   Eigen::Vector3d external_torque = Eigen::Vector3d::Zero();  ///< N m, world
 };
 
@@ -36,9 +36,15 @@ CableSpan MakeSpan(const Case& c, const StaticSettings& s, const Pose& pose, int
 /// World position of cable j's attachment at a pose (the position itself for a point mass).
 Eigen::Vector3d AttachmentWorld(const Case& c, const Pose& pose, int j);
 
-/// Gravity plus the external wrench on the end-effector, [force; moment] at the centroid
-/// (first dof() entries used).
-Vector6d LoadWrench(const Case& c, const StaticSettings& s);
+/// Gravity plus the external wrench on the end-effector at a pose, [force; moment about the
+/// body-frame origin], world axes (first dof() entries used). The weight m g acts at the centre
+/// of mass (end_effector.com), so its moment is (R com_B) x m g; the external wrench acts at the
+/// origin.
+Vector6d LoadWrench(const Case& c, const StaticSettings& s, const Pose& pose);
+
+/// The weight's moment about the body-frame origin at orientation R: (R com_B) x m g (zero for
+/// a point mass or com_B = 0).
+Eigen::Vector3d WeightMoment(const Case& c, const Eigen::Matrix3d& R_WB);
 
 /// Structure matrix of straight cables at a pose (dof x n): column j = [u_j; r_j x u_j],
 /// u_j the unit vector from the attachment toward the anchor, r_j = R d_j (Yao Eq. 12).
@@ -47,7 +53,7 @@ Eigen::MatrixXd StructureMatrix(const Case& c, const Pose& pose);
 /// The cables at a pose with given lengths: solutions and the total cable wrench on the body.
 struct CableWrench {
   std::vector<CableSolution> cables;
-  Vector6d wrench = Vector6d::Zero();  ///< [force; moment about the centroid], world
+  Vector6d wrench = Vector6d::Zero();  ///< [force; moment about the body-frame origin], world
   bool ok = true;                      ///< every cable solve succeeded
   int failed_cable = -1;               ///< first cable whose solve failed
 };

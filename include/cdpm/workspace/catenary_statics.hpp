@@ -66,13 +66,20 @@ class CatenaryInverseStatics {
   void SolveFixed(const Pose& pose, CatenaryStaticsResult& out) const;  // N cables, D dof
   template <int N, int D>
   class Solver;  // one solve in named steps (catenary_statics.cpp)
+  // The load at a pose: the weight's moment about the origin turns with the body (end_effector.com).
+  Vector6d LoadAt(const Pose& pose) const {
+    Vector6d w = load_;
+    w.tail<3>() += (pose.R_WB * com_B_).cross(weight_W_);
+    return w;
+  }
 
   int n_ = 0, dof_ = 3;
   CableModel model_ = CableModel::kCatenary;
   std::array<Eigen::Vector3d, kMaxWorkspaceCables> anchor_W_{}, attachment_B_{};
   std::array<double, kMaxWorkspaceCables> EA_{}, w_{}, extra_{};
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
-  Vector6d load_ = Vector6d::Zero();
+  Vector6d load_ = Vector6d::Zero();  // without the weight's moment (LoadAt adds it)
+  Eigen::Vector3d com_B_ = Eigen::Vector3d::Zero(), weight_W_ = Eigen::Vector3d::Zero();  // m, N
   bool point_mass_ = true;
 };
 
