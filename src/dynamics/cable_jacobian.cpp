@@ -269,17 +269,22 @@ bool CableSystem::EvalJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>
     dq_dw.bottomRows<3>() = q(0) * I3 + Skew(q.tail<3>());
     J.Add(b + 6, b + 6, dq_dq);
     J.Add(b + 6, b + 10, 0.5 * dq_dw);
-    // d G / d body: G = [R^T F - sum m w x (w x d); M_B - w x I w - sum m d x (w x (w x d))].
+    // d G / d body: G = [R^T F - sum m w x (w x d); M_B - w x I_c w - sum m d x (w x (w x d))]
+    // (SolveBody; the sums over the body's mass at its centre of mass and the end masses).
     Eigen::Matrix<double, 6, 13> dG = Eigen::Matrix<double, 6, 13>::Zero();
     dG.topRows<3>() = R.transpose() * dF_body;
     dG.block<3, 4>(0, 6) += DRotTDq(q, body.F_W);
     dMB_body.block<3, 4>(0, 6) += DRotTDq(q, m_ext_);
+    // The weight at the centre of mass: M_B gains c x (R^T m g).
+    if (com_offset_) dMB_body.block<3, 4>(0, 6) += com_skew_B_ * DRotTDq(q, mass_ * g_);
     dG.bottomRows<3>() = dMB_body;
     dG.block<3, 3>(3, 10) += -Skew(w_B) * inertia_ + Skew(inertia_ * w_B);
-    for (int j = 0; j < num_cables(); ++j) {
-      const double m = m_end(j);
+    // The centripetal terms of the point masses: the body's own mass at its centre of mass
+    // (k = -1) and the end masses at the attachments.
+    for (int j = -1; j < num_cables(); ++j) {
+      const double m = j < 0 ? (com_offset_ ? mass_ : 0.0) : m_end(j);
       if (m == 0.0) continue;
-      const Eigen::Vector3d& dj = cables_[j].attach_B;
+      const Eigen::Vector3d& dj = j < 0 ? com_B_ : cables_[j].attach_B;
       // v = w x (w x d) = w (w . d) - d |w|^2.
       const Eigen::Matrix3d dv = w_B.dot(dj) * I3 + w_B * dj.transpose() - 2.0 * dj * w_B.transpose();
       dG.block<3, 3>(0, 10) -= m * dv;

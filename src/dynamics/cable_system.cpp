@@ -32,6 +32,10 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
   if (rigid_) {
     inertia_ = c.end_effector.inertia_B;
     inertia_inv_ = inertia_.inverse();
+    com_B_ = c.end_effector.com_B;
+    com_skew_B_ = Skew(com_B_);
+    com_offset_ = !com_B_.isZero(0.0);
+    inertia_O_ = inertia_ - mass_ * com_skew_B_ * com_skew_B_;
   }
   g_ = c.gravity;
   if (c.effects.external_wrench.listed) {
@@ -159,6 +163,33 @@ Vector6d CableSystem::BodyTwist(const Eigen::Ref<const Eigen::VectorXd>& y) cons
   tw.head<3>() = y.segment<3>(body_offset_ + 3);
   if (rigid_) tw.tail<3>() = BodyPose(y).R_WB * y.segment<3>(body_offset_ + 10);
   return tw;
+}
+
+double CableSystem::BodyEnergy(const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  // T = x^T M x / 2 with x = [v_B; omega_B]; the weight at the centre of mass.
+  const Pose pose = BodyPose(y);
+  Vector6d x = Vector6d::Zero();
+  x.head<3>() = pose.R_WB.transpose() * y.segment<3>(body_offset_ + 3);
+  if (rigid_) x.tail<3>() = y.segment<3>(body_offset_ + 10);
+  return 0.5 * x.dot(BodyMassMatrix() * x) - mass_ * g_.dot(pose.Transform(com_B_));
+}
+
+Matrix6d CableSystem::BodyMassMatrix() const {
+  Matrix6d M = Matrix6d::Zero();
+  M.topLeftCorner<3, 3>() = mass_ * Eigen::Matrix3d::Identity();
+  if (rigid_) {
+    M.topRightCorner<3, 3>() = -mass_ * com_skew_B_;
+    M.bottomLeftCorner<3, 3>() = mass_ * com_skew_B_;
+    M.bottomRightCorner<3, 3>() = inertia_O_;
+  }
+  return M;
+}
+
+void CableSystem::AddBodyLoad(const Pose& pose, double weight, Eigen::Vector3d& F, Eigen::Vector3d& M) const {
+  const Eigen::Vector3d W = weight * mass_ * g_;
+  F += W + f_ext_;
+  M += m_ext_;
+  if (com_offset_) M += (pose.R_WB * com_B_).cross(W);
 }
 
 void CableSystem::AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F,
@@ -381,10 +412,7 @@ bool CableSystem::EvalRhsImpl(double t, const Eigen::Ref<const Eigen::VectorXd>&
   const Vector6d twist = BodyTwist(y);
   const bool forcing = part != RhsPart::kImplicit, elastic = part != RhsPart::kExplicit;
   Eigen::Vector3d F = Eigen::Vector3d::Zero(), M = Eigen::Vector3d::Zero();
-  if (forcing) {
-    F = mass_ * g_ + f_ext_;
-    M = m_ext_;
-  }
+  if (forcing) AddBodyLoad(pose, 1.0, F, M);
   if (forcing && air_density_ > 0.0) {
     const Eigen::Vector3d u = wind_ - twist.head<3>();
     F += BodyDrag(air_density_, body_cda_, u);
@@ -455,22 +483,25 @@ CableSystem::BodyAccel CableSystem::SolveBody(const Pose& pose, const Eigen::Vec
     return out;
   }
   const Eigen::Vector3d Iw = inertia_ * w;
-  if (!end_mass_) {  // Newton and Euler decouple
+  if (!end_mass_ && !com_offset_) {  // Newton and Euler decouple
     out.acc.head<3>() = F_W / mass_;
     out.acc.tail<3>() = inertia_inv_ * (M_B - w.cross(Iw));
     out.E.topLeftCorner<3, 3>() = R / mass_;
     out.E.bottomRightCorner<3, 3>() = inertia_inv_;
     return out;
   }
-  // Point masses m_j rigidly at the attachments d_j (body frame), about the body's origin, in
-  // body axes with a_B = R^T a_W and alpha = omega_B':
+  // Point masses m_k rigidly at d_k (body frame), about the body's origin, in body axes with
+  // a_B = R^T a_W and alpha = omega_B': the body's own mass m at its centre of mass c (I_c about
+  // it) and the end masses m_j at the attachments d_j (lumped scheme):
   //   [mt I, -S; S, J] [a_B; alpha] = [G1; G2],
-  //   G1 = R^T F - sum m w x (w x d),  G2 = M_B - w x I w - sum m d x (w x (w x d)),
-  // with S = sum m [d x] and J = I - sum m [d x]^2 (symmetric positive definite). By the Schur
-  // complement Z = (J + S S / mt)^-1 (the inertia about the centre of mass):
+  //   G1 = R^T F - sum m_k w x (w x d_k),  G2 = M_B - w x I_c w - sum m_k d_k x (w x (w x d_k)),
+  // with S = sum m_k [d_k x] and J = I_c - sum m_k [d_k x]^2 (the inertia about the origin,
+  // symmetric positive definite). By the Schur complement Z = (J + S S / mt)^-1 (the inertia
+  // about the centre of mass of everything):
   //   alpha = Z (G2 - S G1 / mt),  a_B = (G1 + S alpha) / mt.
-  Eigen::Matrix3d S = Eigen::Matrix3d::Zero(), J = inertia_;
-  Eigen::Vector3d G1 = R.transpose() * F_W, G2 = M_B - w.cross(Iw);
+  Eigen::Matrix3d S = mass_ * com_skew_B_, J = inertia_O_;
+  const Eigen::Vector3d wwc = w.cross(w.cross(com_B_));
+  Eigen::Vector3d G1 = R.transpose() * F_W - mass_ * wwc, G2 = M_B - w.cross(Iw) - mass_ * com_B_.cross(wwc);
   for (int j = 0; j < num_cables(); ++j) {
     const double m = m_end(j);
     if (m == 0.0) continue;
@@ -577,11 +608,7 @@ double CableSystem::Energy(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
-  double E = 0.5 * mass_ * twist.head<3>().squaredNorm() - mass_ * g_.dot(pose.p_W);
-  if (rigid_) {
-    const Eigen::Vector3d w = y.segment<3>(body_offset_ + 10);
-    E += 0.5 * w.dot(inertia_ * w);
-  }
+  double E = BodyEnergy(y);
   const Eigen::Matrix3Xd& R = ws.R_;
   const Eigen::Matrix3Xd& V = ws.V_;
   for (int j = 0; j < num_cables(); ++j) {

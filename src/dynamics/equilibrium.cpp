@@ -212,7 +212,8 @@ EquilibriumResult CableSystem::EquilibrateScaled(double t, const Eigen::VectorXd
   auto wrench = [&](const Eigen::VectorXd& x, Eigen::VectorXd& f) -> bool {
     const Pose p = pose_of(x);
     set_pose(p);
-    Eigen::Vector3d F = weight * mass_ * g_ + f_ext_, M = m_ext_;
+    Eigen::Vector3d F = Eigen::Vector3d::Zero(), M = Eigen::Vector3d::Zero();
+    AddBodyLoad(p, weight, F, M);
     if (air_density_ > 0.0)
       F += 0.5 * air_density_ *
            body_cda_.cwiseProduct(wind_.cwiseAbs().cwiseProduct(wind_));  // at rest in the wind
@@ -319,6 +320,11 @@ Pose CableSystem::StraightCablePose(double t, const Pose& guess, Workspace& ws) 
     const Pose& p = st.pose;
     double V = -F_load.dot(p.p_W - guess.p_W) - m_ext_.dot(st.theta);
     Eigen::Vector3d F = F_load, M = m_ext_;
+    if (com_offset_) {  // the weight at the centre of mass: potential -m g . R c, moment (R c) x m g
+      const Eigen::Vector3d W = mass_ * g_, arm = p.R_WB * com_B_;
+      V -= W.dot(arm - guess.R_WB * com_B_);
+      M += arm.cross(W);
+    }
     for (int j = 0; j < num_cables(); ++j) {
       const CableData& d = cables_[j];
       const double Lj = ws.L_(j);

@@ -59,8 +59,10 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
       wv.segment<3>(sys.node_offset(j) + 6 * (i - 1) + 3).setConstant(node_mass);
   }
   const int b = sys.body_offset();
-  wv.segment<3>(b + 3).setConstant(c.end_effector.mass);
-  if (c.dof() == 6) wv.segment<3>(b + 10) = c.end_effector.inertia_B.diagonal();
+  // The body's kinetic energy with its own 6x6 mass matrix (about the body-frame origin, body
+  // axes: the one the dynamics solve, centre of mass offset included) on [R^T v; omega_B].
+  const Matrix6d Mb = sys.BodyMassMatrix();
+  const Eigen::Matrix3d R0 = sys.BodyPose(y).R_WB;
   const Eigen::VectorXcd lam = es.eigenvalues();
   for (int k = 0; k < n; ++k) {
     if (!(lam(k).imag() > 1e-6 * std::max(1.0, std::abs(lam(k)))))
@@ -71,11 +73,12 @@ ModalAnalysis CalcModes(const Case& c, double t, const DynamicOptions& opt, int 
     md.natural_frequency = std::abs(lam(k)) / (2.0 * M_PI);
     md.damping_ratio = -lam(k).real() / std::abs(lam(k));
     double e_all = 0.0, e_body = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double e = wv(i) * std::norm(v(i));
-      e_all += e;
-      if (i >= b) e_body += e;
-    }
+    for (int i = 0; i < b; ++i) e_all += wv(i) * std::norm(v(i));
+    Eigen::Matrix<std::complex<double>, 6, 1> xb = Eigen::Matrix<std::complex<double>, 6, 1>::Zero();
+    xb.head<3>() = R0.transpose().cast<std::complex<double>>() * v.segment<3>(b + 3);
+    if (c.dof() == 6) xb.tail<3>() = v.segment<3>(b + 10);
+    e_body = std::max(0.0, (xb.adjoint() * Mb.cast<std::complex<double>>() * xb)(0, 0).real());
+    e_all += e_body;
     md.body_fraction = e_all > 0.0 ? e_body / e_all : 0.0;
     // Body displacement: position entries; rotation from the velocity entries (omega_B, whose
     // eigen-amplitude is lambda times the rotation) turned to world axes.

@@ -125,7 +125,8 @@ bool CableSystem::QuasiStaticRhs(double t, const Eigen::Ref<const Eigen::VectorX
   schedule_.Eval(t, ws.L_, ws.Ld_, ws.Ldd_);
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
-  Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
+  Eigen::Vector3d F = Eigen::Vector3d::Zero(), M = Eigen::Vector3d::Zero();
+  AddBodyLoad(pose, 1.0, F, M);
   if (air_density_ > 0.0) F += BodyDrag(air_density_, body_cda_, wind_ - twist.head<3>());
   if (!QuasiStaticCables(pose, twist, F, M, ws)) return false;
   ydot.head<3>() = twist.head<3>();
@@ -209,11 +210,7 @@ double CableSystem::QuasiStaticEnergy(double t, const Eigen::Ref<const Eigen::Ve
                                       Workspace& ws) const {
   const Pose pose = BodyPose(y);
   const Vector6d twist = BodyTwist(y);
-  double E = 0.5 * mass_ * twist.head<3>().squaredNorm() - mass_ * g_.dot(pose.p_W);
-  if (rigid_) {
-    const Eigen::Vector3d w = y.segment<3>(10);
-    E += 0.5 * w.dot(inertia_ * w);
-  }
+  double E = BodyEnergy(y);
   if (!QuasiStaticSolveAt(t, y, ws)) return std::numeric_limits<double>::quiet_NaN();
   for (int j = 0; j < num_cables(); ++j) {
     const CableSolution& sol = ws.qs_sol_[j];
@@ -268,7 +265,8 @@ EquilibriumResult CableSystem::QuasiStaticEquilibrium(double t, const Pose& gues
   for (const CableData& d : cables_) ell = std::max(ell, d.attach_B.norm());
   long evaluations = 0;
   auto wrench = [&](const Pose& p, Eigen::VectorXd& W) {
-    Eigen::Vector3d F = mass_ * g_ + f_ext_, M = m_ext_;
+    Eigen::Vector3d F = Eigen::Vector3d::Zero(), M = Eigen::Vector3d::Zero();
+    AddBodyLoad(p, 1.0, F, M);
     if (air_density_ > 0.0) F += BodyDrag(air_density_, body_cda_, wind_);
     ++evaluations;
     if (!QuasiStaticCables(p, Vector6d::Zero(), F, M, ws)) return false;

@@ -232,3 +232,34 @@ TEST_CASE("analytic Jacobian equals the finite-difference one where the lumped e
   INFO("worst row-relative difference " << err);
   CHECK(err < 1e-5);
 }
+
+TEST_CASE("analytic Jacobian equals the finite-difference one with the centre of mass off the body origin",
+          "[dynamics]") {
+  // FAST 50 m with end_effector.com 0.4 m below the origin and off-axis: the weight's moment
+  // (R c) x m g (through R(q)), the coupled 6x6 mass matrix about the origin and the body's own
+  // centripetal terms m w x (w x c) at |omega| ~ 4 rad/s are a large part of the body rows.
+  const Case c = LoadCase(Data("fast50m.yaml"));
+  Case off = c;
+  off.end_effector.com_B = Eigen::Vector3d(0.1, -0.15, -0.4);
+  for (const Scheme scheme : {Scheme::kDu2012, Scheme::kLumped}) {
+    DYNAMIC_SECTION(ToString(scheme)) {
+      DynamicOptions o;
+      o.nodes = 9;
+      o.scheme = scheme;
+      const Eigen::VectorXd L0 = InitialLengths(c, CableModel::kCatenary);
+      const CableSystem sys(c, MakeLengthSchedule(c, L0), o);
+      const CableSystem sys_off(off, MakeLengthSchedule(off, L0), o);
+      bool ok = false;
+      std::string msg;
+      const Eigen::VectorXd y0 = cdpm::test::SolvedState(
+          sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose)), &ok, &msg);
+      INFO(msg);
+      REQUIRE(ok);
+      Eigen::VectorXd y = Perturbed(sys, y0, 5u);  // any taut state will do for a derivative check
+      y.segment<3>(sys.body_offset() + 10) = Eigen::Vector3d(2.0, -1.0, 3.0);
+      const double err = WorstRowError(sys_off, 0.0, y);
+      INFO("worst row-relative difference " << err);
+      CHECK(err < 1e-5);
+    }
+  }
+}

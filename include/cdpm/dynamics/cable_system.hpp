@@ -41,7 +41,14 @@
 /// wrapped arc from the reference at the case's pose); with `axis` the wheel swivels.
 ///
 /// End-effector: a rigid body with a unit quaternion (no gimbal lock) and body-frame angular
-/// velocity (Newton-Euler, Eq. 28), or a point mass.
+/// velocity (Newton-Euler, Eq. 28), or a point mass. The state is the body frame's (the tracked
+/// frame's): origin O, its velocity, the frame's orientation. With a centre of mass off the origin
+/// (end_effector.com = c_B, inertia I_c about it) Newton-Euler is written about O, in body axes:
+///   m (a + alpha x c + w x (w x c)) = F,   I_O alpha + w x (I_c w) + m c x (a + w x (w x c)) = M_O,
+/// I_O = I_c - m [c x]^2: the body is a point mass m at c plus I_c, exactly like the lumped end
+/// masses, and SolveBody (the one place that knows the body's mass distribution) solves the
+/// coupled 6x6 system for both. Gravity acts at c (AddBodyLoad); the external wrench, the body's
+/// drag and body_damping at O.
 ///
 /// State layout: per cable, per interior node [r (3), v (3)] (world frame), cables in case
 /// order; then the body: [p (3), v (3)] and for a rigid body [q (w, x, y, z), omega_B (3)].
@@ -217,8 +224,12 @@ class CableSystem {
                     Workspace& ws) const;
 
   Pose BodyPose(const Eigen::Ref<const Eigen::VectorXd>& y) const;
-  /// [v; omega] in world axes.
+  /// [v; omega] in world axes (v: the body-frame origin's velocity).
   Vector6d BodyTwist(const Eigen::Ref<const Eigen::VectorXd>& y) const;
+  /// The end-effector's own 6x6 mass matrix about the body-frame origin in body axes, for
+  /// [v_B; omega_B] (kinetic energy T = x^T M x / 2): [m I, -m [c x]; m [c x], I_c - m [c x]^2]
+  /// (the lumped cable masses of a scheme are not in it). Point mass: m I in the top left.
+  Matrix6d BodyMassMatrix() const;
   /// Tension at the anchor (first element) and at the attachment (last element, Du's p_j).
   /// Allocation-free.
   void EndTensions(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> T_anchor,
@@ -287,7 +298,12 @@ class CableSystem {
   // pulley_friction: the friction force F(v) = viscous v + coulomb tanh(v / velocity_scale) at
   // the travel v over the wheel; dF/dv into *slope when given.
   static double FrictionForce(const CableData& d, double v, double* slope = nullptr);
-  // Adds the body_damping force (world, at the centroid) and moment (world) at this pose and twist.
+  // The body's kinetic energy and the potential of its weight (at the centre of mass).
+  double BodyEnergy(const Eigen::Ref<const Eigen::VectorXd>& y) const;
+  // Adds the body's weight (at the centre of mass; its moment (R c) x m g about the origin) times
+  // `weight` (the continuation's scale) and the external wrench (at the origin) to F and M (world).
+  void AddBodyLoad(const Pose& pose, double weight, Eigen::Vector3d& F, Eigen::Vector3d& M) const;
+  // Adds the body_damping force (world, at the body-frame origin) and moment (world) at this pose and twist.
   void AddBodyDamping(const Pose& pose, const Vector6d& twist, Eigen::Vector3d& F, Eigen::Vector3d& M) const;
   // The equilibrium from state y with the given weight scale (one nested solve).
   EquilibriumResult EquilibrateScaled(double t, const Eigen::VectorXd& y, const EquilibriumOptions& opt,
@@ -326,7 +342,13 @@ class CableSystem {
   // (quasi_static with cable mass lumped: rho L / 3 per cable)
   bool quasi_static_ = false;
   double mass_ = 0;
-  Eigen::Matrix3d inertia_ = Eigen::Matrix3d::Identity(), inertia_inv_ = Eigen::Matrix3d::Identity();
+  // inertia_: I_c about the centre of mass (body axes); inertia_O_ = I_c - m [c x]^2 about the
+  // origin; inertia_inv_ = I_c^-1 (the decoupled case, c = 0 and no end masses).
+  Eigen::Matrix3d inertia_ = Eigen::Matrix3d::Identity(), inertia_inv_ = Eigen::Matrix3d::Identity(),
+                  inertia_O_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d com_B_ = Eigen::Vector3d::Zero();  // end_effector.com (rigid body), m
+  Eigen::Matrix3d com_skew_B_ = Eigen::Matrix3d::Zero();
+  bool com_offset_ = false;  // com_B_ != 0
   Eigen::Vector3d g_ = Eigen::Vector3d::Zero(), f_ext_ = Eigen::Vector3d::Zero(),
                   m_ext_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d body_cda_ = Eigen::Vector3d::Zero(), wind_ = Eigen::Vector3d::Zero();
