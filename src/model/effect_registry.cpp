@@ -229,12 +229,13 @@ std::vector<EffectSpec> BuildRegistry() {
     EffectSpec s;
     s.key = "external_wrench";
     s.subsystems = kStatics | kDynamics;
-    s.params = {
-        Vector("force", "[Fx, Fy, Fz]", "N", R::kFinite, "force, world frame"),
-        Vector("torque", "[Mx, My, Mz]", "N m", R::kFinite, "torque about the centroid, world frame")};
+    s.params = {Vector("force", "[Fx, Fy, Fz]", "N", R::kFinite, "force, world frame"),
+                Vector("torque", "[Mx, My, Mz]", "N m", R::kFinite,
+                       "torque about the body-frame origin (the centroid unless `end_effector.com` moves the "
+                       "centre of mass), world frame")};
     s.physics =
         "constant wrench on the end-effector at its centroid, world frame (a steady wind load, an "
-        "unmodelled attached mass)";
+        "unmodelled attached mass); with `end_effector.com` it stays at the body-frame origin";
     s.case_fields = [](Effects& e) {
       return EffectFields{&e.external_wrench.listed, {&e.external_wrench.force, &e.external_wrench.torque}};
     };
@@ -260,13 +261,14 @@ std::vector<EffectSpec> BuildRegistry() {
     s.key = "body_damping";
     s.subsystems = kDynamics;
     s.params = {Vector("translational", "[cx, cy, cz]", "N s/m", R::kNonNegative,
-                       "viscous coefficients of the centroid's velocity along the body axes"),
+                       "viscous coefficients of the body-frame origin's velocity along the body axes"),
                 Vector("rotational", "[cx, cy, cz]", "N m s/rad", R::kNonNegative,
                        "viscous coefficients of the angular velocity about the body axes (rigid body)")};
     s.physics =
         "viscous damping of the end-effector's motion (joints, air, markers, whatever damps the rig "
-        "besides its cables): force -R diag(translational) R^T v at the centroid and moment -R "
-        "diag(rotational) omega_B; a point mass uses world axes";
+        "besides its cables): force -R diag(translational) R^T v at the body-frame origin (v its "
+        "velocity; the centroid unless `end_effector.com` is set) and moment -R diag(rotational) "
+        "omega_B; a point mass uses world axes";
     s.case_fields = [](Effects& e) {
       return EffectFields{&e.body_damping.listed,
                           {&e.body_damping.translational, &e.body_damping.rotational}};
