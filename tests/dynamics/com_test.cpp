@@ -20,6 +20,7 @@
 #include "cdpm/dynamics/integrator.hpp"
 #include "cdpm/dynamics/length_schedule.hpp"
 #include "cdpm/dynamics/modal.hpp"
+#include "cdpm/geometry/pose.hpp"
 #include "cdpm/io/case_reader.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 #include "cdpm/statics/static_model.hpp"
@@ -121,6 +122,27 @@ TEST_CASE("com: statics of a body with a centre-of-mass offset equal those of th
   CHECK(RotationAngle(f1.pose.R_WB, p.p1.R_WB) < 1e-8);
   CHECK((Shifted(f1.pose).p_W - f2.pose.p_W).norm() < 1e-8);
   CHECK(RotationAngle(f1.pose.R_WB, f2.pose.R_WB) < 1e-8);
+  // A pose path is the body frame's: with its waypoints shifted by R c, case 2's lengths at the
+  // waypoints are case 1's (between them the two paths differ: each moves its own origin along a
+  // straight segment).
+  Vector6d step;
+  step << 0.05, -0.03, 0.04, 0.02, -0.02, 0.01;
+  auto path = [&](Case k, bool shift) {
+    k.drive.kind = Drive::Kind::kPosePath;
+    k.drive.pose_path.statics = CableModel::kCatenary;
+    for (const double t : {0.0, 0.1}) {
+      Vector6d w = p.c1.end_effector.pose + (t / 0.1) * step;
+      if (shift) w.head<3>() += RotationFromEulerXYZ(w.tail<3>()) * kCom;
+      k.drive.pose_path.waypoints.emplace_back(t, w);
+    }
+    return MakeLengthSchedule(k, r1.lengths, kPathSampling, 0.1);
+  };
+  const LengthSchedule s1 = path(p.c1, false), s2 = path(p.c2, true);
+  for (const double t : {0.0, 0.1}) {
+    INFO("t = " << t << " s: lengths " << s1.At(t).transpose() << " / " << s2.At(t).transpose());
+    CHECK((s1.At(t) - s2.At(t)).cwiseAbs().maxCoeff() < 1e-9);
+  }
+  CHECK((s1.At(0.1) - s1.At(0.0)).cwiseAbs().maxCoeff() > 1e-3);  // the path moves the lengths
 }
 
 TEST_CASE("com: the dynamics of a body with a centre-of-mass offset equal those of the shifted body",
