@@ -88,7 +88,8 @@ std::string TwoPointRig(const std::string& com, double EA, const std::string& sc
 
 }  // namespace
 
-TEST_CASE("com: statics of a body with a centre-of-mass offset equal those of the shifted body", "[dynamics]") {
+TEST_CASE("com: statics of a body with a centre-of-mass offset equal those of the shifted body",
+          "[dynamics]") {
   const Pair p = MakePair();
   const StaticSettings s = StaticSettingsFromCase(p.c1);  // catenaries (cable_sag 1)
   REQUIRE(s.cable_model == CableModel::kCatenary);
@@ -237,8 +238,8 @@ TEST_CASE("com: a body hung from two points tilts until its centre of mass is be
     const Eigen::Vector3d com_W = q.Transform(c.end_effector.com_B);
     const Eigen::AngleAxisd aa(q.R_WB);
     INFO("rotation " << aa.angle() << " rad about " << aa.axis().transpose() << "; closed form " << phi
-                     << " rad about x; centre of mass at y = " << com_W.y() << ", origin at y = "
-                     << q.p_W.y());
+                     << " rad about x; centre of mass at y = " << com_W.y()
+                     << ", origin at y = " << q.p_W.y());
     CHECK(std::abs(q.p_W.y()) < 1e-9);
     CHECK(std::abs(com_W.y()) < 1e-9);
     CHECK(com_W.z() < q.p_W.z() - 0.3);  // below the line, |c| = 0.316 m
@@ -300,7 +301,8 @@ TEST_CASE("com: the body swings about the line of its attachments as a compound 
   // mirror symmetry keeps it apart from the swing about x.)
 }
 
-TEST_CASE("com: without damping the energy of a body with a centre-of-mass offset is conserved", "[dynamics]") {
+TEST_CASE("com: without damping the energy of a body with a centre-of-mass offset is conserved",
+          "[dynamics]") {
   // Lumped scheme at fixed lengths: the energy with the offset body's kinetic energy (its 6x6
   // mass matrix about the origin) and the weight at its centre of mass is an invariant; a wrong
   // moment of the weight or a wrong mass matrix breaks it.
@@ -327,16 +329,15 @@ TEST_CASE("com: without damping the energy of a body with a centre-of-mass offse
   io.rtol = 1e-10;
   io.atol = 1e-12;
   double worst = 0.0;
-  const IntegrationOutcome out = Integrate(
-      [&](double t, const Eigen::Ref<const Eigen::VectorXd>& yy, Eigen::Ref<Eigen::VectorXd> yd) {
-        return sys.EvalRhs(t, yy, yd, ws);
-      },
-      0.0, y, times,
-      [&](double t, const Eigen::VectorXd& yy) {
-        worst = std::max(worst, std::abs(sys.Energy(t, yy, we) - E0));
-        return true;
-      },
-      io);
+  const IntegrationOutcome out =
+      Integrate([&](double t, const Eigen::Ref<const Eigen::VectorXd>& yy,
+                    Eigen::Ref<Eigen::VectorXd> yd) { return sys.EvalRhs(t, yy, yd, ws); },
+                0.0, y, times,
+                [&](double t, const Eigen::VectorXd& yy) {
+                  worst = std::max(worst, std::abs(sys.Energy(t, yy, we) - E0));
+                  return true;
+                },
+                io);
   INFO(out.message);
   REQUIRE(out.ok());
   INFO("energy put in " << E0 - E_eq << " J, worst change over 2 s " << worst << " J");
