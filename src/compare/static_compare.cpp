@@ -219,8 +219,10 @@ Eigen::VectorXd ChannelNoise(const StaticTable& t, const std::map<std::string, d
 std::vector<Candidate> StaticCandidates(const Case& c) {
   FitContext ctx;
   // A length scale of the rig for the extra length and the pose offset ranges.
-  for (const Cable& cb : c.cables)
+  for (const Cable& cb : c.cables) {
     ctx.span = std::max(ctx.span, (cb.anchor_W - c.end_effector.pose.head<3>()).norm());
+    ctx.arm = std::max(ctx.arm, cb.attachment_B.norm());  // the body's size (the com range)
+  }
   return RegistryCandidates(c, ctx);
 }
 

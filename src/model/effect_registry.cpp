@@ -538,6 +538,25 @@ std::vector<CorrectionSpec> BuildCorrections() {
                [](Case& k, const Case& base, const std::string&, double x) {
                  k.end_effector.inertia_B = base.end_effector.inertia_B * (1.0 + x);
                }});
+  r.push_back({"com", "a rigid body's centre of mass end_effector.com, component x, y or z (m, body frame)",
+               [](const Case& c, const FitContext& x) {
+                 std::vector<EffectFit> v;
+                 if (c.dof() != 6 || !(x.arm > 0.0)) return v;  // within the body's size
+                 for (int a = 0; a < 3; ++a) {
+                   const double b = c.end_effector.com_B(a);
+                   v.push_back(Fit(kAxes[a], b - 0.5 * x.arm, b + 0.5 * x.arm, b));
+                 }
+                 return v;
+               },
+               [](Case& k, const Case&, const std::string& parameter, double x) {
+                 for (int a = 0; a < 3; ++a) {
+                   if (parameter == kAxes[a]) {
+                     k.end_effector.com_B(a) = x;
+                     return;
+                   }
+                 }
+                 throw Error("", 0, "com", "a parameter x, y or z", "'" + parameter + "'");
+               }});
   r.push_back({"initial_offset", "initial_state.pose_offset component x, y or z (time series)",
                [](const Case& c, const FitContext& x) {
                  std::vector<EffectFit> v;

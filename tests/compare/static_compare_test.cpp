@@ -208,3 +208,33 @@ TEST_CASE(
     CHECK(e.key() == "Kxx");
   }
 }
+
+TEST_CASE("static diagnosis finds a centre of mass off the body origin and its offset", "[compare]") {
+  // FAST 50 m whose body's centre of mass is 2 cm off its origin along body x: its weight's moment
+  // shifts the six tensions by ~20 N at noise 0.5 N. The model as given has com 0; the candidate
+  // `com` (component x) must explain it and find 0.02 m.
+  Case base = LoadCase(Data("fast50m.yaml"));
+  base.drive = Drive{};
+  Case truth = base;
+  truth.end_effector.com_B = Eigen::Vector3d(0.02, 0.0, 0.0);
+  StaticTable t;
+  t.path = "synthetic";
+  for (int j = 1; j <= 6; ++j) t.channels.push_back("T" + std::to_string(j));
+  Vector6d q1, q2;
+  q1 << 1.0, 1.0, 15.0, 0.0816, -0.0813, 3.108;
+  q2 << 2.0, 2.0, 16.0, 0.176, -0.174, 3.120;
+  for (double s : {0.0, 0.25, 0.5, 0.75, 1.0}) t.poses.push_back(q1 + s * (q2 - q1));
+  t.values = PredictStatic(truth, t);
+  const Eigen::VectorXd sigma = Eigen::VectorXd::Constant(6, 0.5);  // N
+  t = Noisy(t, sigma, 3);
+  const StaticDiagnosis d = DiagnoseStatic(base, t, sigma);
+  REQUIRE_FALSE(d.ranking.empty());
+  const auto& top = d.ranking[0];
+  INFO("verdict " << d.verdict << ": " << top.name << "." << top.parameter << " = " << top.value << " +- "
+                  << top.stderr_ << ", error " << d.error << " -> " << top.error_after);
+  CHECK(d.verdict == "com");
+  CHECK(top.parameter == "x");
+  CHECK(std::abs(top.value - 0.02) < 3.0 * top.stderr_);
+  CHECK(top.error_after < 1.5);
+  CHECK(d.error > 10.0);
+}

@@ -72,6 +72,7 @@ void CheckSameModel(const cdpm::Case& a, const cdpm::Case& b) {
   CHECK(e.body_damping.rotational == f.body_damping.rotational);
   CHECK(a.end_effector.mass == b.end_effector.mass);
   CHECK(a.end_effector.inertia_B == b.end_effector.inertia_B);
+  CHECK(a.end_effector.com_B == b.end_effector.com_B);
   CHECK(a.initial_state.pose_offset == b.initial_state.pose_offset);
 }
 

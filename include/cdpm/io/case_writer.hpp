@@ -5,9 +5,9 @@
 /// applies it (ApplyChange of cdpm/model/effect_registry.hpp: an effect's parameter set case-wide,
 /// clearing that effect's per-type overrides; or a parameter correction); then `effects` and every
 /// `cable_types.NAME.effects` are written from the fitted model, and the parameters a correction
-/// changed (EA, rho, mass, inertia, anchors, initial_state.pose_offset). Reading the file back
-/// gives the fitted model. The rest of the original YAML is kept (not its comments); a header
-/// comment says what was changed; relative drive.lengths paths are made absolute. Written atomically.
+/// changed (EA, rho, mass, inertia, end_effector.com, anchors, initial_state.pose_offset). Reading the file
+/// back gives the fitted model. The rest of the original YAML is kept (not its comments); a header comment
+/// says what was changed; relative drive.lengths paths are made absolute. Written atomically.
 
 #include <string>
 #include <vector>
