@@ -64,10 +64,6 @@ std::string FourCableRig(const std::string& scheme, double slack) {
   return y;
 }
 
-EquilibriumResult Solve(const Case& c) {
-  const CableSystem sys(c, MakeLengthSchedule(c, InitialLengths(c, CableModel::kCatenary)));
-  return sys.SolveEquilibrium(0.0, Pose::FromVector(c.end_effector.pose));
-}
 
 }  // namespace
 
