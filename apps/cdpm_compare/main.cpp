@@ -4,8 +4,8 @@
 // the report is built by cdpm/compare/report.hpp.
 //
 //   cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]
-//                [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] [--keep-outliers]
-//                [--no-numerics] --out DIR
+//                [--stepwise] [--max-steps N] [--write-case OUT.yaml] [--no-modes] [--threads N]
+//                [--keep-outliers] [--no-numerics] --out DIR
 //   cdpm_compare CASE.yaml --modes [--t T] [--out DIR]      (modal analysis alone)
 //
 // Writes DIR/report.json (formats.md section 5, plus where the model fails and the measured and
@@ -49,7 +49,7 @@ using namespace cdpm;
 
 constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
-    "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
+    "                    [--stepwise] [--max-steps N] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
     "                    [--progress-every SECONDS] [--keep-outliers] [--no-numerics] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
@@ -175,7 +175,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> candidates;
   bool stepwise = false, modes_only = false, modes = true, keep_outliers = false, numerics = true;
   double modes_t = 0.0, progress_every = 5.0;
-  int threads = 0;
+  int threads = 0, max_steps = 5;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -199,7 +199,10 @@ int main(int argc, char** argv) {
         keep_outliers = true;
       else if (a == "--no-numerics")
         numerics = false;
-      else if (a == "--threads") {
+      else if (a == "--max-steps") {
+        max_steps = static_cast<int>(IntegerOption(a, next(), 1, limits::kMaxDiagnosisSteps,
+                                                   " (effects added stepwise, time series)"));
+      } else if (a == "--threads") {
         threads =
             static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
       } else if (a == "--progress-every") {
@@ -264,6 +267,7 @@ int main(int argc, char** argv) {
       DynamicDiagnosisOptions opt;
       opt.candidates = candidates;
       opt.stepwise = stepwise;
+      opt.max_steps = max_steps;
       opt.modes = modes;
       opt.numerics = numerics;
       opt.threads = threads;

@@ -638,6 +638,99 @@ void CheckHoldout(const Case& c, const std::vector<Candidate>& added, const std:
   }
 }
 
+// Swaps (diagnosis.hpp): each step against its two closest rivals, by first-ranking signatures,
+// in the joint refit of all the steps; a rival that fits better takes the step's place.
+void SwapRivals(const Case& c, const ResidualFunction& residuals, const DiagnosisOptions& opt,
+                std::vector<Candidate>& added, std::vector<double>& values, std::vector<Candidate>& pool,
+                Case& current, Diagnosis& d, std::atomic<int>* live) {
+  const auto signature_of = [&](const Candidate& cd) -> const Eigen::VectorXd* {
+    for (const CandidateFit& f : d.ranking)
+      if (f.name == cd.name && f.parameter == cd.parameter && f.signature.size() > 0) return &f.signature;
+    return nullptr;
+  };
+  bool swapped = false;
+  double chi2 = d.residual_after.squaredNorm();
+  for (size_t i = 0; i < added.size(); ++i) {
+    const Eigen::VectorXd* si = signature_of(added[i]);
+    if (!si || !(si->norm() > 0.0)) continue;
+    std::vector<std::pair<double, size_t>> rivals;
+    for (size_t p = 0; p < pool.size(); ++p) {
+      const Eigen::VectorXd* sp = signature_of(pool[p]);
+      if (!sp || !(sp->norm() > 0.0) || pool[p].discrete) continue;
+      const double c2 = std::pow(si->dot(*sp) / (si->norm() * sp->norm()), 2);
+      if (c2 > 0.5) rivals.emplace_back(c2, p);
+    }
+    std::sort(rivals.begin(), rivals.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    if (rivals.size() > 2) rivals.resize(2);
+    for (const auto& [c2, p] : rivals) {
+      std::vector<Candidate> trial = added;
+      std::vector<double> v = values, se;
+      trial[i] = pool[p];
+      v[i] = pool[p].base;
+      if (opt.progress)
+        opt.progress(std::to_string(live->load()) + " model runs done; swap: " + added[i].name + "." +
+                     added[i].parameter + " or " + pool[p].name + "." + pool[p].parameter);
+      Eigen::VectorXd r;
+      const int before = d.model_evaluations;
+      const bool ok = JointRefit(c, trial, residuals, &v, &se, &r, &d.model_evaluations);
+      *live += d.model_evaluations - before;
+      if (!ok || !(r.squaredNorm() < chi2)) continue;
+      chi2 = r.squaredNorm();
+      DiagnosisStep& st = d.steps[i];
+      if (st.replaced.empty()) st.replaced = st.name + "." + st.parameter;
+      st.name = pool[p].name;
+      st.parameter = pool[p].parameter;
+      st.is_parameter = pool[p].is_parameter;
+      std::swap(added[i], pool[p]);
+      values = v;
+      for (size_t k = 0; k < added.size(); ++k) {
+        d.steps[k].value = values[k];
+        d.steps[k].stderr_ = se[k];
+      }
+      d.residual_after = r;
+      swapped = true;
+      break;  // the rivals were the old step's: the next step
+    }
+  }
+  if (!swapped) return;
+  current = c;
+  for (size_t k = 0; k < added.size(); ++k) {
+    added[k].apply(current, values[k]);
+    if (k + 1 == added.size()) {
+      d.steps[k].error = std::sqrt(chi2 / std::max(1, d.n));
+      break;
+    }
+    ++d.model_evaluations;
+    ++*live;
+    const ResidualSet rs = residuals(current);
+    d.steps[k].error = rs.ok ? std::sqrt(rs.r.squaredNorm() / std::max(1, d.n)) : NAN;
+  }
+}
+
+// After the swaps a step may no longer pay for itself (it stood in for what a rival now
+// explains): a step whose removal, the others at their joint values, raises chi^2 by less than
+// the significance threshold is dropped (last first).
+void DropInsignificant(const Case& c, const ResidualFunction& residuals, std::vector<Candidate>& added,
+                       std::vector<double>& values, Case& current, Diagnosis& d, std::atomic<int>* live) {
+  double chi2 = d.residual_after.squaredNorm();
+  for (size_t i = added.size(); i-- > 0 && added.size() > 1;) {
+    Case k = c;
+    for (size_t j = 0; j < added.size(); ++j)
+      if (j != i) added[j].apply(k, values[j]);
+    ++d.model_evaluations;
+    ++*live;
+    const ResidualSet rs = residuals(k);
+    if (!rs.ok || !(rs.r.squaredNorm() - chi2 < d.significance_threshold)) continue;
+    added.erase(added.begin() + static_cast<long>(i));
+    values.erase(values.begin() + static_cast<long>(i));
+    d.steps.erase(d.steps.begin() + static_cast<long>(i));
+    d.residual_after = rs.r;
+    chi2 = rs.r.squaredNorm();
+    current = k;
+    if (!d.steps.empty()) d.steps.back().error = std::sqrt(chi2 / std::max(1, d.n));
+  }
+}
+
 // Adds the significant leader (stepwise: and the next ones, re-ranked after each addition,
 // everything added refitted jointly) to d.fitted, d.steps and d.residual_after.
 void AddSteps(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
@@ -667,7 +760,7 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     it->apply(current, best.value);
     d.residual_after = best.residual_after;
     d.steps.push_back(
-        {best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after});
+        {best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after, {}});
     fitted_sigs.push_back(best.signature);
     added.push_back(*it);
     values.push_back(best.value);
@@ -698,6 +791,10 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     // The other candidates' bases stay where they were (nothing else was changed).
     fits = Rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1,
                 cands.size(), residuals, opt, d, live);
+  }
+  if (opt.stepwise && added.size() >= 2) {
+    SwapRivals(c, residuals, opt, added, values, pool, current, d, live);
+    DropInsignificant(c, residuals, added, values, current, d, live);
   }
   d.fitted = current;
   if (!opt.holdout.empty() && !added.empty()) CheckHoldout(c, added, values, residuals, opt, d, live);

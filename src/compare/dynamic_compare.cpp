@@ -753,6 +753,7 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   o.output_residuals = output_residuals;
   o.candidates = opt.candidates;
   o.stepwise = opt.stepwise;
+  o.max_steps = opt.max_steps;
   o.progress = opt.progress;
   o.grid = 0;
   o.threads = opt.threads;

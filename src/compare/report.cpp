@@ -98,6 +98,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
         .Key("value")
         .Value(s.value);
     w.Key("stderr").Value(s.stderr_).Key("kind").Value(s.is_parameter ? "parameter" : "effect");
+    if (!s.replaced.empty()) w.Key("replaced").Value(s.replaced);
     w.Key("error").Value(s.error).EndObject();
   }
   w.EndArray();
@@ -133,8 +134,8 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
     Appendf(o, "  no effect named for what refining the model itself explains (the 'discretisation' row)%s\n",
             d.steps.empty() ? "" : ": the steps stop there");
   for (const auto& s : d.steps)
-    Appendf(o, "step: + %s.%s = %.6g +- %.3g -> error %.3f\n", s.name.c_str(), s.parameter.c_str(), s.value,
-            s.stderr_, s.error);
+    Appendf(o, "step: + %s.%s = %.6g +- %.3g -> error %.3f%s\n", s.name.c_str(), s.parameter.c_str(), s.value,
+            s.stderr_, s.error, s.replaced.empty() ? "" : (" (in place of " + s.replaced + ")").c_str());
 }
 
 void WriteModes(JsonWriter& w, const ModalAnalysis& m) {

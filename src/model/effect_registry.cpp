@@ -280,16 +280,20 @@ std::vector<EffectSpec> BuildRegistry() {
       const double hi = 2.0 * c.end_effector.mass * std::sqrt(g / std::max(x.span, 1e-3));
       std::vector<EffectFit> v;
       const BodyDampingEffect& e = c.effects.body_damping;
-      for (int a = 0; a < 3; ++a) {
-        const double b = e.listed ? e.translational(a) : 0.0;
-        v.push_back(Fit(std::string("translational_") + kAxes[a], 0.0, std::max(hi, b), b));
-      }
-      if (c.dof() == 6 && x.arm > 0.0) {
+      // Per axis, and one coefficient on every axis (air on a compact body damps its swing in
+      // every direction alike: a record of two pendulum modes cannot tell translational damping
+      // along x from rotational damping about y, each damping one mode, but one isotropic
+      // coefficient damps both; offered where the case's own coefficients are isotropic).
+      const auto axes = [&](const std::string& key, const Eigen::Vector3d& given, double top) {
         for (int a = 0; a < 3; ++a) {
-          const double b = e.listed ? e.rotational(a) : 0.0;
-          v.push_back(Fit(std::string("rotational_") + kAxes[a], 0.0, std::max(hi * x.arm * x.arm, b), b));
+          const double b = e.listed ? given(a) : 0.0;
+          v.push_back(Fit(key + "_" + kAxes[a], 0.0, std::max(top, b), b));
         }
-      }
+        if (!e.listed || given.isConstant(given(0)))
+          v.push_back(Fit(key, 0.0, std::max(top, e.listed ? given(0) : 0.0), e.listed ? given(0) : 0.0));
+      };
+      axes("translational", e.translational, hi);
+      if (c.dof() == 6 && x.arm > 0.0) axes("rotational", e.rotational, hi * x.arm * x.arm);
       return v;
     };
     s.check = [](const Case& c, const EffectProblems& problems) {
@@ -589,9 +593,11 @@ std::vector<CorrectionSpec> BuildCorrections() {
 // ---------------------------------------------------------------- generic field access
 
 /// Which parameter (index) and which part of it (vector component, map key) `parameter` names.
+constexpr int kAllAxes = 3;  ///< Target::component of a vector named without an axis
+
 struct Target {
   std::size_t index = 0;
-  int component = -1;   ///< vectors
+  int component = -1;   ///< vectors: 0..2, or kAllAxes (the same value on x, y and z)
   std::string map_key;  ///< map kinds
   int cable = -1;       ///< kCableMap: 0-based cable index
 };
@@ -608,6 +614,7 @@ std::optional<Target> FindTarget(const EffectSpec& spec, const std::string& para
         for (int a = 0; a < 3; ++a) {
           if (parameter == p.key + "_" + kAxes[a]) return Target{i, a, "", -1};
         }
+        if (parameter == p.key) return Target{i, kAllAxes, "", -1};  // one value on every axis
         break;
       case ParamKind::kDirection:
         break;
@@ -790,7 +797,8 @@ double EffectValue(const Case& c, const EffectSpec& spec, const std::string& par
   const EffectField& field = f.params[t.index];
   if (const auto* num = std::get_if<double*>(&field)) return **num;
   if (const auto* flag = std::get_if<bool*>(&field)) return **flag ? 1.0 : 0.0;
-  if (const auto* vec = std::get_if<Eigen::Vector3d*>(&field)) return (**vec)(t.component);
+  if (const auto* vec = std::get_if<Eigen::Vector3d*>(&field))
+    return t.component == kAllAxes ? (*vec)->mean() : (**vec)(t.component);
   if (const auto* cables = std::get_if<std::vector<std::pair<int, double>>*>(&field)) {
     for (const auto& [j, v] : **cables) {
       if (j == t.cable) return v;
@@ -817,7 +825,10 @@ void SetEffectValue(Case& c, const EffectSpec& spec, const std::string& paramete
   } else if (const auto* flag = std::get_if<bool*>(&field)) {
     **flag = x > 0.5;
   } else if (const auto* vec = std::get_if<Eigen::Vector3d*>(&field)) {
-    (**vec)(t.component) = x;
+    if (t.component == kAllAxes)
+      (*vec)->setConstant(x);
+    else
+      (**vec)(t.component) = x;
   } else if (const auto* cables = std::get_if<std::vector<std::pair<int, double>>*>(&field)) {
     auto& entries = **cables;
     auto it = std::find_if(entries.begin(), entries.end(), [&](const auto& e) { return e.first == t.cable; });

@@ -122,3 +122,76 @@ TEST_CASE("diagnosis: a misfit that refinement explains names no effect", "[comp
   const Diagnosis blind = Diagnose(Case{}, Linear::Candidates(10.0), m.Residuals(), o);
   CHECK(blind.verdict == "a");
 }
+
+TEST_CASE("diagnosis: stepwise swaps a step for a rival that fits better once the others are in",
+          "[compare]") {
+  // a is an offset, b a gain on a signal with a mean (1 + 0.3 sin), c a third effect. The truth
+  // is b = 1 with c = -0.3, which cancels b's oscillating part: the record looks like an offset,
+  // so forward selection takes a first (its score beats b's), then c. With both in, b fits
+  // exactly where a leaves 0.15 (sin - cos) unexplained: the swap must put b in a's place.
+  Eigen::VectorXd one = Eigen::VectorXd::Ones(kN), g(kN), h(kN);
+  for (int i = 0; i < kN; ++i) {
+    g(i) = 1.0 + 0.3 * std::sin(0.05 * i);
+    h(i) = std::sin(0.05 * i) + std::cos(0.1 * i);
+  }
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  Eigen::VectorXd y = 1.0 * g - 0.3 * h;
+  for (int i = 0; i < kN; ++i) y(i) += noise(rng);
+  const ResidualFunction residuals = [&](const Case& c) {
+    ResidualSet rs;
+    rs.r = y - c.end_effector.pose(0) * one - c.end_effector.pose(1) * g - c.end_effector.pose(2) * h;
+    return rs;
+  };
+  const std::vector<Candidate> cands = {
+      MakeCandidate("a", "offset", 0.0, 3.0, false, 0.0,
+                    [](Case& c, double v) { c.end_effector.pose(0) = v; }),
+      MakeCandidate("b", "gain", 0.0, 3.0, false, 0.0, [](Case& c, double v) { c.end_effector.pose(1) = v; }),
+      MakeCandidate("c", "amplitude", -1.0, 1.0, false, 0.0,
+                    [](Case& c, double v) { c.end_effector.pose(2) = v; })};
+  DiagnosisOptions o;
+  o.stepwise = true;
+  o.max_steps = 2;
+  const Diagnosis d = Diagnose(Case{}, cands, residuals, o);
+  REQUIRE(d.ranking.size() >= 2);
+  CHECK(d.ranking[0].name == "a");  // the forward choice
+  REQUIRE(d.steps.size() == 2);
+  CHECK(d.steps[0].name == "b");
+  CHECK(d.steps[0].replaced == "a.offset");
+  CHECK(std::abs(d.steps[0].value - 1.0) < 3.0 * d.steps[0].stderr_);
+  CHECK(d.steps[1].name == "c");
+  CHECK(std::abs(d.steps[1].value + 0.3) < 3.0 * d.steps[1].stderr_);
+  CHECK(d.steps[1].error == Approx(1.0).epsilon(0.05));  // at the noise
+}
+
+TEST_CASE("diagnosis: a step the later ones made redundant is dropped", "[compare]") {
+  // The same three, unlimited steps: a, c, then b; jointly a goes to ~0 and is dropped.
+  Eigen::VectorXd one = Eigen::VectorXd::Ones(kN), g(kN), h(kN);
+  for (int i = 0; i < kN; ++i) {
+    g(i) = 1.0 + 0.3 * std::sin(0.05 * i);
+    h(i) = std::sin(0.05 * i) + std::cos(0.1 * i);
+  }
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  Eigen::VectorXd y = 1.0 * g - 0.3 * h;
+  for (int i = 0; i < kN; ++i) y(i) += noise(rng);
+  const ResidualFunction residuals = [&](const Case& c) {
+    ResidualSet rs;
+    rs.r = y - c.end_effector.pose(0) * one - c.end_effector.pose(1) * g - c.end_effector.pose(2) * h;
+    return rs;
+  };
+  const std::vector<Candidate> cands = {
+      MakeCandidate("a", "offset", 0.0, 3.0, false, 0.0,
+                    [](Case& c, double v) { c.end_effector.pose(0) = v; }),
+      MakeCandidate("b", "gain", 0.0, 3.0, false, 0.0, [](Case& c, double v) { c.end_effector.pose(1) = v; }),
+      MakeCandidate("c", "amplitude", -1.0, 1.0, false, 0.0,
+                    [](Case& c, double v) { c.end_effector.pose(2) = v; })};
+  DiagnosisOptions o;
+  o.stepwise = true;
+  const Diagnosis d = Diagnose(Case{}, cands, residuals, o);
+  REQUIRE(d.steps.size() == 2);
+  for (const DiagnosisStep& s : d.steps) CHECK(s.name != "a");
+  CHECK(d.fitted.end_effector.pose(0) == 0.0);
+  CHECK(std::abs(d.fitted.end_effector.pose(1) - 1.0) < 0.05);
+  CHECK(std::abs(d.fitted.end_effector.pose(2) + 0.3) < 0.05);
+}

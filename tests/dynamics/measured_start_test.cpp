@@ -64,7 +64,6 @@ std::string FourCableRig(const std::string& scheme, double slack) {
   return y;
 }
 
-
 }  // namespace
 
 TEST_CASE("t = 0 equilibrium: a 2-cable rig from its measured rest pose", "[dynamics]") {

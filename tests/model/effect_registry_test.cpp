@@ -64,6 +64,15 @@ TEST_CASE("effect registry: SetEffectValue lists the effect case-wide and clears
   const EffectSpec& wrench = *cdpm::FindEffect("external_wrench");
   cdpm::SetEffectValue(c, wrench, "torque_y", -2.0);
   CHECK(c.effects.external_wrench.torque == Eigen::Vector3d(0.0, -2.0, 0.0));
+  // A vector parameter named without an axis is one value on every axis (body_damping's
+  // isotropic candidates); its value reads back as the mean.
+  const EffectSpec& body = *cdpm::FindEffect("body_damping");
+  cdpm::SetEffectValue(c, body, "translational", 0.12);
+  CHECK(c.effects.body_damping.translational == Eigen::Vector3d::Constant(0.12));
+  cdpm::SetEffectValue(c, body, "translational_z", 0.0);
+  CHECK(cdpm::EffectValue(c, body, "translational") == Approx(0.08));
+  CHECK(cdpm::EffectValue(c, body, "translational_x") == 0.12);
+  CHECK(c.effects.body_damping.rotational.isZero(0.0));
   const EffectSpec& offset = *cdpm::FindEffect("length_offset");
   cdpm::SetEffectValue(c, offset, "L2", 0.01);
   cdpm::SetEffectValue(c, offset, "L2", 0.02);
@@ -160,17 +169,26 @@ TEST_CASE("effect registry: body_damping and sensor_gain candidates", "[model]")
   x.channels = {{"x", 0.1}, {"T1", 5.0}, {"P2", 5.0}};
   const EffectSpec& damping = *cdpm::FindEffect("body_damping");
   std::vector<cdpm::EffectFit> fits = damping.fit(c, x);
-  REQUIRE(fits.size() == 6);  // per body axis, translational and rotational (a rigid body)
+  // Per body axis and one on every axis, translational and rotational (a rigid body).
+  REQUIRE(fits.size() == 8);
   CHECK(fits[0].parameter == "translational_x");
-  CHECK(fits[5].parameter == "rotational_z");
+  CHECK(fits[3].parameter == "translational");
+  CHECK(fits[6].parameter == "rotational_z");
+  CHECK(fits[7].parameter == "rotational");
   // Up to critical damping of a pendulum of the span: 2 m sqrt(g / span).
   CHECK(fits[0].hi == Approx(2.0 * 2.0 * std::sqrt(9.81 / 1.5)));
-  CHECK(fits[3].hi == Approx(fits[0].hi * 0.01));
+  CHECK(fits[3].hi == fits[0].hi);
+  CHECK(fits[4].hi == Approx(fits[0].hi * 0.01));
   cdpm::SetEffectValue(c, damping, "rotational_y", 0.5);
   CHECK(c.effects.body_damping.listed);
   CHECK(c.effects.body_damping.rotational == Eigen::Vector3d(0.0, 0.5, 0.0));
+  // Not isotropic any more: no one-coefficient rotational candidate (its base is not defined).
+  fits = damping.fit(c, x);
+  REQUIRE(fits.size() == 7);
+  CHECK(fits[3].parameter == "translational");
+  CHECK(fits[3].base == 0.0);
   c.end_effector.type = cdpm::EndEffectorType::kPointMass;
-  CHECK(damping.fit(c, x).size() == 3);  // a point mass has no rotation
+  CHECK(damping.fit(c, x).size() == 4);  // a point mass has no rotation
 
   const EffectSpec& gain = *cdpm::FindEffect("sensor_gain");
   c.effects.sensor_gain = {{"P2", 0.02}};

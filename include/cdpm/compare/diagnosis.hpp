@@ -31,6 +31,13 @@
 ///    the leader's delta chi^2 beats it by less than the significance threshold (the likelihood
 ///    ratio between the two is not as decisive as the one an effect needs against the noise);
 ///    the alternatives are all such rivals. Parameter corrections carry their parameter's name.
+///  - Swaps (stepwise): forward selection keeps the first of two candidates with nearly the same
+///    signature, chosen while other effects were still missing (an offset for a gain, damping
+///    along x for damping about y). After the last step each step is tried against its two
+///    closest rivals (cos^2 > 0.5 between first-ranking signatures) in the joint refit of all
+///    steps and replaced by a rival that fits better; the steps' errors are then those of the first
+///    k steps at their final values. A step whose removal (the others at their joint values) then
+///    raises chi^2 by less than the significance threshold is dropped.
 
 #include <functional>
 #include <string>
@@ -93,6 +100,9 @@ struct DiagnosisStep {
   std::string name, parameter;
   bool is_parameter = false;
   double value = 0.0, stderr_ = 0.0, error = 0.0;  ///< error after adding it
+  /// Stepwise: the candidate this step was added as, when a rival for the same signature later
+  /// fitted better in its place (name.parameter; empty: never swapped).
+  std::string replaced;
 };
 
 struct DiagnosisOptions {

@@ -165,6 +165,7 @@ struct NumericsEstimate {
 struct DynamicDiagnosisOptions {
   std::vector<std::string> candidates;  ///< empty = all
   bool stepwise = false;
+  int max_steps = 5;     ///< stepwise: most effects added (each step costs a ranking's model runs)
   bool numerics = true;  ///< estimate the model's own numerical error first (NumericsEstimate)
   bool modes = true;     ///< modal analysis at the initial pose
   int threads = 1;       ///< model runs in parallel (0: all cores)

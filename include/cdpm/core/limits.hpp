@@ -48,6 +48,9 @@ inline constexpr long kMaxDesigns = 10000;
 inline constexpr double kMaxPoseEvaluations = 1e10;
 /// Threads of one process (--threads).
 inline constexpr int kMaxThreads = 4096;
+/// Effects added by cdpm_compare --stepwise (--max-steps): each step is a ranking, a run of every
+/// candidate and a joint refit of everything added (a few hundred runs).
+inline constexpr int kMaxDiagnosisSteps = 20;
 
 // ---------------------------------------------------------------- files
 
