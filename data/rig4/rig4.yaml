@@ -13,7 +13,7 @@
 #  - tension proxy: motor current, 0.5 A per N of cable tension through the drum and gearbox,
 #    0.12 A at zero load (no-load current), per the motor datasheet.
 format: cdpm-case/1
-name: Small 4-cable rig (2 kg plate on swivel pulleys), free swing after a push
+name: Small 4-cable rig (2 kg plate on swivel pulleys), free swing after a release
 source: cdpm data/rig4 (a realistic lab rig made up for the project; see data/rig4/README.md)
 gravity: [0, 0, -9.81]
 
@@ -54,17 +54,16 @@ discretization:
   nodes: 11
   scheme: quasi_static                   # 6 g of cable on a 2 kg plate: the cables follow their
                                          # static shapes (docs/models.md); the bundled record was
-                                         # made with the full dynamic scheme at 41 nodes
+                                         # made with the full dynamic scheme at 21 nodes
 
 effects:
   sensor_gain: {T1: 0.5, T2: 0.5, T3: 0.5, T4: 0.5}      # A/N, motor current per N of tension
   sensor_bias: {T1: 0.12, T2: 0.12, T3: 0.12, T4: 0.12}  # A, no-load current
 
-
-
 initial_state:
   equilibrium: true
-  velocity: [0.06, -0.04, 0.0, 0.0, 0.0, 0.15]   # m/s, rad/s: the push at t = 0 (world axes)
+  pose: [0.02131, -0.01192, 0.60029, 0.05029, 0.06451, -0.03586]  # m, rad: held there (mean of 1 s of mocap), let go at t = 0
+  velocity: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 simulation:
   t_end: 20.0
