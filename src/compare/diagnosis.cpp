@@ -303,6 +303,43 @@ struct Ranking {
   double ErrorOf(double chi2) const { return std::sqrt(chi2 / std::max(1, n)); }
 };
 
+// CandidateFit::inflation: s^T P s / s^T s, P the residual's autocorrelation within each series
+// (lags up to a fifth of the series, at most 400, Bartlett-weighted so that P stays positive),
+// floored at 1. The shape of the residual, not its size: chi^2 stays measured against the noise,
+// and N / inflation is the effective number of independent cells along s (a residual that is
+// large but white does not hide a candidate; one whose rest is another missing effect of the
+// same frequency would, were its size counted). O(cells x lags).
+double Inflation(const Eigen::VectorXd& s, const Eigen::VectorXd& e, const std::vector<int>& series) {
+  if (series.size() != static_cast<size_t>(s.size()) || e.size() != s.size()) return 1.0;
+  std::vector<std::vector<Eigen::Index>> cells;
+  for (size_t q = 0; q < series.size(); ++q) {
+    const size_t c = static_cast<size_t>(std::max(0, series[q]));
+    if (c >= cells.size()) cells.resize(c + 1);
+    cells[c].push_back(static_cast<Eigen::Index>(q));
+  }
+  double num = 0.0, den = 0.0;
+  for (const std::vector<Eigen::Index>& idx : cells) {
+    const Eigen::Index n = static_cast<Eigen::Index>(idx.size());
+    if (n == 0) continue;
+    const Eigen::Index lags = std::min<Eigen::Index>(n / 5, 400);
+    double c0 = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) c0 += e(idx[i]) * e(idx[i]);
+    if (!(c0 > 0.0)) continue;
+    for (Eigen::Index k = 0; k <= lags; ++k) {
+      double ce = 0.0, as = 0.0;
+      for (Eigen::Index i = 0; i + k < n; ++i) {
+        ce += e(idx[i]) * e(idx[i + k]);
+        as += s(idx[i]) * s(idx[i + k]);
+      }
+      ce /= c0;
+      const double w = k == 0 ? 1.0 : 2.0 * (1.0 - static_cast<double>(k) / static_cast<double>(lags + 1));
+      num += w * ce * as;
+      if (k == 0) den += as;
+    }
+  }
+  return den > 0.0 ? std::max(1.0, num / den) : 1.0;
+}
+
 Eigen::MatrixXd OrthonormalBasis(const std::vector<Eigen::VectorXd>& sigs, Eigen::Index rows) {
   Eigen::MatrixXd B(rows, static_cast<Eigen::Index>(sigs.size()));
   for (size_t k = 0; k < sigs.size(); ++k) B.col(static_cast<Eigen::Index>(k)) = sigs[k];
@@ -468,7 +505,8 @@ CandidateFit NumericalRival(const Ranking& rk, const Eigen::VectorXd& sig, doubl
   f.score = jj > 0.0 ? std::pow(sp.dot(rk.r0), 2) / jj : 0.0;
   f.error_after = rk.ErrorOf(chi2);
   f.bic = chi2 + rk.ln_n;
-  f.significant = f.delta_chi2 > threshold;
+  if (f.delta_chi2 > threshold) f.inflation = Inflation(sp, f.residual_after, rk.opt.series);
+  f.significant = f.delta_chi2 / f.inflation > threshold;
   return f;
 }
 
@@ -532,13 +570,23 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
   // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
   const double threshold = SignificanceThreshold(static_cast<int>(n_candidates) * step);
-  for (CandidateFit& f : rk.fits) f.significant = f.refitted && f.delta_chi2 > threshold;
+  // Only what passes against white noise can pass against the residual's own scatter (>= 1).
+  ParallelFor(rk.fits.size(), opt.threads, ev_main, [&](size_t i, const Evaluator&) {
+    CandidateFit& f = rk.fits[i];
+    if (f.refitted && f.delta_chi2 > threshold && f.residual_after.size() == r0.size())
+      f.inflation = Inflation(rk.Project(f.signature), f.residual_after, opt.series);
+  });
+  for (CandidateFit& f : rk.fits) f.significant = f.refitted && f.delta_chi2 / f.inflation > threshold;
   if (opt.numerical_signature.size() == r0.size())
     rk.fits.push_back(NumericalRival(rk, opt.numerical_signature, threshold));
 
   MarkConfounding(rk.fits, r0.size());
-  std::stable_sort(rk.fits.begin(), rk.fits.end(),
-                   [](const CandidateFit& x, const CandidateFit& y) { return x.delta_chi2 > y.delta_chi2; });
+  // Significant ones first (a candidate that explains more but leaves a correlated rest must not
+  // hide one that passes), each group by delta chi^2.
+  std::stable_sort(rk.fits.begin(), rk.fits.end(), [](const CandidateFit& x, const CandidateFit& y) {
+    if (x.significant != y.significant) return x.significant;
+    return x.delta_chi2 > y.delta_chi2;
+  });
   return std::move(rk.fits);
 }
 
@@ -556,7 +604,7 @@ void Decide(const std::vector<CandidateFit>& fits, double significance_threshold
     if (fits[k].name == fits[0].name || !fits[k].significant) continue;
     // The leader must beat a rival for the same signature by as much as an effect must beat
     // the noise to count: otherwise the data cannot tell the two apart.
-    if (fits[0].delta_chi2 - fits[k].delta_chi2 >= significance_threshold) break;
+    if ((fits[0].delta_chi2 - fits[k].delta_chi2) / fits[0].inflation >= significance_threshold) break;
     const double nk = fits[k].signature.norm();
     const double c2 =
         n0 > 0.0 && nk > 0.0 ? std::pow(fits[0].signature.dot(fits[k].signature) / (n0 * nk), 2) : 0.0;
@@ -650,49 +698,56 @@ void SwapRivals(const Case& c, const ResidualFunction& residuals, const Diagnosi
   };
   bool swapped = false;
   double chi2 = d.residual_after.squaredNorm();
-  for (size_t i = 0; i < added.size(); ++i) {
-    const Eigen::VectorXd* si = signature_of(added[i]);
-    if (!si || !(si->norm() > 0.0)) continue;
-    std::vector<std::pair<double, size_t>> rivals;
-    for (size_t p = 0; p < pool.size(); ++p) {
-      const Eigen::VectorXd* sp = signature_of(pool[p]);
-      if (!sp || !(sp->norm() > 0.0) || pool[p].discrete) continue;
-      const double c2 = std::pow(si->dot(*sp) / (si->norm() * sp->norm()), 2);
-      if (c2 > 0.5) rivals.emplace_back(c2, p);
-    }
-    std::sort(rivals.begin(), rivals.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-    if (rivals.size() > 2) rivals.resize(2);
-    for (const auto& [c2, p] : rivals) {
-      std::vector<Candidate> trial = added;
-      std::vector<double> v = values, se;
-      trial[i] = pool[p];
-      v[i] = pool[p].base;
-      if (opt.progress)
-        opt.progress(std::to_string(live->load()) + " model runs done; swap: " + added[i].name + "." +
-                     added[i].parameter + " or " + pool[p].name + "." + pool[p].parameter);
-      Eigen::VectorXd r;
-      const int before = d.model_evaluations;
-      const bool ok = JointRefit(c, trial, residuals, &v, &se, &r, &d.model_evaluations);
-      *live += d.model_evaluations - before;
-      if (!ok || !(r.squaredNorm() < chi2)) continue;
-      chi2 = r.squaredNorm();
-      DiagnosisStep& st = d.steps[i];
-      if (st.replaced.empty()) st.replaced = st.name + "." + st.parameter;
-      st.name = pool[p].name;
-      st.parameter = pool[p].parameter;
-      st.is_parameter = pool[p].is_parameter;
-      std::swap(added[i], pool[p]);
-      values = v;
-      for (size_t k = 0; k < added.size(); ++k) {
-        d.steps[k].value = values[k];
-        d.steps[k].stderr_ = se[k];
+  // A swap changes what the other steps compete against: passes until none swaps (at most 3).
+  for (int pass = 0, swaps = 1; pass < 3 && swaps > 0; ++pass) {
+    swaps = 0;
+    for (size_t i = 0; i < added.size(); ++i) {
+      const Eigen::VectorXd* si = signature_of(added[i]);
+      if (!si || !(si->norm() > 0.0)) continue;
+      std::vector<std::pair<double, size_t>> rivals;
+      for (size_t p = 0; p < pool.size(); ++p) {
+        const Eigen::VectorXd* sp = signature_of(pool[p]);
+        if (!sp || !(sp->norm() > 0.0) || pool[p].discrete) continue;
+        const double c2 = std::pow(si->dot(*sp) / (si->norm() * sp->norm()), 2);
+        if (c2 > 0.5) rivals.emplace_back(c2, p);
       }
-      d.residual_after = r;
-      swapped = true;
-      break;  // the rivals were the old step's: the next step
+      std::sort(rivals.begin(), rivals.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+      if (rivals.size() > 2) rivals.resize(2);
+      for (const auto& [c2, p] : rivals) {
+        std::vector<Candidate> trial = added;
+        std::vector<double> v = values, se;
+        trial[i] = pool[p];
+        v[i] = pool[p].base;
+        if (opt.progress)
+          opt.progress(std::to_string(live->load()) + " model runs done; swap: " + added[i].name + "." +
+                       added[i].parameter + " or " + pool[p].name + "." + pool[p].parameter);
+        Eigen::VectorXd r;
+        const int before = d.model_evaluations;
+        const bool ok = JointRefit(c, trial, residuals, &v, &se, &r, &d.model_evaluations);
+        *live += d.model_evaluations - before;
+        if (!ok || !(r.squaredNorm() < chi2)) continue;
+        chi2 = r.squaredNorm();
+        DiagnosisStep& st = d.steps[i];
+        if (st.replaced.empty()) st.replaced = st.name + "." + st.parameter;
+        st.name = pool[p].name;
+        st.parameter = pool[p].parameter;
+        st.is_parameter = pool[p].is_parameter;
+        std::swap(added[i], pool[p]);
+        values = v;
+        for (size_t k = 0; k < added.size(); ++k) {
+          d.steps[k].value = values[k];
+          d.steps[k].stderr_ = se[k];
+        }
+        d.residual_after = r;
+        swapped = true;
+        ++swaps;
+        break;  // the rivals were the old step's: the next step
+      }
     }
   }
   if (!swapped) return;
+  // The verdict is the first step's: the joint analysis preferred its rival.
+  if (!d.steps.empty() && !d.steps[0].replaced.empty()) d.verdict = d.steps[0].name;
   current = c;
   for (size_t k = 0; k < added.size(); ++k) {
     added[k].apply(current, values[k]);

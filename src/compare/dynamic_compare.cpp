@@ -749,6 +749,9 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   const double t_split = t.t(0) + 0.7 * (t.t(K - 1) - t.t(0));
   o.holdout.reserve(cells.size());
   for (const auto& [i, k] : cells) o.holdout.push_back(t.t(i) > t_split ? 1 : 0);
+  // Each channel is a series: significance counts the residuals' autocorrelation.
+  o.series.reserve(cells.size());
+  for (const auto& [i, k] : cells) o.series.push_back(static_cast<int>(k));
   o.set_physics = set_physics;
   o.output_residuals = output_residuals;
   o.candidates = opt.candidates;

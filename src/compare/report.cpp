@@ -55,6 +55,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
     w.Key("kind").Value(f.name == "discretisation" ? "numerics" : f.is_parameter ? "parameter" : "effect");
     w.Key("value").Value(f.value).Key("stderr").Value(f.stderr_).Key("error_after").Value(f.error_after);
     w.Key("explained_fraction").Value(d.chi2 > 0.0 ? std::max(0.0, f.delta_chi2) / d.chi2 : 0.0);
+    w.Key("inflation").Value(f.inflation);
     w.Key("significant")
         .Value(f.significant)
         .Key("delta_chi2")
@@ -119,8 +120,14 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
   if (d.verdict != "none" && d.verdict != "ambiguous" && !d.ranking.empty())
     Appendf(o, " (%s)", d.ranking[0].is_parameter ? "a parameter error" : "a missing effect");
   for (const std::string& s : d.alternatives) Appendf(o, " %s", s.c_str());
-  Appendf(o, "  (significant: delta chi^2 > %.2f, Bonferroni over %zu candidates)\n",
+  Appendf(o, "  (significant: delta chi^2 / inflation > %.2f, Bonferroni over %zu candidates)\n",
           d.significance_threshold, d.ranking.size());
+  if (!d.ranking.empty() && d.ranking[0].inflation > 1.0)
+    Appendf(
+        o,
+        "  the leader's residual is not white: it scatters %.3g times the noise's chi^2 along its signature "
+        "(%.0f effective cells of %d)\n",
+        d.ranking[0].inflation, d.n / d.ranking[0].inflation, d.n);
   if (!d.bound_limited.empty())
     Appendf(
         o, "  %s was fitted at a bound of its range: the misfit is outside that candidate's model or range\n",

@@ -195,3 +195,67 @@ TEST_CASE("diagnosis: a step the later ones made redundant is dropped", "[compar
   CHECK(std::abs(d.fitted.end_effector.pose(1) - 1.0) < 0.05);
   CHECK(std::abs(d.fitted.end_effector.pose(2) + 0.3) < 0.05);
 }
+
+TEST_CASE("diagnosis: significance counts the residuals' autocorrelation (effective sample size)",
+          "[compare]") {
+  // Nothing is missing, but the residual is AR(1) noise (rho 0.95, unit variance): its scatter
+  // along a slow signature is S(omega) = (1 - rho^2) / (1 - 2 rho cos omega + rho^2) = 38.6 times
+  // white noise's. Judged as 2000 independent cells a slow candidate is "significant" in most
+  // records; judged with the series' autocovariance in about 5 % (Bonferroni over both).
+  const double rho = 0.95;
+  auto slow = [](double w, double phase) {
+    Eigen::VectorXd s(kN);
+    for (int i = 0; i < kN; ++i) s(i) = 0.2 * std::sin(w * i + phase);
+    return s;
+  };
+  const Eigen::VectorXd s1 = slow(0.005, 0.3), s2 = slow(0.008, 1.1);
+  int named_white = 0, named_series = 0;
+  double inflation_sum = 0.0;
+  int inflation_n = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, 1.0);
+    Eigen::VectorXd y(kN);
+    y(0) = n(rng);
+    for (int i = 1; i < kN; ++i) y(i) = rho * y(i - 1) + std::sqrt(1.0 - rho * rho) * n(rng);
+    const ResidualFunction residuals = [&](const Case& c) {
+      ResidualSet rs;
+      rs.r = y - c.end_effector.pose(0) * s1 - c.end_effector.pose(1) * s2;
+      return rs;
+    };
+    const std::vector<Candidate> cands = {
+        MakeCandidate("a", "p", -50.0, 50.0, false, 0.0,
+                      [](Case& c, double v) { c.end_effector.pose(0) = v; }),
+        MakeCandidate("b", "q", -50.0, 50.0, false, 0.0,
+                      [](Case& c, double v) { c.end_effector.pose(1) = v; })};
+    DiagnosisOptions o;
+    const Diagnosis white = Diagnose(Case{}, cands, residuals, o);
+    named_white += white.verdict != "none";
+    o.series.assign(kN, 0);
+    const Diagnosis series = Diagnose(Case{}, cands, residuals, o);
+    named_series += series.verdict != "none";
+    for (const CandidateFit& f : series.ranking) {
+      if (f.inflation > 1.0) {
+        inflation_sum += f.inflation;
+        ++inflation_n;
+      }
+    }
+  }
+  INFO("named as white: " << named_white << " of 20, with the series: " << named_series << ", mean inflation "
+                          << inflation_sum / std::max(1, inflation_n) << " over " << inflation_n);
+  CHECK(named_white >= 10);
+  CHECK(named_series <= 3);
+  REQUIRE(inflation_n > 5);
+  CHECK(inflation_sum / inflation_n > 20.0);
+  CHECK(inflation_sum / inflation_n < 60.0);
+}
+
+TEST_CASE("diagnosis: white residuals are not inflated", "[compare]") {
+  const Linear m(Signature(0.013, 0.0) * 0.5, 3);  // a detectable a = 0.5 in unit white noise
+  DiagnosisOptions o;
+  o.series.assign(kN, 0);
+  const Diagnosis d = Diagnose(Case{}, Linear::Candidates(1.0), m.Residuals(), o);
+  REQUIRE_FALSE(d.ranking.empty());
+  CHECK(d.verdict == "a");
+  CHECK(d.ranking[0].inflation < 1.3);
+}

@@ -33,7 +33,8 @@ TEST_CASE("release-only: data/rig4 stepwise recovers the damping, the homing off
                          << s.error << (s.replaced.empty() ? "" : " (in place of " + s.replaced + ")"));
     got[s.name + "." + s.parameter] = s.value;
   }
-  UNSCOPED_INFO("baseline error " << d.error << ", " << d.model_evaluations << " runs, " << d.seconds << " s");
+  UNSCOPED_INFO("baseline error " << d.error << ", " << d.model_evaluations << " runs, " << d.seconds
+                                  << " s");
   CHECK(d.error > 50.0);  // the hidden effects are far above the noise
   CHECK(d.verdict == "length_offset");
   REQUIRE(got.count("length_offset.L3"));

@@ -18,24 +18,28 @@
 ///    section (cheap models) or by bounded Gauss-Newton with backtracking from the score's
 ///    linear estimate (expensive models); standard error 1 / |s| at the fit (the Gauss-Newton
 ///    curvature: chi^2 rises by 1 at one standard error when sigma is right).
-///  - Significant: delta chi^2 above the 95 % point of chi^2(1), Bonferroni-corrected over the
+///  - Significant: delta chi^2 / inflation (see CandidateFit::inflation: the scatter the residual's
+///    correlation puts along the candidate's signature, from its autocorrelation per series; 1 for
+///    white residuals) above the 95 % point of chi^2(1), Bonferroni-corrected over the
 ///    candidates screened (times k at the k-th stepwise ranking, so that the whole stepwise
 ///    procedure keeps a 5 % chance of adding something that is not there). Stepwise, everything
-///    added so far is refitted jointly (bounded Gauss-Newton) after each addition. Ranking by delta chi^2
-///    (equivalently BIC, every candidate having one parameter).
+///    added so far is refitted jointly (bounded Gauss-Newton) after each addition. Ranking: the
+///    significant ones first, each group by delta chi^2 (equivalently BIC, every candidate having
+///    one parameter).
 ///  - Confounding: the largest cos^2 between the candidate's signature and another's (and which),
 ///    and the fraction of its signature all the others together can absorb (R^2 of its
 ///    regression on theirs).
 ///  - Verdict: the leader's name, "none" when it is not significant, or "ambiguous" when a
 ///    differently named significant runner-up competes for the same signature (cos^2 > 0.5) and
-///    the leader's delta chi^2 beats it by less than the significance threshold (the likelihood
-///    ratio between the two is not as decisive as the one an effect needs against the noise);
-///    the alternatives are all such rivals. Parameter corrections carry their parameter's name.
+///    the leader's delta chi^2 beats it by less than (inflation times) the significance threshold (the
+///    likelihood ratio between the two is not as decisive as the one an effect needs against the noise); the
+///    alternatives are all such rivals. Parameter corrections carry their parameter's name.
 ///  - Swaps (stepwise): forward selection keeps the first of two candidates with nearly the same
 ///    signature, chosen while other effects were still missing (an offset for a gain, damping
 ///    along x for damping about y). After the last step each step is tried against its two
 ///    closest rivals (cos^2 > 0.5 between first-ranking signatures) in the joint refit of all
-///    steps and replaced by a rival that fits better; the steps' errors are then those of the first
+///    steps and replaced by a rival that fits better (passes until none swaps, at most 3; a
+///    swapped first step becomes the verdict); the steps' errors are then those of the first
 ///    k steps at their final values. A step whose removal (the others at their joint values) then
 ///    raises chi^2 by less than the significance threshold is dropped.
 
@@ -92,6 +96,11 @@ struct CandidateFit {
   /// The fit ended at a bound of the candidate's range (not its base value): the misfit is
   /// outside that candidate's model or range, and it is never the verdict by itself.
   bool at_bound = false;
+  /// How much the correlation of the residual the fit leaves inflates the chi^2 scatter along
+  /// this candidate's signature against white noise, s^T P s / s^T s >= 1 (P the residual's own
+  /// autocorrelation per series, DiagnosisOptions::series; 1 without series). Significance is
+  /// judged on delta_chi2 / inflation: the effective number of independent cells is N / inflation.
+  double inflation = 1.0;
   Eigen::VectorXd signature;       ///< whitened d(model)/dx at the base value (the probe's secant)
   Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
 };
@@ -135,6 +144,11 @@ struct DiagnosisOptions {
   /// steps are refitted jointly on the other cells only and must lower the error on the held-out
   /// ones (Diagnosis::holdout_error_*); when they do not, the verdict is "none".
   std::vector<char> holdout;
+  /// Optional, one series index per residual cell (a time series: its channel), the cells of a
+  /// series in time order: residuals are not white when the model is imperfect, and each
+  /// candidate's delta chi^2 is judged against the autocovariance of the residual it leaves
+  /// (CandidateFit::inflation). Empty: the cells are taken as independent.
+  std::vector<int> series;
 };
 
 struct Diagnosis {
