@@ -5,7 +5,7 @@
 //
 //   cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]
 //                [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N] [--keep-outliers]
-//                [--no-numerics] --out DIR
+//                [--no-numerics] [--global-grid N] --out DIR
 //   cdpm_compare CASE.yaml --modes [--t T] [--out DIR]      (modal analysis alone)
 //
 // Writes DIR/report.json (formats.md section 5, plus where the model fails and the measured and
@@ -50,7 +50,8 @@ using namespace cdpm;
 constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
     "                    [--stepwise] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
-    "                    [--progress-every SECONDS] [--keep-outliers] [--no-numerics] --out DIR\n"
+    "                    [--progress-every SECONDS] [--keep-outliers] [--no-numerics]\n"
+    "                    [--global-grid N] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
 using cdpm::SplitList;
@@ -175,7 +176,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> candidates;
   bool stepwise = false, modes_only = false, modes = true, keep_outliers = false, numerics = true;
   double modes_t = 0.0, progress_every = 5.0;
-  int threads = 0;
+  int threads = 0, global_grid = DynamicDiagnosisOptions{}.global_grid;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -202,6 +203,9 @@ int main(int argc, char** argv) {
       else if (a == "--threads") {
         threads =
             static_cast<int>(IntegerOption(a, next(), 0, limits::kMaxThreads, " (threads, 0: all cores)"));
+      } else if (a == "--global-grid") {
+        global_grid = static_cast<int>(
+            IntegerOption(a, next(), 0, 1000, " (intervals of the structural candidates' grid, 0: off)"));
       } else if (a == "--progress-every") {
         const std::string v = next();
         const std::optional<double> pv = cdpm::ParseFiniteNumber(v);
@@ -267,6 +271,7 @@ int main(int argc, char** argv) {
       opt.modes = modes;
       opt.numerics = numerics;
       opt.threads = threads;
+      opt.global_grid = global_grid;
       opt.progress = progress.Callback();
       return RunDynamic(c, in, opt, out, progress);
     }

@@ -21,6 +21,7 @@ std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx) 
           [s, parameter = f.parameter](Case& k, double x) { SetEffectValue(k, *s, parameter, x); });
       cd.discrete = f.discrete;
       cd.output_only = f.output_only;
+      cd.global = spec.structural;
       v.push_back(std::move(cd));
     }
   }
@@ -34,6 +35,7 @@ std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx) 
           [s, base, parameter = f.parameter](Case& k, double x) { s->apply(k, *base, parameter, x); });
       cd.discrete = f.discrete;
       cd.output_only = f.output_only;
+      cd.global = spec.structural;
       v.push_back(std::move(cd));
     }
   }

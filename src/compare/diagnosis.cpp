@@ -364,17 +364,24 @@ void KeepLinearEstimate(Ranking& rk, const Candidate& cd, CandidateFit& f) {
   if (jj > 0.0 && !cd.discrete) f.stderr_ = 1.0 / std::sqrt(jj);
 }
 
-// Bounded Gauss-Newton from the base value, with backtracking; sets f.stderr_ when the last
-// Jacobian was taken at the final value.
-void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev, double* x, double* chi2_x,
-                      Eigen::VectorXd* r_x) {
+// Bounded Gauss-Newton from *x (residuals *r_x, Jacobian J0 there: the signature at the base
+// value, or one taken at a global start), with backtracking; sets f.stderr_ when the last
+// Jacobian was taken at the final value. Converged when a step (taken, or predicted by the
+// Jacobian) moves less than `tol` standard errors, tol = max(0.05, sqrt(1e-6 chi^2)): chi^2 is
+// then within tol^2 of its minimum, 0.0025 near the noise level and a millionth of it for a
+// candidate that leaves a misfit of many noise units (whose standard error means little). A
+// predicted step that small is not run.
+void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev, const Eigen::VectorXd& J0,
+                      double* x, double* chi2_x, Eigen::VectorXd* r_x) {
   const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
-  Eigen::VectorXd J = f.signature;
+  Eigen::VectorXd J = J0;
   double J_at = *x;
   for (int it = 0; it < 10; ++it) {
     const double jjx = J.squaredNorm();
     if (!(jjx > 0.0)) break;
     double dx = J.dot(*r_x) / jjx;
+    const double tol = std::max(0.05, std::sqrt(1e-6 * *chi2_x));
+    if (std::abs(dx) * std::sqrt(jjx) < tol) break;
     bool improved = false;
     for (int bt = 0; bt < 8; ++bt, dx *= 0.5) {
       const double xn = std::clamp(*x + dx, cd.lo, cd.hi);
@@ -395,14 +402,61 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
     if (Jn.size() == 0 || !(Jn.norm() > 0.0)) break;
     J = Jn;
     J_at = *x;
-    // Converged when the step was a small fraction of a standard error (chi^2 is then
-    // within ~(0.05)^2 of its minimum).
-    if (std::abs(dx) * std::sqrt(jjx) < 0.05) break;
+    if (std::abs(dx) * std::sqrt(jjx) < tol) break;
   }
   if (J_at == *x) f.stderr_ = 1.0 / J.norm();
 }
 
-// Refit of the k-th candidate by score (a leader), or its linear estimate (not a leader).
+// The points of a global search over [lo, hi]: `intervals` of a linear grid, or of a
+// logarithmic one when the range spans two decades or more above zero, then the base value and
+// the clamped linear estimate of the screening (when they are not on the grid already).
+std::vector<double> GlobalPoints(const Candidate& cd, double linear_estimate, int intervals) {
+  std::vector<double> v;
+  const bool log_spaced = cd.lo > 0.0 && cd.hi >= 100.0 * cd.lo;
+  for (int k = 0; k <= intervals; ++k) {
+    const double u = static_cast<double>(k) / intervals;
+    v.push_back(log_spaced ? cd.lo * std::pow(cd.hi / cd.lo, u) : cd.lo + (cd.hi - cd.lo) * u);
+  }
+  v.front() = cd.lo;
+  v.back() = cd.hi;
+  const double tol = 1e-12 * (cd.hi - cd.lo);
+  for (const double x : {cd.base, std::clamp(linear_estimate, cd.lo, cd.hi)}) {
+    if (std::none_of(v.begin(), v.end(), [&](double y) { return std::abs(x - y) <= tol; })) v.push_back(x);
+  }
+  return v;
+}
+
+// Global start of candidate i: the point of GlobalPoints with the smallest chi^2 (the base
+// value's is known), its chi^2 and residuals, and the Jacobian there for Gauss-Newton.
+void GlobalStart(Ranking& rk, size_t i, const Evaluator& ev, double* x, double* chi2_x, Eigen::VectorXd* r_x,
+                 Eigen::VectorXd* J) {
+  const Candidate& cd = rk.pool[i];
+  const CandidateFit& f = rk.fits[i];
+  const double jj = f.signature.squaredNorm();
+  const double linear = jj > 0.0 ? cd.base + f.signature.dot(rk.r0) / jj : cd.base;
+  const std::vector<double> points = GlobalPoints(cd, linear, rk.opt.global_grid);
+  const std::string label = cd.name + "." + cd.parameter;
+  for (size_t k = 0; k < points.size(); ++k) {
+    if (points[k] == cd.base) continue;  // the current model: chi2_0, r0
+    rk.Progress("step " + std::to_string(rk.step) + ": global grid " + std::to_string(k + 1) + "/" +
+                std::to_string(points.size()) + " for " + label);
+    const ResidualSet rs = ev.At(cd, points[k]);
+    if (rs.ok && rs.r.squaredNorm() < *chi2_x) {
+      *x = points[k];
+      *chi2_x = rs.r.squaredNorm();
+      *r_x = rs.r;
+    }
+  }
+  *J = f.signature;
+  if (*x != cd.base) {
+    const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+    *J = Signature(ev, cd, *x, *r_x, h);
+    if (J->size() == 0) *J = f.signature;  // no step within the bounds: the base's slope
+  }
+}
+
+// Refit of the k-th candidate by score (a leader, or a global candidate), or its linear
+// estimate (neither).
 void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, const Evaluator& ev) {
   const size_t i = order[k];
   const Candidate& cd = rk.pool[i];
@@ -410,13 +464,19 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
   const DiagnosisOptions& opt = rk.opt;
   const bool leader = k < cap && (k < static_cast<size_t>(opt.min_refits) ||
                                   f.score >= opt.leader_fraction * rk.significance_threshold);
-  if (!leader) {
+  const bool global = cd.global && !cd.discrete && opt.grid == 0 && opt.global_grid > 0;
+  if (!leader && !global) {
     KeepLinearEstimate(rk, cd, f);
     return;
   }
-  rk.Progress("step " + std::to_string(rk.step) + ": refitting leader " + std::to_string(k + 1) +
-              " of at most " + std::to_string(std::min(cap, order.size())) + ": " + cd.name + "." +
-              cd.parameter);
+  if (leader) {
+    rk.Progress("step " + std::to_string(rk.step) + ": refitting leader " + std::to_string(k + 1) +
+                " of at most " + std::to_string(std::min(cap, order.size())) + ": " + cd.name + "." +
+                cd.parameter);
+  } else {
+    rk.Progress("step " + std::to_string(rk.step) + ": refitting " + cd.name + "." + cd.parameter +
+                " globally (rank " + std::to_string(k + 1) + " by score)");
+  }
   f.refitted = true;
   double x = cd.base, chi2_x = rk.chi2_0;
   Eigen::VectorXd r_x = rk.r0;
@@ -427,11 +487,17 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
       r_x = f.residual_after;
     }
   } else if (opt.grid > 0) {
+    f.global = true;
     x = MinimiseOnGrid([&](double v) { return ev.Chi2(cd, v); }, cd.lo, cd.hi, opt.grid, &chi2_x);
     const ResidualSet rs = ev.At(cd, x);
     if (rs.ok) r_x = rs.r;
+  } else if (global) {
+    f.global = true;
+    Eigen::VectorXd J;
+    GlobalStart(rk, i, ev, &x, &chi2_x, &r_x, &J);
+    GaussNewtonRefit(cd, f, ev, J, &x, &chi2_x, &r_x);
   } else {
-    GaussNewtonRefit(cd, f, ev, &x, &chi2_x, &r_x);
+    GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x);
   }
   f.value = x;
   const double tol = 1e-9 * (cd.hi - cd.lo);

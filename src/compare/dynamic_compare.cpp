@@ -755,6 +755,7 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   o.stepwise = opt.stepwise;
   o.progress = opt.progress;
   o.grid = 0;
+  o.global_grid = opt.global_grid;
   o.threads = opt.threads;
   static_cast<Diagnosis&>(d) = Diagnose(c, DynamicCandidates(c, t), residuals, o);  // d.numerics stays
   d.channels = t.channels;

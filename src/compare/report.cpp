@@ -61,7 +61,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
         .Value(f.delta_chi2)
         .Key("score")
         .Value(f.score);
-    w.Key("refitted").Value(f.refitted).Key("probe").Value(f.probe);
+    w.Key("refitted").Value(f.refitted).Key("probe").Value(f.probe).Key("global").Value(f.global);
     w.Key("bic")
         .Value(f.bic)
         .Key("confounding")

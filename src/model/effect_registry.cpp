@@ -86,6 +86,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "cable_damping";
+    s.structural = true;  // refitted globally (a large value is plausible)
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kDynamics;
     s.params = {Number("coefficient", "N s", R::kNonNegative, true, "axial damping coefficient")};
@@ -228,6 +229,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "external_wrench";
+    s.structural = true;  // refitted globally (a large value is plausible)
     s.subsystems = kStatics | kDynamics;
     s.params = {
         Vector("force", "[Fx, Fy, Fz]", "N", R::kFinite, "force, world frame"),
@@ -336,6 +338,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "extra_length";
+    s.structural = true;  // refitted globally (a large value is plausible)
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kStatics | kDynamics;
     s.params = {Number("length", "m", R::kNonNegative, true, "unstretched length behind the anchor")};
@@ -399,6 +402,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "length_offset";
+    s.structural = true;  // refitted globally (a large value is plausible)
     s.subsystems = kDynamics;
     s.params = {Map("Lj", ParamKind::kCableMap, "m", "offset of cable j, e.g. `{L1: 0.0, L3: 0.0}`")};
     s.physics =
@@ -503,7 +507,8 @@ std::vector<CorrectionSpec> BuildCorrections() {
                [](Case& k, const Case& base, const std::string&, double x) {
                  for (size_t i = 0; i < k.cable_types.size(); ++i)
                    k.cable_types[i].EA = base.cable_types[i].EA * (1.0 + x);
-               }});
+               },
+               /*structural=*/true});
   r.push_back({"rho", "every cable type's rho scaled by 1 + x",
                [](const Case&, const FitContext&) {
                  return std::vector<EffectFit>{Fit("relative_change", -0.5, 1.0, 0.0)};
@@ -518,7 +523,8 @@ std::vector<CorrectionSpec> BuildCorrections() {
                },
                [](Case& k, const Case& base, const std::string&, double x) {
                  k.end_effector.mass = base.end_effector.mass * (1.0 + x);
-               }});
+               },
+               /*structural=*/true});
   r.push_back({"pose_offset_z",
                "the rig's true positions sit x above the modelled ones: anchors lowered by x",
                [](const Case&, const FitContext& x) {

@@ -1,16 +1,19 @@
 // The shared diagnosis (cdpm/compare/diagnosis.hpp) on a linear model with known answers: the
 // "model" reads two numbers off the case (the end-effector pose's x and y) and predicts
 // x * s1 + y * s2 for fixed signatures s1, s2 over N cells; the measurement is built from them
-// with unit Gaussian noise. No simulation: each property is exact and the tests take
-// milliseconds.
+// with unit Gaussian noise. The global refit is tested on a nonlinear one, a sine whose
+// frequency is the candidate (chi^2 multimodal in it). No simulation: each property is exact
+// and the tests take milliseconds.
 #include <cmath>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
 #include <catch2/catch.hpp>
 
 #include "cdpm/compare/diagnosis.hpp"
+#include "cdpm/io/case_reader.hpp"
 
 using namespace cdpm;
 
@@ -121,4 +124,157 @@ TEST_CASE("diagnosis: a misfit that refinement explains names no effect", "[comp
   o.numerical_signature.resize(0);
   const Diagnosis blind = Diagnose(Case{}, Linear::Candidates(10.0), m.Residuals(), o);
   CHECK(blind.verdict == "a");
+}
+
+namespace {
+
+// A frequency shift: y(t) = sin(2 pi f (1 + x) t) over 4 cycles (N samples of [0, 1) s, f = 4
+// Hz), measured at x = 0.3 with noise 0.3; the candidate's range [-0.5, 0.5] holds the truth,
+// the base value is 0. chi^2(x) has a minimum every ~1 / (f T) = 0.25 in x: at the base value
+// the model is 1.2 cycles out of phase, the slope is nearly orthogonal to the residual (score
+// ~0), and Gauss-Newton from 0 stays in the local minimum next to it.
+constexpr int kFreqN = 400;
+constexpr double kFreq = 4.0, kFreqSigma = 0.3, kFreqTruth = 0.3;
+
+Eigen::VectorXd Sine(double x) {
+  Eigen::VectorXd v(kFreqN);
+  for (int i = 0; i < kFreqN; ++i) v(i) = std::sin(2.0 * M_PI * kFreq * (1.0 + x) * i / kFreqN);
+  return v;
+}
+
+struct FrequencyShift {
+  Eigen::VectorXd y;
+  explicit FrequencyShift(unsigned seed) : y(Sine(kFreqTruth)) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, kFreqSigma);
+    for (int i = 0; i < kFreqN; ++i) y(i) += n(rng);
+  }
+  // Candidate "f": the shift x (pose x); "amp": an amplitude error b, y = (1 + b) sin(..) (pose y).
+  ResidualFunction Residuals() const {
+    return [this](const Case& c) {
+      ResidualSet rs;
+      rs.r = (y - (1.0 + c.end_effector.pose(1)) * Sine(c.end_effector.pose(0))) / kFreqSigma;
+      return rs;
+    };
+  }
+  static Candidate Shift(bool global) {
+    Candidate cd =
+        MakeCandidate("f", "x", -0.5, 0.5, true, 0.0, [](Case& c, double v) { c.end_effector.pose(0) = v; });
+    cd.global = global;
+    return cd;
+  }
+  static Candidate Amplitude() {
+    return MakeCandidate("amp", "b", -2.0, 2.0, true, 0.0,
+                         [](Case& c, double v) { c.end_effector.pose(1) = v; });
+  }
+};
+
+const CandidateFit* FindFit(const Diagnosis& d, const std::string& name) {
+  for (const CandidateFit& f : d.ranking)
+    if (f.name == name) return &f;
+  return nullptr;
+}
+
+}  // namespace
+
+TEST_CASE("diagnosis: a global candidate is found where the local fit stops in a wrong minimum",
+          "[compare]") {
+  for (unsigned seed : {21u, 22u, 23u}) {
+    const FrequencyShift m(seed);
+    DiagnosisOptions o;  // grid = 0: the expensive-model path
+    o.global_grid = 6;
+    const Diagnosis g = Diagnose(Case{}, {FrequencyShift::Shift(true)}, m.Residuals(), o);
+    const Diagnosis l = Diagnose(Case{}, {FrequencyShift::Shift(false)}, m.Residuals(), o);
+    o.global_grid = 0;  // off: the flag alone does nothing
+    const Diagnosis off = Diagnose(Case{}, {FrequencyShift::Shift(true)}, m.Residuals(), o);
+    REQUIRE(g.ranking.size() == 1);
+    REQUIRE(l.ranking.size() == 1);
+    REQUIRE(off.ranking.size() == 1);
+    const CandidateFit &fg = g.ranking[0], &fl = l.ranking[0], &fo = off.ranking[0];
+    INFO("seed " << seed << ": chi2 at the base " << g.chi2 << ", global " << fg.value << " +- " << fg.stderr_
+                 << " (error " << fg.error_after << ", " << g.model_evaluations << " runs), local "
+                 << fl.value << " (error " << fl.error_after << ", " << l.model_evaluations
+                 << " runs), score " << fl.score);
+    CHECK(fg.global);
+    CHECK(fg.refitted);
+    CHECK(std::abs(fg.value - kFreqTruth) < 0.1 * kFreqTruth);
+    CHECK(std::abs(fg.value - kFreqTruth) < 4.0 * fg.stderr_);
+    CHECK(fg.significant);
+    CHECK(g.verdict == "f");
+    CHECK(fg.error_after < 1.1);  // the noise level: the truth explains everything
+    // Local only: refitted (the only candidate leads) but far from the truth, the misfit left.
+    CHECK_FALSE(fl.global);
+    CHECK(fl.refitted);
+    CHECK(std::abs(fl.value - kFreqTruth) > 0.1);
+    CHECK(fl.error_after > 2.0);
+    CHECK(fo.value == Approx(fl.value));
+    CHECK_FALSE(fo.global);
+    // Every run of the global search is counted: the grid's 7 points (0, already known, not
+    // run again, the linear estimate added) and Gauss-Newton's.
+    int runs = 0;
+    const ResidualFunction base = m.Residuals();
+    const ResidualFunction counted = [&](const Case& c) {
+      ++runs;
+      return base(c);
+    };
+    o.global_grid = 6;
+    const Diagnosis gc = Diagnose(Case{}, {FrequencyShift::Shift(true)}, counted, o);
+    CHECK(gc.model_evaluations == runs);
+    CHECK(runs >= 2 + 7);  // the case, the screening step, the grid
+    CHECK(gc.ranking[0].value == fg.value);
+  }
+}
+
+TEST_CASE("diagnosis: a global candidate below the max_refits cap by score is still refitted", "[compare]") {
+  // The shift (the truth) has a score of ~0 at its base value; an amplitude error (the decoy:
+  // b = -1 removes the modelled sine, about half the chi^2) scores far higher. With one refit
+  // allowed, the local diagnosis refits the decoy only and names it; the global flag refits the
+  // shift too, which explains all of it.
+  const FrequencyShift m(31);
+  DiagnosisOptions o;
+  o.max_refits = 1;
+  o.min_refits = 1;
+  auto run = [&](bool global) {
+    return Diagnose(Case{}, {FrequencyShift::Amplitude(), FrequencyShift::Shift(global)}, m.Residuals(), o);
+  };
+  const Diagnosis l = run(false), g = run(true);
+  const CandidateFit *ls = FindFit(l, "f"), *la = FindFit(l, "amp"), *gs = FindFit(g, "f");
+  REQUIRE(ls != nullptr);
+  REQUIRE(la != nullptr);
+  REQUIRE(gs != nullptr);
+  INFO("scores: shift " << ls->score << ", amplitude " << la->score << "; local verdict " << l.verdict
+                        << ", global verdict " << g.verdict << ", shift " << gs->value << " +- "
+                        << gs->stderr_);
+  CHECK(ls->score < la->score);  // ranked below the cap
+  CHECK_FALSE(ls->refitted);
+  CHECK(la->refitted);
+  CHECK(l.verdict == "amp");
+  CHECK(gs->refitted);
+  CHECK(gs->global);
+  CHECK(std::abs(gs->value - kFreqTruth) < 0.1 * kFreqTruth);
+  CHECK(gs->significant);
+  CHECK(g.verdict == "f");
+  CHECK(g.ranking[0].name == "f");
+}
+
+TEST_CASE("diagnosis: the registry's structural effects and corrections are global candidates", "[compare]") {
+  // The flags the global refit relies on (issue 12: large damping, load, length, stiffness and
+  // mass errors), as RegistryCandidates hands them to the diagnosis of a time series.
+  const Case c = LoadCase(std::string(CDPM_DATA_DIR) + "/compare/point4.yaml");
+  FitContext ctx;
+  ctx.dynamic = true;
+  ctx.span = 3.6;
+  ctx.weight = 98.1;
+  ctx.ea_min = c.cable_types[0].EA;
+  ctx.duration = 5.0;
+  ctx.channels = {{"x", 0.1}, {"T1", 10.0}};
+  const std::set<std::string> structural = {
+      "cable_damping", "external_wrench", "extra_length", "length_offset", "EA", "mass"};
+  std::set<std::string> seen;
+  for (const Candidate& cd : RegistryCandidates(c, ctx)) {
+    INFO(cd.name << "." << cd.parameter);
+    CHECK(cd.global == (structural.count(cd.name) > 0));
+    if (cd.global) seen.insert(cd.name);
+  }
+  CHECK(seen == structural);
 }

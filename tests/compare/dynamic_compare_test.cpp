@@ -621,3 +621,41 @@ TEST_CASE("dynamic diagnosis finds hidden cable losses: string damping and pulle
   CHECK(std::abs(f.value / h.value - 1.0) < 0.1);
   CHECK(f.error_after <= 1.2);
 }
+
+// Excluded from the sanitizer run (its name starts with "release-only:"): two diagnoses of ~250
+// and ~90 runs. Issue 12 section 1: a large effect makes chi^2 far from quadratic over the range.
+TEST_CASE("release-only: a 30 % EA loss is found by the global refit, not by the local one", "[compare]") {
+  // The rig with EA -30 %, simulated by the other scheme (lumped, 33 nodes per cable: converged,
+  // see the test above), diagnosed with the case's du2012 at 5 nodes and its EA. At the case's EA
+  // the linear screen ranks EA far below the damping candidates (its score is ~1e-3 of theirs),
+  // so the local diagnosis never refits it and ends at a damping bound (no verdict); EA is a
+  // structural correction, refitted globally whatever its score.
+  Case truth = Lumped(33);
+  for (CableType& t : truth.cable_types) t.EA *= 0.7;
+  const DynamicTable t = Measure(truth, 61);
+  DynamicDiagnosisOptions o;
+  o.modes = false;
+  const DynamicDiagnosis g = DiagnoseDynamic(Base(), t, Sigma(), o);
+  o.global_grid = 0;
+  const DynamicDiagnosis l = DiagnoseDynamic(Base(), t, Sigma(), o);
+  REQUIRE_FALSE(g.ranking.empty());
+  REQUIRE_FALSE(l.ranking.empty());
+  const CandidateFit* ea = Find(g, "EA", "relative_change");
+  const CandidateFit* ea_local = Find(l, "EA", "relative_change");
+  REQUIRE(ea != nullptr);
+  REQUIRE(ea_local != nullptr);
+  INFO("global: verdict " << g.verdict << ", " << g.ranking[0].name << " " << g.ranking[0].value << ", error "
+                          << g.error << " -> " << g.ranking[0].error_after << ", " << g.model_evaluations
+                          << " runs; local: verdict " << l.verdict << ", " << l.ranking[0].name << " "
+                          << l.ranking[0].value << ", EA " << ea_local->value << " (refitted "
+                          << ea_local->refitted << "), " << l.model_evaluations << " runs");
+  CHECK(g.verdict == "EA");
+  CHECK(g.ranking[0].name == "EA");
+  CHECK(ea->global);
+  CHECK(ea->significant);
+  CHECK(std::abs(ea->value / -0.3 - 1.0) < 0.1);
+  // The local diagnosis misses it.
+  CHECK(l.verdict != "EA");
+  CHECK_FALSE(ea_local->refitted);
+  CHECK(std::abs(ea_local->value / -0.3 - 1.0) > 0.1);
+}

@@ -15,9 +15,21 @@
 ///    the base value vanishes (a boolean effect, or a quadratic one) a probe at a finite value
 ///    replaces the derivative; a boolean's probe is its refit.
 ///  - Refit: leaders (by score) are refitted within their bounds, either by a grid and golden
-///    section (cheap models) or by bounded Gauss-Newton with backtracking from the score's
-///    linear estimate (expensive models); standard error 1 / |s| at the fit (the Gauss-Newton
-///    curvature: chi^2 rises by 1 at one standard error when sigma is right).
+///    section (cheap models) or by bounded Gauss-Newton with backtracking from the base value
+///    (expensive models); standard error 1 / |s| at the fit (the Gauss-Newton curvature: chi^2
+///    rises by 1 at one standard error when sigma is right).
+///  - Global refit (expensive models, DiagnosisOptions::global_grid > 0): the score and
+///    Gauss-Newton are local, and a large effect (a 30 % stiffness loss, metres of cable behind
+///    the anchors, a wind load of tens of N) makes chi^2 far from quadratic over the range: its
+///    score can rank it low and Gauss-Newton from the base value can stop in a local minimum.
+///    Candidates flagged Candidate::global (the registry's structural effects and corrections)
+///    are therefore refitted whatever their score, outside the max_refits cap: chi^2 on a coarse
+///    grid of global_grid intervals over [lo, hi] (log-spaced when lo > 0 and hi / lo >= 100,
+///    else linear), plus the base value and the clamped linear estimate, and Gauss-Newton from
+///    the best of those points (its Jacobian taken there). About global_grid + 5 model runs
+///    each, in every ranking. Other candidates keep the score screen and the cap: a loose screen
+///    (refit everything with a score > 1) would cost a refit for most of the ~30 candidates of a
+///    time series and catch none of the large effects, whose score is what misleads.
 ///  - Significant: delta chi^2 above the 95 % point of chi^2(1), Bonferroni-corrected over the
 ///    candidates screened (times k at the k-th stepwise ranking, so that the whole stepwise
 ///    procedure keeps a 5 % chance of adding something that is not there). Stepwise, everything
@@ -56,6 +68,9 @@ struct Candidate {
   /// apply() changes only what the sensors report, not the physics (sensor_bias, sensor_latency):
   /// evaluated through DiagnosisOptions::output_residuals when that is set.
   bool output_only = false;
+  /// Refitted globally whatever its score (see the file comment and DiagnosisOptions::global_grid):
+  /// EffectSpec::structural / CorrectionSpec::structural for the registry's candidates.
+  bool global = false;
   std::function<void(Case&, double)> apply;  ///< set the value on a case
 };
 
@@ -70,8 +85,11 @@ using ResidualFunction = std::function<ResidualSet(const Case&)>;
 struct CandidateFit {
   std::string name, parameter;
   bool is_parameter = false;
-  bool probe = false;        ///< the signature came from a probe (zero slope at the base value)
-  bool refitted = false;     ///< false: screened only (value and delta chi^2 are linear estimates)
+  bool probe = false;     ///< the signature came from a probe (zero slope at the base value)
+  bool refitted = false;  ///< false: screened only (value and delta chi^2 are linear estimates)
+  /// The refit searched the whole range on a grid first (DiagnosisOptions::grid > 0, or a
+  /// Candidate::global one with DiagnosisOptions::global_grid > 0).
+  bool global = false;
   double score = 0.0;        ///< Lagrange-multiplier statistic at the base value (or the probe)
   double value = 0.0;        ///< fitted value (absolute)
   double stderr_ = 0.0;      ///< standard error of value (NaN for a boolean)
@@ -101,6 +119,10 @@ struct DiagnosisOptions {
   /// > 0: refit by a grid of this many intervals + golden section (cheap models);
   /// 0: bounded Gauss-Newton (expensive models).
   int grid = 0;
+  /// grid == 0: candidates with Candidate::global are refitted by a coarse grid of this many
+  /// intervals over their range, then Gauss-Newton from its best point, whatever their score and
+  /// beyond max_refits (see the file comment); 0: off (local refits only).
+  int global_grid = 6;
   /// Leaders refitted per ranking: those with a score of at least leader_fraction times the
   /// significance threshold, at most max_refits of them (< 0: all), at least min_refits.
   double leader_fraction = 0.2;

@@ -168,6 +168,9 @@ struct DynamicDiagnosisOptions {
   bool numerics = true;  ///< estimate the model's own numerical error first (NumericsEstimate)
   bool modes = true;     ///< modal analysis at the initial pose
   int threads = 1;       ///< model runs in parallel (0: all cores)
+  /// Structural candidates (EffectSpec::structural) refitted globally on a grid of this many
+  /// intervals, whatever their score (DiagnosisOptions::global_grid); 0: local refits only.
+  int global_grid = 6;
   std::function<void(const std::string&)> progress;
 };
 

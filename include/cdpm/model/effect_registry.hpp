@@ -120,6 +120,11 @@ struct EffectSpec {
   std::vector<EffectFit> (*fit)(const Case&, const FitContext&) = nullptr;
   /// Called after a candidate set a case-wide value (e.g. a default that makes it act).
   void (*on_set)(Effects&) = nullptr;
+  /// A structural effect: it changes the mechanics (stiffness, load, geometry, damping of the
+  /// cables) enough that a large value is plausible and the chi^2 is far from quadratic over its
+  /// range. cdpm_compare refits its candidates globally (a coarse grid over the range, then
+  /// Gauss-Newton: DiagnosisOptions::global_grid), whatever their local score (Candidate::global).
+  bool structural = false;
   /// Checks beyond the parameters' ranges (e.g. a cable type needs a diameter).
   void (*check)(const Case&, const EffectProblems&) = nullptr;
 };
@@ -157,6 +162,8 @@ struct CorrectionSpec {
   std::vector<EffectFit> (*fit)(const Case&, const FitContext&) = nullptr;
   /// Sets the correction `parameter` to x on k, relative to the case as given (`base`).
   void (*apply)(Case& k, const Case& base, const std::string& parameter, double x) = nullptr;
+  /// Refitted globally whatever its local score, as EffectSpec::structural.
+  bool structural = false;
 };
 const std::vector<CorrectionSpec>& CorrectionRegistry();
 const CorrectionSpec* FindCorrection(const std::string& name);
