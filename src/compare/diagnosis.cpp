@@ -408,17 +408,20 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
 }
 
 // The points of a global search over [lo, hi]: `intervals` of a linear grid, or of a
-// logarithmic one when the range spans two decades or more above zero, then the base value and
-// the clamped linear estimate of the screening (when they are not on the grid already).
+// logarithmic one when the range spans two decades or more above zero, or, for a nonnegative
+// coefficient that the case does not have (lo = base = 0: a damping, a length behind the
+// anchors), over [1e-3 hi, hi] (its plausible values span decades, and a linear grid would put
+// nothing below hi / intervals; the large values are also the slow runs); then the base value
+// and the clamped linear estimate of the screening (when they are not on the grid already).
 std::vector<double> GlobalPoints(const Candidate& cd, double linear_estimate, int intervals) {
   std::vector<double> v;
-  const bool log_spaced = cd.lo > 0.0 && cd.hi >= 100.0 * cd.lo;
+  const bool from_zero = cd.lo == 0.0 && cd.base == 0.0 && cd.hi > 0.0;
+  const double a = from_zero ? 1e-3 * cd.hi : cd.lo;
+  const bool log_spaced = from_zero || (cd.lo > 0.0 && cd.hi >= 100.0 * cd.lo);
   for (int k = 0; k <= intervals; ++k) {
     const double u = static_cast<double>(k) / intervals;
-    v.push_back(log_spaced ? cd.lo * std::pow(cd.hi / cd.lo, u) : cd.lo + (cd.hi - cd.lo) * u);
+    v.push_back(k == intervals ? cd.hi : log_spaced ? a * std::pow(cd.hi / a, u) : a + (cd.hi - a) * u);
   }
-  v.front() = cd.lo;
-  v.back() = cd.hi;
   const double tol = 1e-12 * (cd.hi - cd.lo);
   for (const double x : {cd.base, std::clamp(linear_estimate, cd.lo, cd.hi)}) {
     if (std::none_of(v.begin(), v.end(), [&](double y) { return std::abs(x - y) <= tol; })) v.push_back(x);
@@ -495,7 +498,13 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     f.global = true;
     Eigen::VectorXd J;
     GlobalStart(rk, i, ev, &x, &chi2_x, &r_x, &J);
-    GaussNewtonRefit(cd, f, ev, J, &x, &chi2_x, &r_x);
+    // A candidate that is not a leader by score and whose best point on the whole range drops
+    // chi^2 by less than the leaders' screen is not refined further (saves the Gauss-Newton runs
+    // on a record at the noise level); the standard error is the one at that point.
+    if (leader || rk.chi2_0 - chi2_x >= opt.leader_fraction * rk.significance_threshold)
+      GaussNewtonRefit(cd, f, ev, J, &x, &chi2_x, &r_x);
+    else if (J.size() && J.norm() > 0.0)
+      f.stderr_ = 1.0 / J.norm();
   } else {
     GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x);
   }

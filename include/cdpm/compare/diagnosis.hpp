@@ -25,9 +25,12 @@
 ///    Candidates flagged Candidate::global (the registry's structural effects and corrections)
 ///    are therefore refitted whatever their score, outside the max_refits cap: chi^2 on a coarse
 ///    grid of global_grid intervals over [lo, hi] (log-spaced when lo > 0 and hi / lo >= 100,
-///    else linear), plus the base value and the clamped linear estimate, and Gauss-Newton from
-///    the best of those points (its Jacobian taken there). About global_grid + 5 model runs
-///    each, in every ranking. Other candidates keep the score screen and the cap: a loose screen
+///    and over [1e-3 hi, hi] for a coefficient the case does not have, lo = base = 0; else
+///    linear), plus the base value and the clamped linear estimate, and Gauss-Newton from
+///    the best of those points (its Jacobian taken there); when the candidate is not a leader by
+///    score and that point drops chi^2 by less than the leaders' screen, it is kept there (no
+///    Gauss-Newton). About global_grid + 2 model runs each, up to ~8 more with Gauss-Newton, in
+///    every ranking. Other candidates keep the score screen and the cap: a loose screen
 ///    (refit everything with a score > 1) would cost a refit for most of the ~30 candidates of a
 ///    time series and catch none of the large effects, whose score is what misleads.
 ///  - Significant: delta chi^2 above the 95 % point of chi^2(1), Bonferroni-corrected over the
