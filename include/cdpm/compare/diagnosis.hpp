@@ -16,8 +16,9 @@
 ///    replaces the derivative; a boolean's probe is its refit.
 ///  - Refit: leaders (by score) are refitted within their bounds, either by a grid and golden
 ///    section (cheap models) or by bounded Gauss-Newton with backtracking from the base value
-///    (expensive models); standard error 1 / |s| at the fit (the Gauss-Newton curvature: chi^2
-///    rises by 1 at one standard error when sigma is right).
+///    (expensive models; converged when a step, taken or predicted, is below max(0.05,
+///    sqrt(1e-6 chi^2)) standard errors); standard error 1 / |s| at the fit (the Gauss-Newton
+///    curvature: chi^2 rises by 1 at one standard error when sigma is right).
 ///  - Global refit (expensive models, DiagnosisOptions::global_grid > 0): the score and
 ///    Gauss-Newton are local, and a large effect (a 30 % stiffness loss, metres of cable behind
 ///    the anchors, a wind load of tens of N) makes chi^2 far from quadratic over the range: its
