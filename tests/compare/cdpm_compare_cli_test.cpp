@@ -193,6 +193,10 @@ TEST_CASE("cdpm_compare: bad time series and options are named", "[compare]") {
            " --threads 4294967297 --out " + (dir / "o").string());
   CHECK(r.status == 2);
   CHECK(r.out.find("found '4294967297'") != std::string::npos);
+  r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --measured " + bad +
+           " --global-grid -1 --out " + (dir / "o").string());
+  CHECK(r.status == 2);
+  CHECK(r.out.find("key '--global-grid'") != std::string::npos);
   r = Exec(Exe("cdpm_compare") + " " + Data("compare/point4.yaml") + " --modes");
   CHECK(r.status == 0);
   CHECK(r.out.find("modes at t = 0 s") != std::string::npos);
