@@ -730,7 +730,11 @@ void CheckHoldout(const Case& c, const std::vector<Candidate>& added, const std:
     }
     return std::make_pair(s, n);
   };
-  const auto [s_before, n_held] = part(d.residual, true);
+  // Not a structured binding: the lambda below uses n_held, and clang (C++20 mode) does not
+  // capture structured bindings.
+  const std::pair<double, int> before_part = part(d.residual, true);
+  const double s_before = before_part.first;
+  const int n_held = before_part.second;
   if (n_held == 0 || n_held == d.residual.size()) return;
   const ResidualFunction fit_part = [&](const Case& k) {
     ResidualSet rs = residuals(k);
