@@ -126,32 +126,50 @@ TEST_CASE("diagnosis: a misfit that refinement explains names no effect", "[comp
   CHECK(blind.verdict == "a");
 }
 
+namespace {
+
+// An offset a (1), a gain b on a signal with a mean (g = 1 + 0.3 sin), a third effect c
+// (h = sin + cos 2x); measured: b = 1, c = -0.3 with unit noise.
+struct OffsetGain {
+  Eigen::VectorXd one = Eigen::VectorXd::Ones(kN), g = Eigen::VectorXd(kN), h = Eigen::VectorXd(kN), y;
+  explicit OffsetGain(unsigned seed) {
+    for (int i = 0; i < kN; ++i) {
+      g(i) = 1.0 + 0.3 * std::sin(0.05 * i);
+      h(i) = std::sin(0.05 * i) + std::cos(0.1 * i);
+    }
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    y = 1.0 * g - 0.3 * h;
+    for (int i = 0; i < kN; ++i) y(i) += noise(rng);
+  }
+  ResidualFunction Residuals() const {
+    return [this](const Case& c) {
+      ResidualSet rs;
+      rs.r = y - c.end_effector.pose(0) * one - c.end_effector.pose(1) * g - c.end_effector.pose(2) * h;
+      return rs;
+    };
+  }
+  static std::vector<Candidate> Candidates() {
+    return {MakeCandidate("a", "offset", 0.0, 3.0, false, 0.0,
+                          [](Case& c, double v) { c.end_effector.pose(0) = v; }),
+            MakeCandidate("b", "gain", 0.0, 3.0, false, 0.0,
+                          [](Case& c, double v) { c.end_effector.pose(1) = v; }),
+            MakeCandidate("c", "amplitude", -1.0, 1.0, false, 0.0,
+                          [](Case& c, double v) { c.end_effector.pose(2) = v; })};
+  }
+};
+
+}  // namespace
+
 TEST_CASE("diagnosis: stepwise swaps a step for a rival that fits better once the others are in",
           "[compare]") {
   // a is an offset, b a gain on a signal with a mean (1 + 0.3 sin), c a third effect. The truth
   // is b = 1 with c = -0.3, which cancels b's oscillating part: the record looks like an offset,
   // so forward selection takes a first (its score beats b's), then c. With both in, b fits
   // exactly where a leaves 0.15 (sin - cos) unexplained: the swap must put b in a's place.
-  Eigen::VectorXd one = Eigen::VectorXd::Ones(kN), g(kN), h(kN);
-  for (int i = 0; i < kN; ++i) {
-    g(i) = 1.0 + 0.3 * std::sin(0.05 * i);
-    h(i) = std::sin(0.05 * i) + std::cos(0.1 * i);
-  }
-  std::mt19937 rng(7);
-  std::normal_distribution<double> noise(0.0, 1.0);
-  Eigen::VectorXd y = 1.0 * g - 0.3 * h;
-  for (int i = 0; i < kN; ++i) y(i) += noise(rng);
-  const ResidualFunction residuals = [&](const Case& c) {
-    ResidualSet rs;
-    rs.r = y - c.end_effector.pose(0) * one - c.end_effector.pose(1) * g - c.end_effector.pose(2) * h;
-    return rs;
-  };
-  const std::vector<Candidate> cands = {
-      MakeCandidate("a", "offset", 0.0, 3.0, false, 0.0,
-                    [](Case& c, double v) { c.end_effector.pose(0) = v; }),
-      MakeCandidate("b", "gain", 0.0, 3.0, false, 0.0, [](Case& c, double v) { c.end_effector.pose(1) = v; }),
-      MakeCandidate("c", "amplitude", -1.0, 1.0, false, 0.0,
-                    [](Case& c, double v) { c.end_effector.pose(2) = v; })};
+  const OffsetGain m(7);
+  const ResidualFunction residuals = m.Residuals();
+  const std::vector<Candidate> cands = OffsetGain::Candidates();
   DiagnosisOptions o;
   o.stepwise = true;
   o.max_steps = 2;
@@ -169,26 +187,9 @@ TEST_CASE("diagnosis: stepwise swaps a step for a rival that fits better once th
 
 TEST_CASE("diagnosis: a step the later ones made redundant is dropped", "[compare]") {
   // The same three, unlimited steps: a, c, then b; jointly a goes to ~0 and is dropped.
-  Eigen::VectorXd one = Eigen::VectorXd::Ones(kN), g(kN), h(kN);
-  for (int i = 0; i < kN; ++i) {
-    g(i) = 1.0 + 0.3 * std::sin(0.05 * i);
-    h(i) = std::sin(0.05 * i) + std::cos(0.1 * i);
-  }
-  std::mt19937 rng(8);
-  std::normal_distribution<double> noise(0.0, 1.0);
-  Eigen::VectorXd y = 1.0 * g - 0.3 * h;
-  for (int i = 0; i < kN; ++i) y(i) += noise(rng);
-  const ResidualFunction residuals = [&](const Case& c) {
-    ResidualSet rs;
-    rs.r = y - c.end_effector.pose(0) * one - c.end_effector.pose(1) * g - c.end_effector.pose(2) * h;
-    return rs;
-  };
-  const std::vector<Candidate> cands = {
-      MakeCandidate("a", "offset", 0.0, 3.0, false, 0.0,
-                    [](Case& c, double v) { c.end_effector.pose(0) = v; }),
-      MakeCandidate("b", "gain", 0.0, 3.0, false, 0.0, [](Case& c, double v) { c.end_effector.pose(1) = v; }),
-      MakeCandidate("c", "amplitude", -1.0, 1.0, false, 0.0,
-                    [](Case& c, double v) { c.end_effector.pose(2) = v; })};
+  const OffsetGain m(8);
+  const ResidualFunction residuals = m.Residuals();
+  const std::vector<Candidate> cands = OffsetGain::Candidates();
   DiagnosisOptions o;
   o.stepwise = true;
   const Diagnosis d = Diagnose(Case{}, cands, residuals, o);
