@@ -677,9 +677,13 @@ NumericsEstimate EstimateNumerics(const Case& c, const DynamicTable& t, const Ei
     ne.suggested_nodes = 0;
   } else {
     // Baseline error ~ 4/3 of the change (second order); elements scale it by (n / N)^2.
+    // Capped at the node limit before the cast: an infinite or huge change (a channel whose noise
+    // is near the smallest double) must not overflow the int.
     const double e = 4.0 / 3.0 * ne.worst;
-    ne.suggested_nodes =
-        e <= 0.2 ? ne.nodes : 1 + static_cast<int>(std::ceil((ne.nodes - 1) * std::sqrt(e / 0.2)));
+    const double nn = 1.0 + std::ceil((ne.nodes - 1) * std::sqrt(e / 0.2));
+    ne.suggested_nodes = e <= 0.2                                                 ? ne.nodes
+                         : !(nn < static_cast<double>(limits::kMaxNodesPerCable)) ? limits::kMaxNodesPerCable
+                                                                                  : static_cast<int>(nn);
   }
   ne.ok = true;
   ne.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
