@@ -59,6 +59,9 @@ if(CDPM_SANITIZE)
   target_compile_options(cdpm_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
   target_link_options(cdpm_warnings INTERFACE -fsanitize=address,undefined)
+  # Tests that replace operator new or read malloc statistics test for this (GCC defines
+  # __SANITIZE_ADDRESS__, clang does not).
+  target_compile_definitions(cdpm_warnings INTERFACE CDPM_SANITIZED=1)
 endif()
 
 add_subdirectory(src)

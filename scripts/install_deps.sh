@@ -7,6 +7,9 @@ packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libsundials
 # Optional: Debian's OpenMPI for cdpm_workspace's multi-process runs (found by CMake when
 # present). Opt-in, so a plain CI install stays small: CDPM_MPI=1 bash scripts/install_deps.sh
 if [ "${CDPM_MPI:-0}" = 1 ]; then packages+=(libopenmpi-dev openmpi-bin); fi
+# Optional: Debian's clang and its sanitizer/libFuzzer runtimes, for the sanitizer build of CI and
+# scripts/fuzz.sh (which also installs them itself when missing): CDPM_CLANG=1
+if [ "${CDPM_CLANG:-0}" = 1 ]; then packages+=(clang libclang-rt-14-dev); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -3,6 +3,8 @@ include(Catch)
 
 add_library(cdpm_catch_main STATIC catch_main.cpp)
 target_link_libraries(cdpm_catch_main PUBLIC Catch2::Catch2)
+# C++20 as the library (GCC's default gnu++17 hid this; clang's default C++14 has no std::filesystem).
+target_compile_features(cdpm_catch_main PRIVATE cxx_std_20)
 
 # One test program per module folder: tests/<module>/*_test.cpp (tagged [<module>]).
 foreach(module core geometry model cables statics workspace dynamics compare io apps)
@@ -21,6 +23,11 @@ foreach(module core geometry model cables statics workspace dynamics compare io 
   # in a name splits it into two ctest entries that match no test).
   catch_discover_tests(test_${module} TEST_PREFIX "${module}: " EXTRA_ARGS --warn NoTests
                        PROPERTIES LABELS "${module}" SKIP_RETURN_CODE 77)
+  # A program that cannot list its tests (a crash at start-up, e.g. under a sanitizer) would make
+  # test discovery register none of them, silently: this entry fails instead.
+  add_test(NAME "${module}: the test program lists its test cases" COMMAND test_${module} --list-test-names-only)
+  set_tests_properties("${module}: the test program lists its test cases" PROPERTIES LABELS "${module}"
+                       PASS_REGULAR_EXPRESSION "[a-z]" FAIL_REGULAR_EXPRESSION "ERROR|CHECK failed|Sanitizer")
 endforeach()
 
 if(TARGET test_apps)

@@ -60,7 +60,8 @@ double JsonNumber(const std::string& json, const std::string& key) {
 }  // namespace
 
 TEST_CASE(
-    "cdpm_compare: time series with hidden damping, --write-case, compare again, cdpm_dyn reproduces it",
+    "release-only: cdpm_compare: time series with hidden damping, --write-case, compare again, cdpm_dyn "
+    "reproduces it",
     "[compare]") {
   const auto dir =
       std::filesystem::temp_directory_path() / ("cdpm_compare_cli_" + std::to_string(::getpid()));

@@ -4,8 +4,8 @@
 // std::string, std::function, code compiled without the macro), and needs no special build.
 // Under AddressSanitizer the replacement fights ASan's own operator new (allocations made by
 // its interceptor before ours is reached come back to our delete: alloc-dealloc-mismatch), so
-// the file is empty there; the Release run of the suite covers it.
-#if !defined(__SANITIZE_ADDRESS__)
+// the file is empty there (CDPM_SANITIZED, set by CDPM_SANITIZE=ON); the Release run covers it.
+#if !defined(CDPM_SANITIZED) && !defined(__SANITIZE_ADDRESS__)
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -162,4 +162,4 @@ TEST_CASE("the dynamic evaluations do not allocate, every scheme", "[core]") {
   }
 }
 
-#endif  // !__SANITIZE_ADDRESS__
+#endif  // !CDPM_SANITIZED

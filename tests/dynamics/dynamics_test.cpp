@@ -114,7 +114,7 @@ double Period(const std::vector<double>& t, const std::vector<double>& s) {
 
 }  // namespace
 
-TEST_CASE("an undriven system started in equilibrium stays there", "[dynamics]") {
+TEST_CASE("release-only: an undriven system started in equilibrium stays there", "[dynamics]") {
   const IntegratorKind kind = GENERATE(from_range(testing::AllKinds()));
   INFO("integrator " << ToString(kind));
   Case c = LoadCase(Data("fast50m.yaml"));
@@ -224,7 +224,8 @@ void CheckTautStringModes(IntegratorKind kind) {
 
 }  // namespace
 
-TEST_CASE("taut string: first three transverse frequencies within 1 % at 41 nodes", "[dynamics]") {
+TEST_CASE("release-only: taut string: first three transverse frequencies within 1 % at 41 nodes",
+          "[dynamics]") {
   CheckTautStringModes(GENERATE(from_range(CableKinds(false))));
 }
 
@@ -348,8 +349,10 @@ double DecayRatio(const std::vector<double>& x, double x_eq, int* n_peaks) {
 
 }  // namespace
 
-TEST_CASE("body_damping: free decay of a mass on a light cable gives zeta = c / (2 sqrt(k m)) within 3 %",
-          "[dynamics]") {
+TEST_CASE(
+    "release-only: body_damping: free decay of a mass on a light cable gives zeta = c / (2 sqrt(k m)) within "
+    "3 %",
+    "[dynamics]") {
   // Two modes of a point mass on one light vertical cable, each damped by its own axis of
   // body_damping.translational: the axial bounce (k = EA / L, m = M + rho L / 3, Rayleigh's
   // effective mass of the cable) and the pendulum swing (k = M g / L_stretched, m = M).
@@ -391,8 +394,10 @@ TEST_CASE("body_damping: free decay of a mass on a light cable gives zeta = c / 
   CHECK(std::abs(zeta / zeta_target - 1.0) < 0.03);
 }
 
-TEST_CASE("body_damping: torsional decay of a quadrifilar pendulum gives zeta = c / (2 sqrt(k I)) within 3 %",
-          "[dynamics]") {
+TEST_CASE(
+    "release-only: body_damping: torsional decay of a quadrifilar pendulum gives zeta = c / (2 sqrt(k I)) "
+    "within 3 %",
+    "[dynamics]") {
   // A rigid body on four vertical light cables at radius r about its z axis: twisting it by theta
   // tilts each cable by r theta / L, so the restoring torque is M g r^2 theta / L (k), with the
   // inertia Izz; body_damping.rotational z damps it.
@@ -757,7 +762,8 @@ void CheckEnergyConserved(IntegratorKind kind) {
 
 }  // namespace
 
-TEST_CASE("without damping and at fixed lengths the energy is conserved (lumped scheme)", "[dynamics]") {
+TEST_CASE("release-only: without damping and at fixed lengths the energy is conserved (lumped scheme)",
+          "[dynamics]") {
   CheckEnergyConserved(GENERATE(from_range(CableKinds(false))));
 }
 

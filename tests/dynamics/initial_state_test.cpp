@@ -323,7 +323,8 @@ TEST_CASE("initial state: pose_offset and a measured pose over per-cable pulleys
   }
 }
 
-TEST_CASE("initial state: a measured pose starts without axial ringing (du2012, lumped)", "[dynamics]") {
+TEST_CASE("release-only: initial state: a measured pose starts without axial ringing (du2012, lumped)",
+          "[dynamics]") {
   // Lengths held, the platform let go from a measured pose 5 mm and 5 mrad off the equilibrium
   // in a swing direction: after 1 s the tension's fast part (Ringing: minus its 0.1 s triangular
   // moving average) is below 1 % of the static tension. The old linear spread of the nodes is shown beside

@@ -817,7 +817,7 @@ TEST_CASE("a forcing no step can resolve ends an adaptive run with kErrorTestFai
 // Counts every malloc in the process (Eigen, std::function, SUNDIALS and KLU all allocate
 // through it) by interposing glibc's malloc in this test program. Not under AddressSanitizer,
 // which interposes malloc itself.
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GLIBC__) && !defined(CDPM_SANITIZED) && !defined(__SANITIZE_ADDRESS__)
 #include <atomic>
 namespace {
 std::atomic<long> g_mallocs{0};

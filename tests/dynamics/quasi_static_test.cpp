@@ -293,8 +293,9 @@ TEST_CASE("quasi_static: a catenary failure stops the evaluation and names the c
   CHECK_FALSE(sys.EvalRhs(0.0, y, yd, ws));
 }
 
-TEST_CASE("quasi_static vs du2012 at 81 nodes on FAST 50 m: what the cables' inertia contributes",
-          "[quasi_static][dynamics][slow]") {
+TEST_CASE(
+    "release-only: quasi_static vs du2012 at 81 nodes on FAST 50 m: what the cables' inertia contributes",
+    "[quasi_static][dynamics][slow]") {
   // The first 2 s of the line motion q1 -> q2: the start of the ramp (a jump in the commanded
   // velocity) sets the body vibrating about its static path, undamped.
   Case c = LoadCase(Data("fast50m.yaml"));
