@@ -5,7 +5,8 @@
 //
 //   cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]
 //                [--stepwise] [--max-steps N] [--write-case OUT.yaml] [--no-modes] [--threads N]
-//                [--keep-outliers] [--no-numerics] [--global-grid N] --out DIR
+//                [--keep-outliers] [--no-numerics] [--global-grid N]
+//                [--auto-nodes MAX] [--auto-nodes-seconds S] --out DIR
 //   cdpm_compare CASE.yaml --modes [--t T] [--out DIR]      (modal analysis alone)
 //
 // Writes DIR/report.json (formats.md section 5, plus where the model fails and the measured and
@@ -51,7 +52,7 @@ constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
     "                    [--stepwise] [--max-steps N] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
     "                    [--progress-every SECONDS] [--keep-outliers] [--no-numerics]\n"
-    "                    [--global-grid N] --out DIR\n"
+    "                    [--global-grid N] [--auto-nodes MAX] [--auto-nodes-seconds S] --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
 using cdpm::SplitList;
@@ -176,7 +177,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> candidates;
   bool stepwise = false, modes_only = false, modes = true, keep_outliers = false, numerics = true;
   double modes_t = 0.0, progress_every = 5.0;
-  int threads = 0, max_steps = 5, global_grid = DynamicDiagnosisOptions{}.global_grid;
+  int threads = 0, max_steps = 5, global_grid = DynamicDiagnosisOptions{}.global_grid, auto_nodes = 0;
+  double auto_nodes_seconds = DynamicDiagnosisOptions{}.auto_nodes_seconds;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -209,6 +211,14 @@ int main(int argc, char** argv) {
       } else if (a == "--global-grid") {
         global_grid = static_cast<int>(
             IntegerOption(a, next(), 0, 1000, " (intervals of the structural candidates' grid, 0: off)"));
+      } else if (a == "--auto-nodes") {
+        auto_nodes = static_cast<int>(IntegerOption(a, next(), 3, (limits::kMaxNodesPerCable + 1) / 2,
+                                                    " (nodes per cable the case may be refined to)"));
+      } else if (a == "--auto-nodes-seconds") {
+        const std::string v = next();
+        const std::optional<double> pv = cdpm::ParseFiniteNumber(v);
+        if (!pv || !(*pv > 0.0)) throw Error("", 0, a, "a time > 0 (s) for one model run", "'" + v + "'");
+        auto_nodes_seconds = *pv;
       } else if (a == "--progress-every") {
         const std::string v = next();
         const std::optional<double> pv = cdpm::ParseFiniteNumber(v);
@@ -276,6 +286,8 @@ int main(int argc, char** argv) {
       opt.numerics = numerics;
       opt.threads = threads;
       opt.global_grid = global_grid;
+      opt.auto_nodes = auto_nodes;
+      opt.auto_nodes_seconds = auto_nodes_seconds;
       opt.progress = progress.Callback();
       return RunDynamic(c, in, opt, out, progress);
     }

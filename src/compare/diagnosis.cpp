@@ -408,15 +408,19 @@ void KeepLinearEstimate(Ranking& rk, const Candidate& cd, CandidateFit& f) {
 // then within tol^2 of its minimum, 0.0025 near the noise level and a millionth of it for a
 // candidate that leaves a misfit of many noise units (whose standard error means little). A
 // predicted step that small is not run.
+// n >= 0: fitted on the first n cells only (*chi2_x is then their chi^2; the residuals and the
+// Jacobian stay whole), for the continuation of ContinuationRefit.
 void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev, const Eigen::VectorXd& J0,
-                      double* x, double* chi2_x, Eigen::VectorXd* r_x) {
+                      double* x, double* chi2_x, Eigen::VectorXd* r_x, Eigen::Index n = -1) {
   const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+  const Eigen::Index m = n < 0 ? r_x->size() : std::min(n, r_x->size());
   Eigen::VectorXd J = J0;
   double J_at = *x;
   for (int it = 0; it < 10; ++it) {
-    const double jjx = J.squaredNorm();
+    if (J.size() != r_x->size()) break;
+    const double jjx = J.head(m).squaredNorm();
     if (!(jjx > 0.0)) break;
-    double dx = J.dot(*r_x) / jjx;
+    double dx = J.head(m).dot(r_x->head(m)) / jjx;
     const double tol = std::max(0.05, std::sqrt(1e-6 * *chi2_x));
     if (std::abs(dx) * std::sqrt(jjx) < tol) break;
     bool improved = false;
@@ -424,11 +428,11 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
       const double xn = std::clamp(*x + dx, cd.lo, cd.hi);
       if (xn == *x) break;
       const ResidualSet rn = ev.At(cd, xn);
-      if (rn.ok && rn.r.squaredNorm() < *chi2_x) {
+      if (rn.ok && rn.r.size() == r_x->size() && rn.r.head(m).squaredNorm() < *chi2_x) {
         const double step_taken = xn - *x;
         *x = xn;
         *r_x = rn.r;
-        *chi2_x = rn.r.squaredNorm();
+        *chi2_x = rn.r.head(m).squaredNorm();
         improved = true;
         dx = step_taken;
         break;
@@ -441,7 +445,7 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
     J_at = *x;
     if (std::abs(dx) * std::sqrt(jjx) < tol) break;
   }
-  if (J_at == *x) f.stderr_ = 1.0 / J.norm();
+  if (J_at == *x && J.size() == r_x->size()) f.stderr_ = 1.0 / J.head(m).norm();
 }
 
 // The points of a global search over [lo, hi]: `intervals` of a linear grid, or of a
@@ -469,7 +473,7 @@ std::vector<double> GlobalPoints(const Candidate& cd, double linear_estimate, in
 // Global start of candidate i: the point of GlobalPoints with the smallest chi^2 (the base
 // value's is known), its chi^2 and residuals, and the Jacobian there for Gauss-Newton.
 void GlobalStart(Ranking& rk, size_t i, const Evaluator& ev, double* x, double* chi2_x, Eigen::VectorXd* r_x,
-                 Eigen::VectorXd* J) {
+                 Eigen::VectorXd* J, std::vector<std::pair<double, Eigen::VectorXd>>* grid) {
   const Candidate& cd = rk.pool[i];
   const CandidateFit& f = rk.fits[i];
   const double jj = f.signature.squaredNorm();
@@ -481,6 +485,7 @@ void GlobalStart(Ranking& rk, size_t i, const Evaluator& ev, double* x, double* 
     rk.Progress("step " + std::to_string(rk.step) + ": global grid " + std::to_string(k + 1) + "/" +
                 std::to_string(points.size()) + " for " + label);
     const ResidualSet rs = ev.At(cd, points[k]);
+    if (rs.ok) grid->emplace_back(points[k], rs.r);
     if (rs.ok && rs.r.squaredNorm() < *chi2_x) {
       *x = points[k];
       *chi2_x = rs.r.squaredNorm();
@@ -493,6 +498,53 @@ void GlobalStart(Ranking& rk, size_t i, const Evaluator& ev, double* x, double* 
     *J = Signature(ev, cd, *x, *r_x, h);
     if (J->size() == 0) *J = f.signature;  // no step within the bounds: the base's slope
   }
+}
+
+// Continuation in record length, for a global candidate (dynamic records: the cells are
+// sample-major, so the first n cells are the first n / N of the record). A parameter that shifts a
+// frequency has one chi^2 basin per cycle of phase drift over the record, narrower than the
+// grid's spacing on a long one (mass +5 % on a 6.2 Hz bounce over 7 s: basins ~1 % wide, grid
+// steps 17 %), and the grid's best point on the whole record can sit in the wrong basin. On the
+// first 1/8 of the cells the basins are 8x wider: the grid point best there (the grid's runs are
+// reused), refined by Gauss-Newton on 1/8, 1/4, 1/2 and then all of the cells. Stops after the
+// first stage when that moved nothing (a record at the noise level). Returns whether it ended
+// below *chi2_x (the whole record's), and then updates x, chi2_x, r_x and f's stderr.
+bool ContinuationRefit(const Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& ev,
+                       const std::vector<std::pair<double, Eigen::VectorXd>>& grid, double* x, double* chi2_x,
+                       Eigen::VectorXd* r_x) {
+  const Eigen::Index n = rk.r0.size();
+  if (n < 64 || grid.empty()) return false;
+  double xc = cd.base;
+  Eigen::VectorXd rc = rk.r0;
+  Eigen::Index m = n / 8;
+  double best = rk.r0.head(m).squaredNorm();
+  for (const auto& [v, r] : grid) {
+    if (r.size() != n) continue;
+    const double c = r.head(m).squaredNorm();
+    if (c < best) {
+      best = c;
+      xc = v;
+      rc = r;
+    }
+  }
+  const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+  CandidateFit tmp = f;
+  for (int stage = 0; m <= n; ++stage, m = (m == n ? n + 1 : std::min(n, 2 * m))) {
+    Eigen::VectorXd J = Signature(ev, cd, xc, rc, h);
+    if (J.size() != n) return false;
+    double chi2_m = rc.head(m).squaredNorm();
+    const double before = chi2_m;
+    GaussNewtonRefit(cd, tmp, ev, J, &xc, &chi2_m, &rc, m);
+    // Nothing in the first part of the record (noise): leave the usual refit's answer.
+    if (stage == 0 && xc == cd.base && before - chi2_m < 1.0) return false;
+  }
+  const double chi2_c = rc.squaredNorm();
+  if (!(chi2_c < *chi2_x)) return false;
+  *x = xc;
+  *chi2_x = chi2_c;
+  *r_x = rc;
+  f.stderr_ = tmp.stderr_;
+  return true;
 }
 
 // Refit of the k-th candidate by score (a leader, or a global candidate), or its linear
@@ -537,7 +589,8 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
   } else if (global) {
     f.global = true;
     Eigen::VectorXd J;
-    GlobalStart(rk, i, ev, &x, &chi2_x, &r_x, &J);
+    std::vector<std::pair<double, Eigen::VectorXd>> grid;
+    GlobalStart(rk, i, ev, &x, &chi2_x, &r_x, &J, &grid);
     // A candidate that is not a leader by score and whose best point on the whole range drops
     // chi^2 by less than the leaders' screen is not refined further (saves the Gauss-Newton runs
     // on a record at the noise level); the standard error is the one at that point.
@@ -545,6 +598,12 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
       GaussNewtonRefit(cd, f, ev, J, &x, &chi2_x, &r_x);
     else if (J.size() && J.norm() > 0.0)
       f.stderr_ = 1.0 / J.norm();
+    // Only where the usual refit left the error above the noise (a null record costs nothing).
+    if (opt.continuation && rk.ErrorOf(chi2_x) > 1.2) {
+      rk.Progress("step " + std::to_string(rk.step) + ": " + cd.name + "." + cd.parameter +
+                  " by continuation over the record's length");
+      ContinuationRefit(rk, cd, f, ev, grid, &x, &chi2_x, &r_x);
+    }
   } else {
     GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x);
   }

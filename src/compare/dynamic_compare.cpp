@@ -692,10 +692,58 @@ NumericsEstimate EstimateNumerics(const Case& c, const DynamicTable& t, const Ei
 
 }  // namespace
 
+namespace {
+
+// Where the baseline's chi^2 lies (per channel, forced / free, strongest band) and whether any fit
+// came near the noise (error <= 3).
+Dominance Dominate(const Eigen::MatrixXd& R, const std::vector<int>& forced, const DynamicDiagnosis& d) {
+  Dominance m;
+  double total = 0.0, in_forced = 0.0;
+  std::vector<double> per(static_cast<size_t>(R.cols()), 0.0);
+  for (Eigen::Index i = 0; i < R.rows(); ++i)
+    for (Eigen::Index k = 0; k < R.cols(); ++k) {
+      const double r = R(i, k);
+      if (!std::isfinite(r)) continue;
+      per[static_cast<size_t>(k)] += r * r;
+      total += r * r;
+      if (static_cast<size_t>(i) < forced.size() && forced[static_cast<size_t>(i)]) in_forced += r * r;
+    }
+  if (total > 0.0) {
+    for (size_t k = 0; k < per.size() && k < d.channels.size(); ++k)
+      m.channels.emplace_back(d.channels[k], per[k] / total);
+    std::sort(m.channels.begin(), m.channels.end(),
+              [](const auto& a, const auto& b) { return a.second > b.second; });
+    m.forced_fraction = in_forced / total;
+    m.free_fraction = 1.0 - m.forced_fraction;
+  }
+  for (const BandError& b : d.bands)
+    if (b.fraction > m.band.fraction) m.band = b;
+  double best = d.error;
+  for (const CandidateFit& f : d.ranking)
+    if (f.name != "discretisation" && std::isfinite(f.error_after)) best = std::min(best, f.error_after);
+  for (const auto& s : d.steps)
+    if (std::isfinite(s.error)) best = std::min(best, s.error);
+  m.best_error_after = best;
+  m.far_above_noise = best > 3.0;
+  return m;
+}
+
+// c with every cable's elements refined by (to - 1) / (from - 1), from the largest nodes per cable.
+Case WithNodes(const Case& c, int from, int to) {
+  Case r = c;
+  const double f = static_cast<double>(to - 1) / static_cast<double>(std::max(1, from - 1));
+  auto scale = [&](int n) { return std::max(n, 1 + static_cast<int>(std::lround((n - 1) * f))); };
+  for (Cable& cb : r.cables) cb.nodes = scale(cb.nodes);
+  r.discretization.nodes = scale(r.discretization.nodes);
+  return r;
+}
+
+}  // namespace
+
 DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const Eigen::VectorXd& sigma,
                                  const DynamicDiagnosisOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
-  const Case c = FreezeCommandedLengths(c_in);
+  Case c = FreezeCommandedLengths(c_in);
   const SimulationSettings s = CompareSimulationSettings(c, t);
   const Eigen::Index K = t.values.rows(), C = t.values.cols();
   // Cell order: sample-major (row i, channel k) over measured cells.
@@ -739,13 +787,60 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   };
 
   DynamicDiagnosis d;
-  const DynamicPrediction before = PredictDynamic(c, t, s);
+  auto run0 = std::chrono::steady_clock::now();
+  DynamicPrediction before = PredictDynamic(c, t, s);
+  double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - run0).count();
   if (!before.ok)
     throw Error(c.path, 0, "", "a model run of the case as given", before.message,
                 ErrorCategory::kSolverFailure);
   if (opt.numerics) {
     if (opt.progress) opt.progress("numerics: the baseline again with twice the nodes and rtol / 10");
     d.numerics = EstimateNumerics(c, t, sigma, s, before, cells);
+    // --auto-nodes: refine to the suggested resolution (within the node and time limits), re-estimate.
+    const int from = d.numerics.nodes;
+    std::string stop;
+    const int cap = std::min(opt.auto_nodes, (limits::kMaxNodesPerCable + 1) / 2);
+    for (int round = 0; opt.auto_nodes > 0 && d.numerics.ok; ++round) {
+      const NumericsEstimate& ne = d.numerics;
+      if (ne.suggested_nodes <= ne.nodes) {
+        stop = "converged: the model's own error is below 0.2 noise units";
+        break;
+      }
+      if (ne.nodes >= cap) {
+        stop = "the node cap (" + std::to_string(cap) + " nodes per cable)";
+        break;
+      }
+      if (round == 3) {
+        stop = "three refinements";
+        break;
+      }
+      int to = std::min(ne.suggested_nodes, cap);
+      const double per_node2 = run_seconds / (static_cast<double>(ne.nodes) * ne.nodes);
+      if (per_node2 * to * to > opt.auto_nodes_seconds) {
+        to = std::max(ne.nodes, static_cast<int>(std::sqrt(opt.auto_nodes_seconds / per_node2)));
+        stop = "the time budget (" + std::to_string(opt.auto_nodes_seconds) + " s per model run)";
+        if (to <= ne.nodes) break;
+      }
+      if (opt.progress)
+        opt.progress("numerics: refining the case to " + std::to_string(to) +
+                     " nodes per cable (--auto-nodes)");
+      const Case refined = WithNodes(c, ne.nodes, to);
+      run0 = std::chrono::steady_clock::now();
+      DynamicPrediction p = PredictDynamic(refined, t, s);
+      if (!p.ok) {
+        stop = "the run at " + std::to_string(to) + " nodes failed: " + p.message;
+        break;
+      }
+      run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - run0).count();
+      c = refined;
+      before = std::move(p);
+      d.numerics = EstimateNumerics(c, t, sigma, s, before, cells);
+      if (!stop.empty()) break;  // the time budget held it short: no further round
+    }
+    if (opt.auto_nodes > 0) {
+      d.numerics.auto_from = d.numerics.nodes != from ? from : 0;
+      d.numerics.auto_stop = stop;
+    }
   }
   DiagnosisOptions o;
   if (d.numerics.ok) o.numerical_signature = d.numerics.signature;
@@ -764,6 +859,7 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   o.progress = opt.progress;
   o.grid = 0;
   o.global_grid = opt.global_grid;
+  o.continuation = true;  // the cells are sample-major
   o.threads = opt.threads;
   static_cast<Diagnosis&>(d) = Diagnose(c, DynamicCandidates(c, t), residuals, o);  // d.numerics stays
   d.channels = t.channels;
@@ -792,6 +888,7 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   }
   ResidualSpectrum(R, dt, d.n, d.modes.ok ? BodyModes(d.modes) : std::vector<Mode>{}, &d.bands, &d.peaks);
   EvidenceTimeline(cells, K, d);
+  d.dominance = Dominate(R, forced, d);
   d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return d;
 }

@@ -349,10 +349,18 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   w.Key("rtol").Value(ne.rtol).Key("refined_rtol").Value(ne.refined_rtol);
   w.Key("rms").Value(ne.rms).Key("worst").Value(ne.worst).Key("worst_channel").Value(ne.worst_channel);
   w.Key("suggested_nodes").Value(ne.suggested_nodes).Key("seconds").Value(ne.seconds);
+  w.Key("auto_from").Value(ne.auto_from).Key("auto_stop").Value(ne.auto_stop);
   w.Key("channels").BeginObject();
   for (const ChannelNumerics& ch : ne.channels)
     w.Key(ch.channel).BeginObject().Key("rms").Value(ch.rms).Key("max").Value(ch.max).EndObject();
   w.EndObject().EndObject();
+  const Dominance& dm = d.dominance;
+  w.Key("dominance").BeginObject().Key("far_above_noise").Value(dm.far_above_noise);
+  w.Key("best_error_after").Value(dm.best_error_after).Key("channels").BeginObject();
+  for (const auto& [name, share] : dm.channels) w.Key(name).Value(share);
+  w.EndObject().Key("forced_fraction").Value(dm.forced_fraction).Key("free_fraction").Value(dm.free_fraction);
+  w.Key("band").BeginObject().Key("f_lo").Value(dm.band.f_lo).Key("f_hi").Value(dm.band.f_hi);
+  w.Key("fraction").Value(dm.band.fraction).EndObject().EndObject();
   w.Key("outliers").BeginArray();
   for (const OutlierCell& oc : d.outliers) {
     w.BeginObject().Key("line").Value(oc.line).Key("column").Value(oc.channel);
@@ -395,6 +403,11 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
     Appendf(o, "%s\n", d.outliers.size() > 10 ? " ... (all in report.json)" : "");
   }
   Appendf(o, "baseline error %.3f (1.0 = the noise level)\n", d.error);
+  if (ne.auto_from > 0)
+    Appendf(o, "numerics: --auto-nodes refined the case from %d to %d nodes per cable (stopped at %s)\n",
+            ne.auto_from, ne.nodes, ne.auto_stop.c_str());
+  else if (!ne.auto_stop.empty())
+    Appendf(o, "numerics: --auto-nodes kept %d nodes per cable (%s)\n", ne.nodes, ne.auto_stop.c_str());
   if (ne.ok) {
     Appendf(
         o,
@@ -436,6 +449,29 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   Appendf(o, "\n");
   PrintModes(o, d.modes, 8);
   PrintDiagnosis(o, d);
+  if (dm.far_above_noise) {
+    Appendf(
+        o,
+        "far above the noise for every candidate (the best fit leaves error %.3g): a significance against "
+        "the noise means little here. The misfit is in",
+        dm.best_error_after);
+    for (size_t k = 0; k < dm.channels.size() && k < 3; ++k)
+      Appendf(o, "%s %s %.0f %%", k ? "," : "", dm.channels[k].first.c_str(), 100.0 * dm.channels[k].second);
+    Appendf(o, "; forced %.0f %%, free %.0f %%", 100.0 * dm.forced_fraction, 100.0 * dm.free_fraction);
+    if (dm.band.fraction > 0.0)
+      Appendf(o, "; %.3g-%.3g Hz %.0f %%", dm.band.f_lo, dm.band.f_hi, 100.0 * dm.band.fraction);
+    std::vector<const CandidateFit*> by_share;
+    for (const CandidateFit& f : d.ranking)
+      if (f.name != "discretisation") by_share.push_back(&f);
+    std::stable_sort(by_share.begin(), by_share.end(), [](const CandidateFit* a, const CandidateFit* b) {
+      return a->delta_chi2 > b->delta_chi2;
+    });
+    Appendf(o, ".\n  by the share of the misfit they explain:");
+    for (size_t k = 0; k < by_share.size() && k < 5; ++k)
+      Appendf(o, "%s %s %.1f %%", k ? "," : "", Label(*by_share[k]).c_str(),
+              d.chi2 > 0.0 ? 100.0 * std::max(0.0, by_share[k]->delta_chi2) / d.chi2 : 0.0);
+    Appendf(o, "\n");
+  }
   if (d.numerics_limited && ne.suggested_nodes > ne.nodes)
     Appendf(o, "  refine to about %d nodes per cable (discretization.nodes) and compare again\n",
             ne.suggested_nodes);

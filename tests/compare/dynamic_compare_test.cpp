@@ -13,6 +13,7 @@
 #include <catch2/catch.hpp>
 
 #include "cdpm/compare/dynamic_compare.hpp"
+#include "cdpm/compare/report.hpp"
 #include "cdpm/core/error.hpp"
 #include "cdpm/dynamics/modal.hpp"
 #include "cdpm/dynamics/sensor.hpp"
@@ -138,7 +139,7 @@ TEST_CASE("dynamic diagnosis: estimated noise is the generating sigma", "[compar
   }
 }
 
-TEST_CASE("dynamic diagnosis finds each hidden effect", "[compare]") {
+TEST_CASE("release-only: dynamic diagnosis finds each hidden effect", "[compare]") {
   const std::vector<Hidden> hidden = {
       {"cable_damping", "coefficient", 0.07,
        [](Case& c) {
@@ -178,7 +179,7 @@ TEST_CASE("dynamic diagnosis finds each hidden effect", "[compare]") {
   }
 }
 
-TEST_CASE("dynamic diagnosis finds hidden transport terms (boolean: probe)", "[compare]") {
+TEST_CASE("release-only: dynamic diagnosis finds hidden transport terms (boolean: probe)", "[compare]") {
   Case truth = Base();
   truth.effects.transport_terms = {true, true};
   const DynamicDiagnosis d = Run(Measure(truth, 31));
@@ -188,7 +189,7 @@ TEST_CASE("dynamic diagnosis finds hidden transport terms (boolean: probe)", "[c
   CHECK(d.ranking[0].error_after <= 1.2);
 }
 
-TEST_CASE("dynamic diagnosis names a mass error as a parameter", "[compare]") {
+TEST_CASE("release-only: dynamic diagnosis names a mass error as a parameter", "[compare]") {
   Case truth = Base();
   truth.end_effector.mass *= 1.05;
   const DynamicDiagnosis d = Run(Measure(truth, 41));
@@ -199,7 +200,7 @@ TEST_CASE("dynamic diagnosis names a mass error as a parameter", "[compare]") {
   CHECK(d.ranking[0].error_after <= 1.2);
 }
 
-TEST_CASE("dynamic diagnosis: extra length against an EA change is ambiguous", "[compare]") {
+TEST_CASE("release-only: dynamic diagnosis: extra length against an EA change is ambiguous", "[compare]") {
   // Four cables of nearly equal length: a series compliance e / EA per cable and a relative
   // EA change x (compliance x L / EA) differ by the 3 % spread of L only (and by where along
   // the cable the compliance sits), cos^2 ~ 0.96 between their signatures. At 5x the smallest
@@ -293,7 +294,7 @@ TEST_CASE("dynamic diagnosis: a tension proxy's gain is recovered per channel", 
   CHECK(f.error_after <= 1.2);
 }
 
-TEST_CASE("dynamic diagnosis finds hidden body damping among all candidates", "[compare]") {
+TEST_CASE("release-only: dynamic diagnosis finds hidden body damping among all candidates", "[compare]") {
   // Damping of the mass's swing along world x (a point mass: body axes are world axes): about 6 %
   // of critical for the pendulum modes, the size a real rig's platform shows.
   Case truth = Base();
@@ -306,6 +307,46 @@ TEST_CASE("dynamic diagnosis finds hidden body damping among all candidates", "[
   CHECK(std::abs(f.value - 2.0) < 3.0 * f.stderr_);
   CHECK(std::abs(f.value / 2.0 - 1.0) < 0.1);
   CHECK(f.error_after <= 1.2);
+}
+
+TEST_CASE("far above the noise: the report says where the misfit is and ranks by the share explained",
+          "[compare]") {
+  // A rig whose misfit none of the candidates offered can explain (body damping 10x the size above,
+  // only `mass` and `EA` offered): the error stays far above the noise, and the dominance says
+  // where the chi^2 is. The same record with nothing hidden is not flagged.
+  Case truth = Base();
+  truth.effects.body_damping = {true, Eigen::Vector3d(20.0, 0.0, 0.0), Eigen::Vector3d::Zero()};
+  DynamicDiagnosisOptions o;
+  o.modes = false;
+  o.numerics = false;
+  o.candidates = {"mass", "EA"};
+  const DynamicDiagnosis d = DiagnoseDynamic(Base(), Measure(truth, 82), Sigma(), o);
+  const Dominance& m = d.dominance;
+  INFO("error " << d.error << ", best after " << m.best_error_after << ", forced " << m.forced_fraction
+                << ", top channel " << (m.channels.empty() ? "" : m.channels[0].first));
+  CHECK(m.far_above_noise);
+  CHECK(m.best_error_after > 3.0);
+  CHECK(m.best_error_after <= d.error);
+  REQUIRE(m.channels.size() == kChannels.size());
+  double sum = 0.0;
+  for (size_t k = 0; k < m.channels.size(); ++k) {
+    sum += m.channels[k].second;
+    if (k > 0) CHECK(m.channels[k].second <= m.channels[k - 1].second);
+  }
+  CHECK(sum == Approx(1.0).epsilon(1e-9));
+  CHECK(m.forced_fraction + m.free_fraction == Approx(1.0));
+  // The damping acts along x: x or the tensions carry the misfit, not y.
+  CHECK(m.channels[0].first != "y");
+  CHECK(m.band.fraction > 0.0);
+  const DynamicTable record = Measure(truth, 82);
+  const std::string text =
+      MakeDynamicReport(Base(), record, d, CompareInputs{"case", "record", {}, false}).text;
+  CHECK_THAT(text, Catch::Matchers::Contains("far above the noise for every candidate"));
+  CHECK_THAT(text, Catch::Matchers::Contains("by the share of the misfit they explain"));
+
+  const DynamicDiagnosis null = DiagnoseDynamic(Base(), Measure(Base(), 83), Sigma(), o);
+  CHECK_FALSE(null.dominance.far_above_noise);
+  CHECK(null.dominance.best_error_after < 1.5);
 }
 
 TEST_CASE("dynamic windows: a record at constant lengths is one free window", "[compare]") {
@@ -484,7 +525,7 @@ TEST_CASE("outliers: a smooth noisy record loses no cell, isolated bad cells are
   }
 }
 
-TEST_CASE("outliers: one corrupted cell changes no verdict", "[compare]") {
+TEST_CASE("release-only: outliers: one corrupted cell changes no verdict", "[compare]") {
   // The null record and a hidden cable damping record, each with one cell corrupted: a 100 N
   // spike on a tension of about 30 N (2000 noise levels) and a 1e160 in another run.
   Case damped = Base();
@@ -543,7 +584,8 @@ TEST_CASE("release-only: the lumped 33-node generator of the numerics test is co
   }
 }
 
-TEST_CASE("numerics: a record of a converged model is no effect for a coarse one", "[compare]") {
+TEST_CASE("release-only: numerics: a record of a converged model is no effect for a coarse one",
+          "[compare]") {
   // The rig simulated by cdpm's other scheme (lumped) at 33 nodes per cable, diagnosed with the
   // case's own du2012 at 5 nodes. The generator is converged well below what is tested: at 65
   // nodes its readings move by at most 0.6 noise units RMS (the tensions; checked below), the
@@ -589,7 +631,41 @@ TEST_CASE("numerics: a record of a converged model is no effect for a coarse one
   CHECK(std::abs(dm.ranking[0].value / 0.05 - 1.0) < 0.25);
 }
 
-TEST_CASE("dynamic diagnosis finds hidden cable losses: string damping and pulley friction", "[compare]") {
+TEST_CASE("release-only: --auto-nodes refines a coarse case until its own error is below the noise",
+          "[compare]") {
+  // The numerics test's record (lumped, 33 nodes, converged to 0.6 noise units), diagnosed with the
+  // same scheme at 5 nodes (tens of noise units of its own error). With auto_nodes the diagnosis
+  // first refines the case to the suggested resolution and estimates again; the baseline error
+  // then falls to what the record holds. (du2012 converges more slowly than the second order the
+  // suggestion assumes: at 41 nodes it is still 1.4 noise units from its refinement.)
+  const DynamicTable t = Measure(Lumped(33), 41);
+  DynamicDiagnosisOptions o;
+  o.modes = false;
+  o.candidates = {"mass", "EA"};
+  const DynamicDiagnosis coarse = DiagnoseDynamic(Lumped(5), t, Sigma(), o);
+  o.auto_nodes = 29;
+  const DynamicDiagnosis d = DiagnoseDynamic(Lumped(5), t, Sigma(), o);
+  INFO("coarse: error " << coarse.error << ", numerics worst " << coarse.numerics.worst << ", suggested "
+                        << coarse.numerics.suggested_nodes);
+  INFO("auto: " << d.numerics.auto_from << " -> " << d.numerics.nodes << " nodes (" << d.numerics.auto_stop
+                << "), error " << d.error << ", numerics worst " << d.numerics.worst << ", verdict "
+                << d.verdict);
+  REQUIRE(d.numerics.ok);
+  CHECK(d.numerics.auto_from == 5);
+  CHECK(d.numerics.nodes >= std::min(29, coarse.numerics.suggested_nodes));
+  CHECK(d.numerics.worst < 1.0);  // at 5 nodes: 34
+  CHECK(d.error < 0.2 * coarse.error);
+  CHECK(d.error < 1.5);
+  CHECK(d.verdict == "none");
+  // The cap holds: never more nodes than asked for.
+  o.auto_nodes = 9;
+  const DynamicDiagnosis capped = DiagnoseDynamic(Lumped(5), t, Sigma(), o);
+  CHECK(capped.numerics.nodes == 9);
+  CHECK(capped.numerics.auto_stop.find("node cap") != std::string::npos);
+}
+
+TEST_CASE("release-only: dynamic diagnosis finds hidden cable losses: string damping and pulley friction",
+          "[compare]") {
   // Each loss hidden in the record (string damping at 0.43 of its candidate's upper bound, a
   // Coulomb friction of 0.8 N at every pulley, 8 % of its bound), the diagnosis run on the case
   // without it among the damping candidates (the other losses are its confounders).

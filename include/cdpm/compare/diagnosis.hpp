@@ -147,6 +147,11 @@ struct DiagnosisOptions {
   /// intervals over their range, then Gauss-Newton from its best point, whatever their score and
   /// beyond max_refits (see the file comment); 0: off (local refits only).
   int global_grid = 6;
+  /// Global refits also by continuation in record length (time series, whose cells are
+  /// sample-major): the grid's best point on the first 1/8 of the cells, Gauss-Newton on 1/8, 1/4,
+  /// 1/2, all; kept when it ends lower. Finds a frequency-shifting parameter whose chi^2 over the
+  /// whole record has basins narrower than the grid's spacing (one per cycle of phase drift).
+  bool continuation = false;
   /// Leaders refitted per ranking: those with a score of at least leader_fraction times the
   /// significance threshold, at most max_refits of them (< 0: all), at least min_refits.
   double leader_fraction = 0.2;

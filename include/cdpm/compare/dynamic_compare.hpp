@@ -158,6 +158,10 @@ struct NumericsEstimate {
   /// the worst channel (second-order convergence: the baseline's error is ~4/3 of the change);
   /// the baseline's nodes when it is there already; 0 for the quasi_static scheme.
   int suggested_nodes = 0;
+  /// DynamicDiagnosisOptions::auto_nodes: the case's nodes per cable before the diagnosis refined
+  /// it (0: not refined; `nodes` is then the case's own), and why refining stopped where it did.
+  int auto_from = 0;
+  std::string auto_stop;
   Eigen::VectorXd signature;  ///< (refined - baseline) / sigma over the measured cells, sample-major
   double seconds = 0.0;
 };
@@ -172,7 +176,27 @@ struct DynamicDiagnosisOptions {
   /// Structural candidates (EffectSpec::structural) refitted globally on a grid of this many
   /// intervals, whatever their score (DiagnosisOptions::global_grid); 0: local refits only.
   int global_grid = 6;
+  /// Above 0: before ranking, refine the case to the estimate's suggested_nodes (its own error
+  /// about 0.2 noise units in the worst channel) and estimate again, up to this many nodes per
+  /// cable (and half the node limit, so that the estimate's own refinement still fits), at most
+  /// three times, and only while one model run is predicted (cost ~ nodes^2) to take at most
+  /// auto_nodes_seconds. The diagnosis then runs at the refined resolution.
+  int auto_nodes = 0;
+  double auto_nodes_seconds = 30.0;
   std::function<void(const std::string&)> progress;
+};
+
+/// What dominates the misfit, for records no candidate brings near the noise (a real rig, whose
+/// noise estimate is far below any model's attainable accuracy): each channel's share of the
+/// baseline chi^2, the forced and free phases' shares and the band with the largest share. When
+/// far_above_noise, the report ranks the candidates by the share they explain
+/// (explained_fraction) instead of by their significance against the noise.
+struct Dominance {
+  bool far_above_noise = false;  ///< the best fit (any candidate, or the steps) leaves error > 3
+  double best_error_after = NAN;
+  std::vector<std::pair<std::string, double>> channels;  ///< share of chi^2, largest first
+  double forced_fraction = 0.0, free_fraction = 0.0;
+  BandError band;  ///< the band with the largest share (empty when the spectrum was not taken)
 };
 
 struct DynamicDiagnosis : Diagnosis {
@@ -189,6 +213,7 @@ struct DynamicDiagnosis : Diagnosis {
   double seconds = 0.0;               ///< wall time of the diagnosis
   std::vector<OutlierCell> outliers;  ///< cells left out before the diagnosis (ExcludeOutliers)
   NumericsEstimate numerics;
+  Dominance dominance;
 };
 
 /// The whole diagnosis. @throws cdpm::Error when the case as given cannot be run.
