@@ -126,7 +126,7 @@ LengthSchedule MakeLengthSchedule(const Case& c, const Eigen::VectorXd& L0, doub
                     found);
       }
       const int K = std::max(2, static_cast<int>(K_need));
-      const bool whole = K == static_cast<int>(K_full);
+      const bool whole = K_need == K_full;  // K_full may exceed an int when the run ends early
       Eigen::VectorXd t(K);
       Eigen::MatrixXd L(K, n);
       const StaticSettings s = StaticSettingsFromCase(c, c.drive.pose_path.statics);
