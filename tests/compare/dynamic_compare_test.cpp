@@ -309,8 +309,11 @@ TEST_CASE("release-only: dynamic diagnosis finds hidden body damping among all c
   CHECK(f.error_after <= 1.2);
 }
 
-TEST_CASE("far above the noise: the report says where the misfit is and ranks by the share explained",
-          "[compare]") {
+// Release-only: 4 s in Release, 105 s under the sanitizers (two diagnoses with global refits); the
+// dominance code runs in every dynamic diagnosis, so the sanitizer run still takes it.
+TEST_CASE(
+    "release-only: far above the noise: the report says where the misfit is and ranks by the share explained",
+    "[compare]") {
   // A rig whose misfit none of the candidates offered can explain (body damping 10x the size above,
   // only `mass` and `EA` offered): the error stays far above the noise, and the dominance says
   // where the chi^2 is. The same record with nothing hidden is not flagged.
