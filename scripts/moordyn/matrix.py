@@ -110,7 +110,11 @@ def noise_free(rec, sysd, t_out, cache, build):
         d = dict(sysd)
         off = h.get("offset", 0.0)
         d["L"] = sysd["L"] + off
-        kw = cv.moordyn_model(d, MD_SEGMENTS, sysd["mass"] * h.get("mass", 1.0), sysd["pose"])
+        # MoorDyn's initial static solve starts from the nominal pose moved by the offset: from 5 cm
+        # off it did not settle, and the mass started bouncing 4 cm (T1's noise estimate 77 N for 20).
+        pose = list(sysd["pose"])
+        pose[2] -= off
+        kw = cv.moordyn_model(d, MD_SEGMENTS, sysd["mass"] * h.get("mass", 1.0), pose)
         kw.update(t_out=t_gen, tscheme="RK4", cfl=0.15, BA=h.get("BA", 0.0), EA=sysd["EA"] * h.get("EA", 1.0))
         # RK4 on the damping eigenvalue ~ -4 BA / (rho l^2) needs h |lambda| < 2.78: the CFL step
         # (8.5e-5 s) holds for BA = 50 N s (0.84), not for 500; then a step with h |lambda| = 2.
