@@ -262,6 +262,8 @@ int main(int argc, char** argv) {
       std::cerr << kUsage;
       return 2;
     }
+    if (auto_nodes > 0 && !numerics)
+      throw Error("", 0, "--auto-nodes", "the numerics estimate it refines from", "--no-numerics as well");
     Outputs out{out_dir, "", write_case};
     if (modes_only) {
       if (!out_dir.empty()) out.Check("modes.json");

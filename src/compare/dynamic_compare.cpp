@@ -818,7 +818,9 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
       const double per_node2 = run_seconds / (static_cast<double>(ne.nodes) * ne.nodes);
       if (per_node2 * to * to > opt.auto_nodes_seconds) {
         to = std::max(ne.nodes, static_cast<int>(std::sqrt(opt.auto_nodes_seconds / per_node2)));
-        stop = "the time budget (" + std::to_string(opt.auto_nodes_seconds) + " s per model run)";
+        char budget[64];
+        std::snprintf(budget, sizeof budget, "the time budget (%g s per model run)", opt.auto_nodes_seconds);
+        stop = budget;
         if (to <= ne.nodes) break;
       }
       if (opt.progress)
