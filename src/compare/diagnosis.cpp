@@ -409,9 +409,11 @@ void KeepLinearEstimate(Ranking& rk, const Candidate& cd, CandidateFit& f) {
 // candidate that leaves a misfit of many noise units (whose standard error means little). A
 // predicted step that small is not run.
 // n >= 0: fitted on the first n cells only (*chi2_x is then their chi^2; the residuals and the
-// Jacobian stay whole), for the continuation of ContinuationRefit.
+// Jacobian stay whole), for the continuation of ContinuationRefit; J_final (optional) is then
+// the last Jacobian when it was taken at the final value, else empty (the next stage reuses it).
 void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev, const Eigen::VectorXd& J0,
-                      double* x, double* chi2_x, Eigen::VectorXd* r_x, Eigen::Index n = -1) {
+                      double* x, double* chi2_x, Eigen::VectorXd* r_x, Eigen::Index n = -1,
+                      Eigen::VectorXd* J_final = nullptr) {
   const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
   const Eigen::Index m = n < 0 ? r_x->size() : std::min(n, r_x->size());
   Eigen::VectorXd J = J0;
@@ -446,6 +448,12 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
     if (std::abs(dx) * std::sqrt(jjx) < tol) break;
   }
   if (J_at == *x && J.size() == r_x->size()) f.stderr_ = 1.0 / J.head(m).norm();
+  if (J_final) {
+    if (J_at == *x && J.size() == r_x->size())
+      *J_final = std::move(J);
+    else
+      J_final->resize(0);
+  }
 }
 
 // The points of a global search over [lo, hi]: `intervals` of a linear grid, or of a
@@ -529,12 +537,14 @@ bool ContinuationRefit(const Ranking& rk, const Candidate& cd, CandidateFit& f, 
   }
   const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
   CandidateFit tmp = f;
+  Eigen::VectorXd J;  // at xc: the previous stage's last Jacobian when it was taken there
   for (int stage = 0; m <= n; ++stage, m = (m == n ? n + 1 : std::min(n, 2 * m))) {
-    Eigen::VectorXd J = Signature(ev, cd, xc, rc, h);
+    if (J.size() != n) J = Signature(ev, cd, xc, rc, h);
     if (J.size() != n) return false;
     double chi2_m = rc.head(m).squaredNorm();
     const double before = chi2_m;
-    GaussNewtonRefit(cd, tmp, ev, J, &xc, &chi2_m, &rc, m);
+    const Eigen::VectorXd J0 = J;
+    GaussNewtonRefit(cd, tmp, ev, J0, &xc, &chi2_m, &rc, m, &J);
     // Nothing in the first part of the record (noise): leave the usual refit's answer.
     if (stage == 0 && xc == cd.base && before - chi2_m < 1.0) return false;
   }
@@ -827,6 +837,25 @@ void CheckHoldout(const Case& c, const std::vector<Candidate>& added, const std:
   }
 }
 
+// After a swap: `current` is c with the steps at their joint values, and each step's error is
+// that of the first k steps at those values (chi2: all of them).
+void StepErrors(const Case& c, const ResidualFunction& residuals, const std::vector<Candidate>& added,
+                const std::vector<double>& values, double chi2, Case& current, Diagnosis& d,
+                std::atomic<int>* live) {
+  current = c;
+  for (size_t k = 0; k < added.size(); ++k) {
+    added[k].apply(current, values[k]);
+    if (k + 1 == added.size()) {
+      d.steps[k].error = std::sqrt(chi2 / std::max(1, d.n));
+      break;
+    }
+    ++d.model_evaluations;
+    ++*live;
+    const ResidualSet rs = residuals(current);
+    d.steps[k].error = rs.ok ? std::sqrt(rs.r.squaredNorm() / std::max(1, d.n)) : NAN;
+  }
+}
+
 // Swaps (diagnosis.hpp): each step against its two closest rivals, by first-ranking signatures,
 // in the joint refit of all the steps; a rival that fits better takes the step's place.
 void SwapRivals(const Case& c, const ResidualFunction& residuals, const DiagnosisOptions& opt,
@@ -889,18 +918,7 @@ void SwapRivals(const Case& c, const ResidualFunction& residuals, const Diagnosi
   if (!swapped) return;
   // The verdict is the first step's: the joint analysis preferred its rival.
   if (!d.steps.empty() && !d.steps[0].replaced.empty()) d.verdict = d.steps[0].name;
-  current = c;
-  for (size_t k = 0; k < added.size(); ++k) {
-    added[k].apply(current, values[k]);
-    if (k + 1 == added.size()) {
-      d.steps[k].error = std::sqrt(chi2 / std::max(1, d.n));
-      break;
-    }
-    ++d.model_evaluations;
-    ++*live;
-    const ResidualSet rs = residuals(current);
-    d.steps[k].error = rs.ok ? std::sqrt(rs.r.squaredNorm() / std::max(1, d.n)) : NAN;
-  }
+  StepErrors(c, residuals, added, values, chi2, current, d, live);
 }
 
 // After the swaps a step may no longer pay for itself (it stood in for what a rival now
@@ -927,6 +945,131 @@ void DropInsignificant(const Case& c, const ResidualFunction& residuals, std::ve
   }
 }
 
+// Ambiguous steps (diagnosis.hpp): each rival the ranking could not tell from a step is refitted
+// jointly with the other steps in the step's place (the rivals of one step in parallel); the
+// best of the step and its rivals takes the place, and the others within (inflation times) the
+// significance threshold of it are the step's alternatives, at their joint fits.
+void ResolveAmbiguous(const Case& c, const ResidualFunction& residuals, const DiagnosisOptions& opt,
+                      std::vector<Candidate>& added, std::vector<double>& values,
+                      std::vector<Candidate>& pool, Case& current, Diagnosis& d, std::atomic<int>* live) {
+  double chi2 = d.residual_after.squaredNorm();
+  bool changed = false;
+  for (size_t i = 0; i < added.size(); ++i) {
+    DiagnosisStep& st = d.steps[i];
+    if (st.alternatives.empty()) continue;
+    // The rivals as candidates of the pool (a swap may have put the step's first choice there),
+    // each started from its fit in the ranking that found the tie (the base value: the swap's).
+    std::vector<size_t> rivals;
+    std::vector<double> start;
+    auto add_rival = [&](const std::string& name, const std::string& parameter, double x0, bool has_x0) {
+      if (name == added[i].name && parameter == added[i].parameter) return;
+      for (size_t p = 0; p < pool.size(); ++p)
+        if (pool[p].name == name && pool[p].parameter == parameter &&
+            std::find(rivals.begin(), rivals.end(), p) == rivals.end()) {
+          rivals.push_back(p);
+          start.push_back(has_x0 && std::isfinite(x0) ? std::clamp(x0, pool[p].lo, pool[p].hi)
+                                                      : pool[p].base);
+        }
+    };
+    for (const StepAlternative& a : st.alternatives) add_rival(a.name, a.parameter, a.value, true);
+    if (!st.replaced.empty()) {
+      const size_t dot = st.replaced.find('.');
+      add_rival(st.replaced.substr(0, dot), dot == std::string::npos ? "" : st.replaced.substr(dot + 1), 0.0,
+                false);
+    }
+    st.alternatives.clear();
+    if (rivals.empty()) continue;
+    double inflation = 1.0;
+    for (const CandidateFit& f : d.ranking)
+      if (f.name == added[i].name && f.parameter == added[i].parameter)
+        inflation = std::max(1.0, f.inflation);
+    struct Trial {
+      bool ok = false;
+      std::vector<double> v, se;
+      Eigen::VectorXd r;
+    };
+    std::vector<Trial> trials(rivals.size());
+    if (opt.progress)
+      opt.progress(std::to_string(live->load()) + " model runs done; " + std::to_string(rivals.size()) +
+                   " rival(s) of " + added[i].name + "." + added[i].parameter +
+                   " refitted with the other steps");
+    Evaluator ev;
+    ev.f = &residuals;
+    ev.count = &d.model_evaluations;
+    ev.live = live;
+    ParallelFor(rivals.size(), opt.threads, ev, [&](size_t k, const Evaluator& e) {
+      std::vector<Candidate> trial = added;
+      trial[i] = pool[rivals[k]];
+      Trial& t = trials[k];
+      t.v = values;
+      t.v[i] = start[k];
+      const int before = *e.count;
+      t.ok = JointRefit(c, trial, residuals, &t.v, &t.se, &t.r, e.count);
+      *live += *e.count - before;
+    });
+    // The best of the step (chi2) and its rivals takes the place.
+    size_t best = rivals.size();
+    double best_chi2 = chi2;
+    for (size_t k = 0; k < rivals.size(); ++k)
+      if (trials[k].ok && trials[k].r.squaredNorm() < best_chi2) {
+        best = k;
+        best_chi2 = trials[k].r.squaredNorm();
+      }
+    const StepAlternative own{added[i].name, added[i].parameter, values[i], st.stderr_,
+                              std::sqrt(chi2 / std::max(1, d.n))};
+    const double within = d.significance_threshold * inflation;  // as Decide's
+    if (best < rivals.size()) {
+      const size_t p = rivals[best];
+      if (st.replaced.empty()) st.replaced = st.name + "." + st.parameter;
+      st.name = pool[p].name;
+      st.parameter = pool[p].parameter;
+      st.is_parameter = pool[p].is_parameter;
+      std::swap(added[i], pool[p]);  // the old step is now pool[p], rival `best`'s slot
+      values = trials[best].v;
+      for (size_t k = 0; k < added.size(); ++k) {
+        d.steps[k].value = values[k];
+        d.steps[k].stderr_ = trials[best].se[k];
+      }
+      d.residual_after = trials[best].r;
+      chi2 = best_chi2;
+      changed = true;
+      if (own.error * own.error * std::max(1, d.n) - chi2 < within) st.alternatives.push_back(own);
+    }
+    for (size_t k = 0; k < rivals.size(); ++k) {
+      if (k == best || !trials[k].ok) continue;
+      const double ck = trials[k].r.squaredNorm();
+      if (ck - chi2 < within)
+        st.alternatives.push_back({pool[rivals[k]].name, pool[rivals[k]].parameter, trials[k].v[i],
+                                   trials[k].se[i], std::sqrt(ck / std::max(1, d.n))});
+    }
+  }
+  if (changed) StepErrors(c, residuals, added, values, chi2, current, d, live);
+}
+
+// DiagnosisStep::removal_delta_chi2 of each step (the runs in parallel).
+void RemovalCosts(const Case& c, const ResidualFunction& residuals, const DiagnosisOptions& opt,
+                  const std::vector<Candidate>& added, const std::vector<double>& values, Diagnosis& d,
+                  std::atomic<int>* live) {
+  const double chi2 = d.residual_after.squaredNorm();
+  if (added.size() == 1) {
+    d.steps[0].removal_delta_chi2 = d.chi2 - chi2;
+    return;
+  }
+  Evaluator ev;
+  ev.f = &residuals;
+  ev.count = &d.model_evaluations;
+  ev.live = live;
+  ParallelFor(added.size(), opt.threads, ev, [&](size_t i, const Evaluator& e) {
+    Case k = c;
+    for (size_t j = 0; j < added.size(); ++j)
+      if (j != i) added[j].apply(k, values[j]);
+    ++*e.count;
+    ++*live;
+    const ResidualSet rs = residuals(k);
+    d.steps[i].removal_delta_chi2 = rs.ok && rs.r.allFinite() ? rs.r.squaredNorm() - chi2 : NAN;
+  });
+}
+
 // Adds the significant leader (stepwise: and the next ones, re-ranked after each addition,
 // everything added refitted jointly) to d.fitted, d.steps and d.residual_after.
 void AddSteps(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
@@ -937,11 +1080,12 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
   std::vector<Eigen::VectorXd> fitted_sigs;
   std::vector<Candidate> added;
   std::vector<double> values;
+  std::vector<std::string> alts = d.alternatives;
   while (!fits.empty() && fits[0].significant) {
     if (d.steps.size() > 0) {
-      // A later step is taken only when the ranking would name it on its own.
+      // A later step is taken only when the ranking would name it on its own (or as the leader
+      // of an ambiguous verdict: see "Ambiguous steps" in diagnosis.hpp).
       std::string v;
-      std::vector<std::string> alts;
       bool limited = false;
       DecideWithNumerics(fits, d.significance_threshold, &v, &alts, &limited);
       if (limited) d.numerics_limited = true;
@@ -949,14 +1093,31 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
       if (v == "none") break;
     }
     const CandidateFit best = fits[0];
+    // The rivals of an ambiguous verdict, each by its best fit in this ranking (resolved by
+    // ResolveAmbiguous once every step is in).
+    std::vector<StepAlternative> rivals;
+    for (const std::string& name : alts) {
+      if (name == best.name) continue;
+      for (const CandidateFit& f : fits)
+        if (f.name == name && f.significant) {
+          rivals.push_back({f.name, f.parameter, f.value, f.stderr_, f.error_after});
+          break;
+        }
+    }
     const auto it = std::find_if(pool.begin(), pool.end(), [&](const Candidate& s) {
       return s.name == best.name && s.parameter == best.parameter;
     });
     CDPM_DEMAND(it != pool.end(), "ranked candidate not in the pool");
     it->apply(current, best.value);
     d.residual_after = best.residual_after;
-    d.steps.push_back(
-        {best.name, best.parameter, best.is_parameter, best.value, best.stderr_, best.error_after, {}});
+    d.steps.push_back({best.name,
+                       best.parameter,
+                       best.is_parameter,
+                       best.value,
+                       best.stderr_,
+                       best.error_after,
+                       {},
+                       rivals});
     fitted_sigs.push_back(best.signature);
     added.push_back(*it);
     values.push_back(best.value);
@@ -992,6 +1153,24 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     SwapRivals(c, residuals, opt, added, values, pool, current, d, live);
     DropInsignificant(c, residuals, added, values, current, d, live);
   }
+  if (opt.stepwise && !added.empty()) {
+    ResolveAmbiguous(c, residuals, opt, added, values, pool, current, d, live);
+    RemovalCosts(c, residuals, opt, added, values, d, live);
+    // The verdict: the step that explains the most, or "ambiguous" with what the data cannot
+    // tell from it.
+    size_t lead = 0;
+    for (size_t i = 1; i < d.steps.size(); ++i)
+      if (d.steps[i].removal_delta_chi2 > d.steps[lead].removal_delta_chi2) lead = i;
+    const DiagnosisStep& st = d.steps[lead];
+    d.verdict = st.alternatives.empty() ? st.name : "ambiguous";
+    d.alternatives.clear();
+    if (!st.alternatives.empty()) {
+      d.alternatives.push_back(st.name);
+      for (const StepAlternative& a : st.alternatives)
+        if (std::find(d.alternatives.begin(), d.alternatives.end(), a.name) == d.alternatives.end())
+          d.alternatives.push_back(a.name);
+    }
+  }
   d.fitted = current;
   if (!opt.holdout.empty() && !added.empty()) CheckHoldout(c, added, values, residuals, opt, d, live);
 }
@@ -1021,7 +1200,10 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
     d.bound_limited = FitLabel(d.ranking[0]);
   d.fitted = c;
   d.residual_after = base.r;
-  if (d.verdict != "none" && d.verdict != "ambiguous") AddSteps(c, cands, residuals, opt, d, &live);
+  // Stepwise, an ambiguous first ranking adds its leader too: the effects still missing are what
+  // can tell its rivals apart.
+  if (d.verdict != "none" && (d.verdict != "ambiguous" || opt.stepwise))
+    AddSteps(c, cands, residuals, opt, d, &live);
   return d;
 }
 

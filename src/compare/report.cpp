@@ -32,6 +32,14 @@ __attribute__((format(printf, 2, 3))) void Appendf(std::string& o, const char* f
 
 std::string Label(const CandidateFit& f) { return f.parameter.empty() ? f.name : f.name + "." + f.parameter; }
 
+// Whether the verdict names a parameter error: its step's kind (stepwise, the verdict is the step
+// that explains the most), else the leader's.
+bool VerdictIsParameter(const Diagnosis& d) {
+  for (const DiagnosisStep& s : d.steps)
+    if (s.name == d.verdict) return s.is_parameter;
+  return !d.ranking.empty() && d.ranking[0].is_parameter;
+}
+
 // A report is made of finite numbers only: an infinite or undefined error has no verdict.
 void CheckFinite(const Diagnosis& d) {
   auto check = [](double v, const std::string& what) {
@@ -83,8 +91,8 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
   std::string kind = "none";
   if (d.verdict == "ambiguous")
     kind = "ambiguous";
-  else if (d.verdict != "none" && !d.ranking.empty())
-    kind = d.ranking[0].is_parameter ? "parameter" : "effect";
+  else if (d.verdict != "none" && (!d.steps.empty() || !d.ranking.empty()))
+    kind = VerdictIsParameter(d) ? "parameter" : "effect";
   w.Key("verdict_kind").Value(kind);
   w.Key("alternatives").BeginArray();
   for (const std::string& s : d.alternatives) w.Value(s);
@@ -100,6 +108,13 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
         .Value(s.value);
     w.Key("stderr").Value(s.stderr_).Key("kind").Value(s.is_parameter ? "parameter" : "effect");
     if (!s.replaced.empty()) w.Key("replaced").Value(s.replaced);
+    w.Key("alternatives").BeginArray();
+    for (const StepAlternative& a : s.alternatives) {
+      w.BeginObject().Key("effect").Value(a.name).Key("parameter").Value(a.parameter);
+      w.Key("value").Value(a.value).Key("stderr").Value(a.stderr_).Key("error").Value(a.error).EndObject();
+    }
+    w.EndArray();
+    w.Key("removal_delta_chi2").Value(s.removal_delta_chi2);
     w.Key("error").Value(s.error).EndObject();
   }
   w.EndArray();
@@ -118,7 +133,7 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
   }
   Appendf(o, "\nverdict: %s", d.verdict.c_str());
   if (d.verdict != "none" && d.verdict != "ambiguous" && !d.ranking.empty())
-    Appendf(o, " (%s)", d.ranking[0].is_parameter ? "a parameter error" : "a missing effect");
+    Appendf(o, " (%s)", VerdictIsParameter(d) ? "a parameter error" : "a missing effect");
   for (const std::string& s : d.alternatives) Appendf(o, " %s", s.c_str());
   Appendf(o, "  (significant: delta chi^2 / inflation > %.2f, Bonferroni over %zu candidates)\n",
           d.significance_threshold, d.ranking.size());
@@ -140,9 +155,13 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
   if (d.numerics_limited)
     Appendf(o, "  no effect named for what refining the model itself explains (the 'discretisation' row)%s\n",
             d.steps.empty() ? "" : ": the steps stop there");
-  for (const auto& s : d.steps)
+  for (const auto& s : d.steps) {
     Appendf(o, "step: + %s.%s = %.6g +- %.3g -> error %.3f%s\n", s.name.c_str(), s.parameter.c_str(), s.value,
             s.stderr_, s.error, s.replaced.empty() ? "" : (" (in place of " + s.replaced + ")").c_str());
+    for (const StepAlternative& a : s.alternatives)
+      Appendf(o, "        or %s.%s = %.6g +- %.3g -> error %.3f (the data cannot tell them apart)\n",
+              a.name.c_str(), a.parameter.c_str(), a.value, a.stderr_, a.error);
+  }
 }
 
 void WriteModes(JsonWriter& w, const ModalAnalysis& m) {

@@ -99,7 +99,7 @@ TEST_CASE(
   for (const char* key :
        {"\"cdpm-report/1\"", "\"baseline\"", "\"channels\"", "\"rms\"", "\"nrms\"", "\"ranking\"",
         "\"stderr\"", "\"error_after\"", "\"significant\"", "\"alternatives\"", "\"steps\"", "\"windows\"",
-        "\"bands\"", "\"modes\"", "\"timeline\""}) {
+        "\"bands\"", "\"modes\"", "\"timeline\"", "\"removal_delta_chi2\""}) {
     INFO(key);
     CHECK(report.find(key) != std::string::npos);
   }

@@ -5,6 +5,7 @@
 // frequency is the candidate (chi^2 multimodal in it). No simulation: each property is exact
 // and the tests take milliseconds.
 #include <cmath>
+#include <map>
 #include <random>
 #include <set>
 #include <string>
@@ -198,6 +199,104 @@ TEST_CASE("diagnosis: a step the later ones made redundant is dropped", "[compar
   CHECK(d.fitted.end_effector.pose(0) == 0.0);
   CHECK(std::abs(d.fitted.end_effector.pose(1) - 1.0) < 0.05);
   CHECK(std::abs(d.fitted.end_effector.pose(2) + 0.3) < 0.05);
+}
+
+namespace {
+
+// Two rivals a (signature u + w) and b (u - w), and a third effect c (w + v); u, v, w orthogonal,
+// |w|^2 = 0.1 |u|^2 (cos^2(a, b) = 0.67). The record is b = 1, c = 1: y = u + v, which has no w,
+// so a and b are tied on the first ranking (the noise is made orthogonal to w too: the tie is
+// exact whatever the seed). Only with c in do they differ: {b, c} fits exactly, {a, c} leaves
+// about 2w (chi^2 ~ 4 |w|^2 = 144). `same`: b's signature is a's (they can never be told apart).
+struct Rivals {
+  Eigen::VectorXd u, v, w, y;
+  bool same = false;
+  Rivals(unsigned seed, bool same_signature) : same(same_signature) {
+    u = Signature(0.013, 0.0) * 3.0;
+    v = Signature(0.031, 1.0) * 2.0;
+    w = Signature(0.047, 0.5);
+    for (const Eigen::VectorXd* e : {&u, &v}) w -= (w.dot(*e) / e->squaredNorm()) * *e;
+    w *= std::sqrt(0.1 * u.squaredNorm()) / w.norm();
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, 1.0);
+    Eigen::VectorXd noise(kN);
+    for (int i = 0; i < kN; ++i) noise(i) = n(rng);
+    noise -= (noise.dot(w) / w.squaredNorm()) * w;
+    y = (same ? Sa() : Sb()) + (w + v) + noise;
+  }
+  Eigen::VectorXd Sa() const { return u + w; }
+  Eigen::VectorXd Sb() const { return same ? Sa() : Eigen::VectorXd(u - w); }
+  ResidualFunction Residuals() const {
+    return [this](const Case& c) {
+      ResidualSet rs;
+      rs.r = y - c.end_effector.pose(0) * Sa() - c.end_effector.pose(1) * Sb() -
+             c.end_effector.pose(2) * (w + v);
+      return rs;
+    };
+  }
+  static std::vector<Candidate> Candidates() {
+    return {
+        MakeCandidate("a", "p", -3.0, 3.0, false, 0.0, [](Case& c, double x) { c.end_effector.pose(0) = x; }),
+        MakeCandidate("b", "q", -3.0, 3.0, false, 0.0, [](Case& c, double x) { c.end_effector.pose(1) = x; }),
+        MakeCandidate("c", "r", -3.0, 3.0, false, 0.0,
+                      [](Case& c, double x) { c.end_effector.pose(2) = x; })};
+  }
+};
+
+}  // namespace
+
+TEST_CASE("diagnosis: stepwise goes on after an ambiguous step and lets the later steps decide it",
+          "[compare]") {
+  for (unsigned seed : {11u, 12u, 13u}) {
+    INFO("seed " << seed);
+    const Rivals m(seed, false);
+    DiagnosisOptions o;
+    const Diagnosis first = Diagnose(Case{}, Rivals::Candidates(), m.Residuals(), o);
+    // Without stepwise: the tie is all the record shows.
+    REQUIRE(first.verdict == "ambiguous");
+    CHECK(first.steps.empty());
+    o.stepwise = true;
+    const Diagnosis d = Diagnose(Case{}, Rivals::Candidates(), m.Residuals(), o);
+    // Forward: a (or b), c, then the other of a and b; a is then redundant and dropped, and b
+    // (what the tie was about) is the verdict, decided: {a, c} leaves ~144 more chi^2.
+    REQUIRE(d.steps.size() == 2);
+    CHECK(d.verdict == "b");
+    CHECK(d.alternatives.empty());
+    std::map<std::string, const DiagnosisStep*> by;
+    for (const DiagnosisStep& s : d.steps) by[s.name] = &s;
+    REQUIRE(by.count("b"));
+    REQUIRE(by.count("c"));
+    CHECK(by["b"]->alternatives.empty());
+    CHECK(by["b"]->removal_delta_chi2 > by["c"]->removal_delta_chi2);
+    CHECK(std::abs(by["b"]->value - 1.0) < 3.0 * by["b"]->stderr_);
+    CHECK(std::abs(by["c"]->value - 1.0) < 3.0 * by["c"]->stderr_);
+    CHECK(d.steps.back().error == Approx(1.0).epsilon(0.05));
+    CHECK(d.fitted.end_effector.pose(0) == 0.0);  // a is not in the fitted case
+  }
+}
+
+TEST_CASE("diagnosis: stepwise names the rivals the data cannot tell apart and still adds the rest",
+          "[compare]") {
+  const Rivals m(14, true);  // a and b have the same signature
+  DiagnosisOptions o;
+  o.stepwise = true;
+  const Diagnosis d = Diagnose(Case{}, Rivals::Candidates(), m.Residuals(), o);
+  REQUIRE(d.steps.size() == 2);
+  CHECK(d.verdict == "ambiguous");
+  CHECK(std::set<std::string>(d.alternatives.begin(), d.alternatives.end()) ==
+        std::set<std::string>{"a", "b"});
+  const DiagnosisStep& s = d.steps[0];
+  CHECK((s.name == "a" || s.name == "b"));
+  REQUIRE(s.alternatives.size() == 1);
+  const StepAlternative& alt = s.alternatives[0];
+  CHECK(alt.name == (s.name == "a" ? "b" : "a"));
+  // Both at the truth (1), with the same error: nothing in the record prefers one.
+  CHECK(std::abs(s.value - 1.0) < 3.0 * s.stderr_);
+  CHECK(std::abs(alt.value - 1.0) < 3.0 * alt.stderr_);
+  CHECK(alt.error == Approx(d.steps.back().error).epsilon(1e-6));
+  CHECK(d.steps[1].name == "c");
+  CHECK(std::abs(d.steps[1].value - 1.0) < 3.0 * d.steps[1].stderr_);
+  CHECK(d.steps[1].error == Approx(1.0).epsilon(0.05));
 }
 
 TEST_CASE("diagnosis: significance counts the residuals' autocorrelation (effective sample size)",

@@ -59,6 +59,16 @@
 ///    swapped first step becomes the verdict); the steps' errors are then those of the first
 ///    k steps at their final values. A step whose removal (the others at their joint values) then
 ///    raises chi^2 by less than the significance threshold is dropped.
+///  - Ambiguous steps (stepwise): a ranking whose verdict is "ambiguous" does not stop the
+///    procedure (the other effects are still missing, and they are what can tell the rivals
+///    apart): its leader is added, the rivals are kept with the step, and the next rankings go on.
+///    After the swaps and drops each such rival is refitted jointly with the other steps in the
+///    step's place; one that fits better takes the place, and the rivals whose chi^2 stays within
+///    (inflation times) the significance threshold of the step's are its
+///    DiagnosisStep::alternatives. The verdict is then the step that explains the most (the
+///    largest rise of chi^2 when it alone is taken out of the final fit: the first step may
+///    have been dropped or may explain less than a later one), or "ambiguous" with its
+///    alternatives when that step still has some.
 
 #include <functional>
 #include <string>
@@ -128,6 +138,14 @@ struct CandidateFit {
   Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
 };
 
+/// Stepwise: a rival for a step's signature that the data cannot tell from it (see the file
+/// comment, "Ambiguous steps"), at its joint refit with the other steps in the step's place.
+struct StepAlternative {
+  std::string name, parameter;
+  double value = 0.0, stderr_ = 0.0;
+  double error = 0.0;  ///< all the steps with this one in the step's place
+};
+
 struct DiagnosisStep {
   std::string name, parameter;
   bool is_parameter = false;
@@ -135,6 +153,12 @@ struct DiagnosisStep {
   /// Stepwise: the candidate this step was added as, when a rival for the same signature later
   /// fitted better in its place (name.parameter; empty: never swapped).
   std::string replaced;
+  /// Stepwise: what the data cannot tell from this step (empty: it is decided).
+  std::vector<StepAlternative> alternatives;
+  /// Stepwise: how much chi^2 rises when this step alone is taken out of the final fit (the others at their
+  /// joint values; one step: the baseline's chi^2 minus the fit's). The verdict is the step with
+  /// the largest.
+  double removal_delta_chi2 = NAN;
 };
 
 struct DiagnosisOptions {
