@@ -5,7 +5,8 @@
 
 The record: data/fast50m.yaml's line motion (q1 -> q2 in 10 s, then at rest) run for 20 s by
 cdpm_dyn with a hidden cable damping of 200 N s, every measurement column (pose, T1..T6, P1..P6)
-with seeded Gaussian noise (0.2 mm, 0.2 mrad, 1 N). Prints the wall time of the diagnosis.
+with seeded Gaussian noise (0.2 mm, 0.2 mrad, 1 N). Prints the wall time of the diagnosis and its
+number of model runs; OUT/progress.log has cdpm_compare's progress lines with their times.
 """
 import csv
 import os
@@ -37,10 +38,25 @@ with open(measured, "w") as f:
     f.write("t," + ",".join(cols) + "\n")
     for row in rows:
         f.write(row["t"] + "," + ",".join("%.10g" % (float(row[c]) + rng.gauss(0, sig[c])) for c in cols) + "\n")
+# cdpm_compare's progress (stderr) goes to OUT/progress.log, each line with the seconds since the
+# start: where a slow diagnosis spends its time, also when it is stopped before the end.
 t0 = time.time()
-r = subprocess.run([os.path.join(build, "apps", "cdpm_compare"), base, "--measured", measured, "--out", os.path.join(out, "compare")],
-                   capture_output=True, text=True)
+stdout_path = os.path.join(out, "stdout.txt")
+p = subprocess.Popen([os.path.join(build, "apps", "cdpm_compare"), base, "--measured", measured, "--out",
+                      os.path.join(out, "compare")], stdout=open(stdout_path, "w"), stderr=subprocess.PIPE, text=True)
+with open(os.path.join(out, "progress.log"), "w") as log:
+    for line in p.stderr:
+        log.write("%8.1f s  %s" % (time.time() - t0, line))
+        log.flush()
+p.wait()
+with open(stdout_path) as f:
+    stdout = f.read()
 wall = time.time() - t0
-print(r.stdout)
-print(r.stderr, file=sys.stderr)
-print("full diagnosis of a 20 s FAST 50 m record: %.1f s wall" % wall)
+print(stdout)
+if p.returncode != 0:
+    sys.exit("cdpm_compare failed (exit %d): see %s" % (p.returncode, os.path.join(out, "progress.log")))
+import json
+with open(os.path.join(out, "compare", "report.json")) as f:
+    rep = json.load(f)
+print("full diagnosis of a 20 s FAST 50 m record: %.1f s wall, %d model runs, verdict %s" %
+      (wall, rep.get("model_evaluations", 0), rep.get("verdict")))

@@ -216,17 +216,31 @@ def fits_of(rep):
         f.setdefault((r["effect"], r["parameter"]), (r["value"], r["stderr"]))
     for s in rep.get("steps", []) or []:
         f[(s["effect"], s["parameter"])] = (s["value"], s["stderr"])
+        # stepwise: the rivals the data cannot tell from the step, at their joint refits
+        for a in s.get("alternatives", []):
+            f[(a["effect"], a["parameter"])] = (a["value"], a["stderr"])
     return f
 
 
 def named(rep):
     """The effects the report names: the steps (stepwise), or the verdict and its alternatives."""
     if rep.get("steps") and len(rep["steps"]) > 1:
-        return [s["effect"] for s in rep["steps"]]
+        return [e for s in rep["steps"] for e in [s["effect"]] + [a["effect"] for a in s.get("alternatives", [])]]
     v = rep.get("verdict", "none")
     if v == "ambiguous":
         return list(rep.get("alternatives", []))
     return [] if v in ("none", "") else [v]
+
+
+def named_text(rep):
+    """For the table: the steps, each with the rivals the data cannot tell from it, or the verdict."""
+    if rep.get("steps") and len(rep["steps"]) > 1:
+        out = []
+        for st in rep["steps"]:
+            alts = sorted({a["effect"] for a in st.get("alternatives", [])} - {st["effect"]})
+            out.append(st["effect"] + (" (or %s)" % ", ".join(alts) if alts else ""))
+        return " + ".join(out)
+    return " + ".join(named(rep)) or "none"
 
 
 def judge(rec, rep, L):
@@ -294,10 +308,15 @@ def main():
     ap.add_argument("--cache", default=os.path.join(mc.REPO, "out", "moordyn", "matrix"))
     ap.add_argument("--only", default="", help="comma-separated record names (diagnose only these)")
     ap.add_argument("--generate-only", action="store_true")
+    ap.add_argument("--no-generate", action="store_true",
+                    help="diagnose the committed records as they are (no generator runs: a new build, same data)")
     a = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     os.makedirs(a.cache, exist_ok=True)
     sysd = cv.system_single()
+    if a.no_generate:
+        main_diagnose(a, float(sysd["L"][0, 0]))
+        return
     mc.write_csv(os.path.join(OUT, "lengths.csv"), ["t", "L1"], np.column_stack([sysd["t"], sysd["L"]]), fmt="%.17g")
     write_case(sysd, os.path.join(OUT, "case.yaml"))
     # the nominal model's own run: its output times and start pose (the generators start there too)
@@ -332,7 +351,16 @@ def main():
           " noise units, chi2 %.2f" % ref["chi2_all_cells"], flush=True)
     if a.generate_only:
         return
+    main_diagnose(a, L)
 
+
+def main_diagnose(a, L):
+    """Diagnoses the records in OUT (all, or --only) and writes results.csv and table.md."""
+    for rec in RECORDS:
+        if "of" in rec:
+            base = next(r for r in RECORDS if r["name"] == rec["of"])
+            rec.update(gen=base["gen"], hidden=base["hidden"], expect=base["expect"],
+                       stepwise=base.get("stepwise", False))
     only = set(filter(None, a.only.split(",")))
     rows = []
     results_path = os.path.join(OUT, "results.csv")
@@ -363,7 +391,7 @@ def main():
         row = dict(record=rec["name"], generator=rec["gen"],
                    hidden="; ".join("%s %s" % (e + ("." + p if p else ""), v) for e, p, v in rec["expect"]) or "none",
                    verdict=rep.get("verdict", "failed"),
-                   named=" + ".join(names) or "none", found="; ".join(text), right=int(ok),
+                   named=named_text(rep) if "verdict" in rep else "none", found="; ".join(text), right=int(ok),
                    error_before="%.3f" % rep["baseline"]["error"] if "baseline" in rep else "",
                    error_after="%.3f" % err_after if "baseline" in rep else "",
                    holdout_before=num(rep.get("holdout_error_before")),
