@@ -47,6 +47,30 @@ add_test(NAME "package: install and consume"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)
 set_tests_properties("package: install and consume" PROPERTIES LABELS "package")
 
+# Issue 12's test matrix (data/reference/moordyn/matrix: records made by MoorDyn and by the lumped
+# scheme, each with a known hidden effect): one test per record, cdpm_compare run on the committed
+# CSV and judged by scripts/moordyn/matrix.py --check (numpy). Opt-in with the heavy tests
+# (-DCDPM_HEAVY_TESTS=ON, then ctest -L matrix: ~25 min on 2 cores).
+if(CDPM_HEAVY_TESTS AND TARGET cdpm_compare)
+  find_package(Python3 COMPONENTS Interpreter)
+  set(cdpm_matrix_script "${PROJECT_SOURCE_DIR}/scripts/moordyn/matrix.py")
+  if(Python3_Interpreter_FOUND)
+    execute_process(COMMAND ${Python3_EXECUTABLE} ${cdpm_matrix_script} --list OUTPUT_VARIABLE cdpm_matrix_records
+                    RESULT_VARIABLE cdpm_matrix_rc ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
+  endif()
+  if(Python3_Interpreter_FOUND AND cdpm_matrix_rc EQUAL 0)
+    string(REPLACE "\n" ";" cdpm_matrix_records "${cdpm_matrix_records}")
+    foreach(record IN LISTS cdpm_matrix_records)
+      add_test(NAME "matrix: ${record}"
+               COMMAND ${Python3_EXECUTABLE} ${cdpm_matrix_script} --build ${PROJECT_BINARY_DIR}
+                       --cache ${PROJECT_BINARY_DIR}/matrix --check ${record})
+      set_tests_properties("matrix: ${record}" PROPERTIES LABELS "heavy;matrix")
+    endforeach()
+  else()
+    message(WARNING "CDPM_HEAVY_TESTS: no Python 3 with numpy, the matrix tests (label matrix) are not registered")
+  endif()
+endif()
+
 # docs/formats.md keeps every key and column of the public format contract. The contract is
 # checked from a snapshot in the repository (tests/docs/formats_spec.md), so the test runs the same
 # in any checkout and a change of the contract is a reviewed commit; when the shared spec is beside

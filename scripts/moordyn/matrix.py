@@ -310,7 +310,17 @@ def main():
     ap.add_argument("--generate-only", action="store_true")
     ap.add_argument("--no-generate", action="store_true",
                     help="diagnose the committed records as they are (no generator runs: a new build, same data)")
+    ap.add_argument("--list", action="store_true", help="print the record names, one per line")
+    ap.add_argument("--check", default="",
+                    help="judge this committed record (and, for an outlier copy, its clean copy) with the build, "
+                         "writing nothing but the cache; exit 1 when wrong (the ctest of label matrix)")
     a = ap.parse_args()
+    if a.list:
+        print("\n".join(r["name"] for r in RECORDS))
+        return
+    if a.check:
+        os.makedirs(a.cache, exist_ok=True)
+        sys.exit(check(a, float(cv.system_single()["L"][0, 0])))
     os.makedirs(OUT, exist_ok=True)
     os.makedirs(a.cache, exist_ok=True)
     sysd = cv.system_single()
@@ -352,6 +362,33 @@ def main():
     if a.generate_only:
         return
     main_diagnose(a, L)
+
+
+def check(a, L):
+    """--check NAME: 0 when cdpm_compare (a.build) is right on the committed record, else 1."""
+    rec = next((r for r in RECORDS if r["name"] == a.check), None)
+    if rec is None:
+        print("matrix: no record %r (see --list)" % a.check, file=sys.stderr)
+        return 2
+    clean = None
+    if "of" in rec:
+        base = next(r for r in RECORDS if r["name"] == rec["of"])
+        rec = dict(rec, gen=base["gen"], hidden=base["hidden"], expect=base["expect"],
+                   stepwise=base.get("stepwise", False))
+        # its own directory: the clean record's check may run at the same time (ctest -j)
+        clean = diagnose(a.build, base["name"], rec["stepwise"], os.path.join(a.cache, "clean_of_" + rec["name"]))
+    rep = diagnose(a.build, rec["name"], rec.get("stepwise", False), a.cache)
+    ok, text = judge(rec, rep, L)
+    if clean is not None:
+        same = "verdict" in clean and "verdict" in rep and \
+            (clean["verdict"], named(clean)) == (rep["verdict"], named(rep))
+        ok = ok and same
+        text.append("verdict as the clean copy" if same else "verdict CHANGED from the clean copy")
+    err = rep.get("baseline", {}).get("error")
+    print("matrix: %s: %s: named %s; %s; error %s; %.1f s" % (
+        rec["name"], "RIGHT" if ok else "WRONG", named_text(rep) if "verdict" in rep else rep.get("status"),
+        "; ".join(text), "%.3f" % err if err is not None else "-", rep.get("wall", 0.0)))
+    return 0 if ok else 1
 
 
 def main_diagnose(a, L):
