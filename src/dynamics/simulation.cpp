@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <limits>
 
 #include "cdpm/core/error.hpp"
 
@@ -34,20 +35,18 @@ namespace {
 //    against 6.0 s at 41;
 //    and atol >= kImexAtol (m, m/s): at rtol 1e-5 and 21 nodes, atol 1e-6 gives 4256 steps and
 //    0.96 s (0.02 % of the amplitude), atol 1e-9 10.6k steps and 3.2 s, slower than ERK;
+//  - arkode_imex also whatever the tolerances when that stability step is below kImexStiffStep
+//    and is set by what the IMEX split treats implicitly (the axial modes, the Kelvin-Voigt
+//    cable_damping, pulley_friction's dashpot; not string_damping, which is explicit there): a
+//    stiff dashpot. ERK then costs its 35 us per step of a few microseconds (cable_damping
+//    1.2e5 N s, the top of cdpm_compare's range, on FAST 50 m at 21 nodes: step 6e-6 s, about
+//    two minutes per 20 s run, which made the global grid's last points most of a diagnosis),
+//    IMEX its accuracy-limited steps at 20 times ERK's cost each (~1e-4 s apart at rtol 1e-6);
 //  - arkode_erk otherwise: below rtol 1e-5 the IMEX error test resolves the cables' transverse
 //    modes (41 nodes, rtol 1e-6: 22.9k steps, twice ERK's time on a loaded machine), and at 11
 //    nodes (0.96 ms) the two cost about the same.
-constexpr double kImexRtol = 1e-5, kImexAtol = 1e-6, kImexErkStep = 7e-4;  // -, -, s
-// quasi_static has no cable modes, only the body's (2.5-8 Hz on FAST 50 m): CVODE's BDF with the
-// finite-difference body Jacobian took the least CPU on the FAST 50 m 14 s line motion at the
-// case's rtol 1e-6 (0.080 s, 7 287 RHS evaluations; arkode_erk 0.126 s, arkode_dirk 0.76 s,
-// rk4 at output_dt / 20 0.36 s), each RHS evaluation being six catenary solves.
-IntegratorKind AutoIntegrator(const SimulationSettings& s, Scheme scheme, double omega_max) {
-  if (scheme == Scheme::kQuasiStatic) return IntegratorKind::kCvodeBdf;
-  return s.rtol >= kImexRtol && s.atol >= kImexAtol && omega_max > 0.0 && 3.3 / omega_max < kImexErkStep
-             ? IntegratorKind::kArkodeImex
-             : IntegratorKind::kArkodeErk;
-}
+constexpr double kImexRtol = 1e-5, kImexAtol = 1e-6, kImexErkStep = 7e-4,
+                 kImexStiffStep = 2e-5;  // -, -, s, s
 
 Eigen::VectorXd PoseRow(const Pose& p, int dof, const Eigen::VectorXd* previous) {
   Eigen::VectorXd row(dof);
@@ -78,7 +77,23 @@ struct FastestMode {
   double omega = 0.0;  // 1/s
   double l = 0.0;      // m, the segment length it has
   int cable = 0;
+  double explicit_rate = 0.0;  // 1/s, the largest of it that arkode_imex treats explicitly
 };
+
+// quasi_static has no cable modes, only the body's (2.5-8 Hz on FAST 50 m): CVODE's BDF with the
+// finite-difference body Jacobian took the least CPU on the FAST 50 m 14 s line motion at the
+// case's rtol 1e-6 (0.080 s, 7 287 RHS evaluations; arkode_erk 0.126 s, arkode_dirk 0.76 s,
+// rk4 at output_dt / 20 0.36 s), each RHS evaluation being six catenary solves.
+IntegratorKind AutoIntegrator(const SimulationSettings& s, Scheme scheme, const FastestMode& m) {
+  if (scheme == Scheme::kQuasiStatic) return IntegratorKind::kCvodeBdf;
+  const double erk_step = m.omega > 0.0 ? 3.3 / m.omega : std::numeric_limits<double>::infinity();
+  if (s.rtol >= kImexRtol && s.atol >= kImexAtol && erk_step < kImexErkStep)
+    return IntegratorKind::kArkodeImex;
+  if (erk_step < kImexStiffStep && !(3.3 / m.explicit_rate < kImexStiffStep))
+    return IntegratorKind::kArkodeImex;
+  return IntegratorKind::kArkodeErk;
+}
+
 FastestMode FastestAxialMode(const Case& c, const CableSystem& sys, double t_end, double dt) {
   FastestMode m;
   for (double t = 0.0;; t = std::min(t + dt, t_end)) {
@@ -94,8 +109,11 @@ FastestMode FastestAxialMode(const Case& c, const CableSystem& sys, double t_end
       const PulleyFrictionEffect& f = e.pulley_friction;
       if (f.listed && f.velocity_scale > 0.0)
         lambda = std::max(lambda, (f.viscous + f.coulomb / f.velocity_scale) / (ty.rho * l));
-      if (e.string_damping.listed) lambda = std::max(lambda, e.string_damping.coefficient / ty.rho);
-      if (lambda > m.omega) m = {lambda, l, j};
+      if (e.string_damping.listed) {
+        lambda = std::max(lambda, e.string_damping.coefficient / ty.rho);
+        m.explicit_rate = std::max(m.explicit_rate, e.string_damping.coefficient / ty.rho);
+      }
+      if (lambda > m.omega) m = {lambda, l, j, m.explicit_rate};
     }
     if (t >= t_end) break;
   }
@@ -120,7 +138,7 @@ IntegratorOptions MakeIntegratorOptions(const Case& c, const SimulationSettings&
                                         const FastestMode& fastest) {
   IntegratorOptions io;
   if (s.integrator == "auto") {
-    io.kind = AutoIntegrator(s, s.model.scheme.value_or(c.discretization.scheme), fastest.omega);
+    io.kind = AutoIntegrator(s, s.model.scheme.value_or(c.discretization.scheme), fastest);
   } else {
     const auto k = IntegratorKindFromString(s.integrator);
     if (!k) {

@@ -1108,3 +1108,53 @@ TEST_CASE("arkode_imex and arkode_erk converge to the same FAST 50 m trajectory"
   CHECK(vib > 1e-3);
   CHECK(diff < 1e-3 * vib);
 }
+
+TEST_CASE("auto takes arkode_imex for a stiff cable dashpot whatever the tolerances, and it agrees with ERK",
+          "[dynamics]") {
+  // FAST 50 m at 11 nodes (5 m elements), rtol 1e-6, atol 1e-9 (where auto otherwise takes ERK):
+  // a Kelvin-Voigt cable_damping of 3e5 N s has the rate 4 c / (rho l^2) ~ 3e5 1/s, an ERK
+  // stability step of ~1e-5 s; the IMEX split treats it implicitly. string_damping as stiff is
+  // explicit in the split: ERK stays.
+  Case c = LoadCase(Data("fast50m.yaml"));
+  c.discretization.nodes = 11;
+  for (Cable& cb : c.cables) cb.nodes = 11;
+  c.simulation.t_end = 0.3;
+  SimulationSettings s = SimulationSettingsFromCase(c);
+  s.static_reference = false;
+  REQUIRE(s.rtol < 1e-5);
+  REQUIRE(s.atol < 1e-6);
+  const Trajectory soft = Simulate(c, s);
+  REQUIRE(soft.outcome.ok());
+  CHECK(soft.integrator == "arkode_erk");  // the case as given: ERK's step is set by the axial modes
+
+  c.effects.cable.cable_damping.listed = true;
+  c.effects.cable.cable_damping.coefficient = 3.0e5;
+  const Trajectory imex = Simulate(c, s);
+  INFO(imex.outcome.message);
+  REQUIRE(imex.outcome.ok());
+  CHECK(imex.integrator == "arkode_imex");
+  SimulationSettings se = s;
+  se.integrator = "arkode_erk";
+  const Trajectory erk = Simulate(c, se);
+  REQUIRE(erk.outcome.ok());
+  REQUIRE(erk.pose.rows() == imex.pose.rows());
+  const double dp = (imex.pose.leftCols(3) - erk.pose.leftCols(3)).cwiseAbs().maxCoeff();
+  const double moved = (erk.pose.leftCols(3).bottomRows(1) - erk.pose.leftCols(3).topRows(1)).norm();
+  const double dT = ((imex.T_anchor - erk.T_anchor).cwiseAbs().array() / erk.T_anchor.cwiseAbs().array()).maxCoeff();
+  INFO("body moved " << moved << " m; IMEX - ERK: pose " << dp << " m, tension " << dT << " (relative); steps IMEX "
+                     << imex.outcome.stats.steps << ", ERK " << erk.outcome.stats.steps);
+  CHECK(moved > 1e-3);
+  CHECK(dp < 1e-3 * moved);
+  CHECK(dT < 1e-4);
+  CHECK(imex.outcome.stats.steps * 20 < erk.outcome.stats.steps);  // ERK is stability-bound
+
+  c.effects.cable.cable_damping.listed = false;
+  c.effects.cable.string_damping.listed = true;
+  c.effects.cable.string_damping.coefficient = 3.0e4;  // c / rho ~ 2e5 1/s
+  c.simulation.t_end = 0.02;
+  SimulationSettings ss = SimulationSettingsFromCase(c);
+  ss.static_reference = false;
+  const Trajectory str = Simulate(c, ss);
+  REQUIRE(str.outcome.ok());
+  CHECK(str.integrator == "arkode_erk");
+}
