@@ -288,11 +288,19 @@ struct Ranking {
   Eigen::MatrixXd Qb;  // orthonormal basis of the signatures fitted already (projected out)
   std::vector<CandidateFit> fits;
   std::vector<double> chi2_probe;
+  // Global refits left above the noise: the continuation's start (ContinuationStart; see
+  // ContinueRefits), one residual vector each.
+  std::vector<std::pair<double, Eigen::VectorXd>> continuation_start;
   std::mutex progress_mutex;
   const std::atomic<int>* runs = nullptr;  // model runs of the whole diagnosis so far
 
   Ranking(const std::vector<Candidate>& pool_, const Eigen::VectorXd& r0_, const DiagnosisOptions& opt_)
-      : pool(pool_), r0(r0_), opt(opt_), fits(pool_.size()), chi2_probe(pool_.size(), kInf) {}
+      : pool(pool_),
+        r0(r0_),
+        opt(opt_),
+        fits(pool_.size()),
+        chi2_probe(pool_.size(), kInf),
+        continuation_start(pool_.size()) {}
 
   void Progress(const std::string& msg) {
     if (!opt.progress) return;
@@ -508,33 +516,45 @@ void GlobalStart(Ranking& rk, size_t i, const Evaluator& ev, double* x, double* 
   }
 }
 
+// The start of ContinuationRefit: the point of the grid (or the base value) with the smallest chi^2
+// over the first 1/8 of the cells, and its residuals. False when the record is too short.
+bool ContinuationStart(const Ranking& rk, const Candidate& cd,
+                       const std::vector<std::pair<double, Eigen::VectorXd>>& grid, double* xc,
+                       Eigen::VectorXd* rc) {
+  const Eigen::Index n = rk.r0.size();
+  if (n < 64 || grid.empty()) return false;
+  const Eigen::Index m = n / 8;
+  double best = rk.r0.head(m).squaredNorm();
+  const Eigen::VectorXd* r_best = &rk.r0;
+  *xc = cd.base;
+  for (const auto& [v, r] : grid) {
+    if (r.size() != n) continue;
+    const double c = r.head(m).squaredNorm();
+    if (c < best) {
+      best = c;
+      *xc = v;
+      r_best = &r;
+    }
+  }
+  *rc = *r_best;
+  return true;
+}
+
 // Continuation in record length, for a global candidate (dynamic records: the cells are
 // sample-major, so the first n cells are the first n / N of the record). A parameter that shifts a
 // frequency has one chi^2 basin per cycle of phase drift over the record, narrower than the
 // grid's spacing on a long one (mass +5 % on a 6.2 Hz bounce over 7 s: basins ~1 % wide, grid
 // steps 17 %), and the grid's best point on the whole record can sit in the wrong basin. On the
 // first 1/8 of the cells the basins are 8x wider: the grid point best there (the grid's runs are
-// reused), refined by Gauss-Newton on 1/8, 1/4, 1/2 and then all of the cells. Stops after the
-// first stage when that moved nothing (a record at the noise level). Returns whether it ended
-// below *chi2_x (the whole record's), and then updates x, chi2_x, r_x and f's stderr.
+// reused: ContinuationStart, from xc with residuals rc), refined by Gauss-Newton on 1/8, 1/4, 1/2 and then
+// all of the cells. Stops after the first stage when that moved nothing (a record at the noise level).
+// Returns whether it ended below *chi2_x (the whole record's), and then updates x, chi2_x, r_x and f's
+// stderr.
 bool ContinuationRefit(const Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& ev,
-                       const std::vector<std::pair<double, Eigen::VectorXd>>& grid, double* x, double* chi2_x,
-                       Eigen::VectorXd* r_x) {
+                       double xc, Eigen::VectorXd rc, double* x, double* chi2_x, Eigen::VectorXd* r_x) {
   const Eigen::Index n = rk.r0.size();
-  if (n < 64 || grid.empty()) return false;
-  double xc = cd.base;
-  Eigen::VectorXd rc = rk.r0;
+  if (rc.size() != n) return false;
   Eigen::Index m = n / 8;
-  double best = rk.r0.head(m).squaredNorm();
-  for (const auto& [v, r] : grid) {
-    if (r.size() != n) continue;
-    const double c = r.head(m).squaredNorm();
-    if (c < best) {
-      best = c;
-      xc = v;
-      rc = r;
-    }
-  }
   const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
   CandidateFit tmp = f;
   Eigen::VectorXd J;  // at xc: the previous stage's last Jacobian when it was taken there
@@ -556,6 +576,10 @@ bool ContinuationRefit(const Ranking& rk, const Candidate& cd, CandidateFit& f, 
   f.stderr_ = tmp.stderr_;
   return true;
 }
+
+constexpr double kContinuationError = 1.2;  // error above which a global refit tries the continuation
+void SetFit(Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& ev, double x, double chi2_x,
+            const Eigen::VectorXd& r_x);
 
 // Refit of the k-th candidate by score (a leader, or a global candidate), or its linear
 // estimate (neither).
@@ -608,15 +632,46 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
       GaussNewtonRefit(cd, f, ev, J, &x, &chi2_x, &r_x);
     else if (J.size() && J.norm() > 0.0)
       f.stderr_ = 1.0 / J.norm();
-    // Only where the usual refit left the error above the noise (a null record costs nothing).
-    if (opt.continuation && rk.ErrorOf(chi2_x) > 1.2) {
-      rk.Progress("step " + std::to_string(rk.step) + ": " + cd.name + "." + cd.parameter +
-                  " by continuation over the record's length");
-      ContinuationRefit(rk, cd, f, ev, grid, &x, &chi2_x, &r_x);
-    }
+    // Only where the usual refit left the error above the noise (a null record costs nothing),
+    // and only once every refit is done (Rank): none when another candidate reaches the noise.
+    if (opt.continuation && rk.ErrorOf(chi2_x) > kContinuationError)
+      ContinuationStart(rk, cd, grid, &rk.continuation_start[i].first, &rk.continuation_start[i].second);
   } else {
     GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x);
   }
+  SetFit(rk, cd, f, ev, x, chi2_x, r_x);
+}
+
+// The continuation of the global refits left above the noise (ContinuationRefit), when no refit
+// reached it: a candidate that already explains the record down to error kContinuationError
+// leaves nothing that a narrower basin of another could explain much better (the FAST 50 m
+// benchmark, hidden damping found at error 0.71: 10 continuations of ~20 runs each saved). The
+// mass +5 % matrix record, whose best usual refit stays at 1.38, keeps them.
+void ContinueRefits(Ranking& rk, const Evaluator& ev_main) {
+  double best = kInf;
+  for (const CandidateFit& f : rk.fits)
+    if (f.refitted) best = std::min(best, f.error_after);
+  std::vector<size_t> todo;
+  for (size_t i = 0; i < rk.continuation_start.size(); ++i)
+    if (rk.continuation_start[i].second.size() == rk.r0.size()) todo.push_back(i);
+  if (best > kContinuationError)
+    ParallelFor(todo.size(), rk.opt.threads, ev_main, [&](size_t k, const Evaluator& ev) {
+      const size_t i = todo[k];
+      const Candidate& cd = rk.pool[i];
+      CandidateFit& f = rk.fits[i];
+      rk.Progress("step " + std::to_string(rk.step) + ": " + cd.name + "." + cd.parameter +
+                  " by continuation over the record's length");
+      double x = f.value, chi2_x = rk.chi2_0 - f.delta_chi2;
+      Eigen::VectorXd r_x = f.residual_after;
+      const auto& [xc, rc] = rk.continuation_start[i];
+      if (ContinuationRefit(rk, cd, f, ev, xc, rc, &x, &chi2_x, &r_x)) SetFit(rk, cd, f, ev, x, chi2_x, r_x);
+    });
+  for (auto& st : rk.continuation_start) Eigen::VectorXd().swap(st.second);
+}
+
+// A refit's result into f (and its standard error where the fit left none).
+void SetFit(Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& ev, double x, double chi2_x,
+            const Eigen::VectorXd& r_x) {
   f.value = x;
   const double tol = 1e-9 * (cd.hi - cd.lo);
   f.at_bound = !cd.discrete && x != cd.base && (x <= cd.lo + tol || x >= cd.hi - tol);
@@ -714,6 +769,7 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
   ParallelFor(order.size(), opt.threads, ev_main,
               [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k, ev); });
+  ContinueRefits(rk, ev_main);
   // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
   // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
   const double threshold = SignificanceThreshold(static_cast<int>(n_candidates) * step);
@@ -1015,6 +1071,7 @@ void ResolveAmbiguous(const Case& c, const ResidualFunction& residuals, const Di
         best = k;
         best_chi2 = trials[k].r.squaredNorm();
       }
+    const double chi2_own = chi2;
     const StepAlternative own{added[i].name, added[i].parameter, values[i], st.stderr_,
                               std::sqrt(chi2 / std::max(1, d.n))};
     const double within = d.significance_threshold * inflation;  // as Decide's
@@ -1033,7 +1090,7 @@ void ResolveAmbiguous(const Case& c, const ResidualFunction& residuals, const Di
       d.residual_after = trials[best].r;
       chi2 = best_chi2;
       changed = true;
-      if (own.error * own.error * std::max(1, d.n) - chi2 < within) st.alternatives.push_back(own);
+      if (chi2_own - chi2 < within) st.alternatives.push_back(own);
     }
     for (size_t k = 0; k < rivals.size(); ++k) {
       if (k == best || !trials[k].ok) continue;

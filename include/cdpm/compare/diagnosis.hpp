@@ -175,6 +175,8 @@ struct DiagnosisOptions {
   /// sample-major): the grid's best point on the first 1/8 of the cells, Gauss-Newton on 1/8, 1/4,
   /// 1/2, all; kept when it ends lower. Finds a frequency-shifting parameter whose chi^2 over the
   /// whole record has basins narrower than the grid's spacing (one per cycle of phase drift).
+  /// Only for global refits left above error 1.2, and only when no refit of the ranking reached
+  /// error 1.2 (one that explains the record to the noise leaves nothing for them to find).
   bool continuation = false;
   /// Leaders refitted per ranking: those with a score of at least leader_fraction times the
   /// significance threshold, at most max_refits of them (< 0: all), at least min_refits.
