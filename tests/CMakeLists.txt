@@ -50,7 +50,7 @@ set_tests_properties("package: install and consume" PROPERTIES LABELS "package")
 # Issue 12's test matrix (data/reference/moordyn/matrix: records made by MoorDyn and by the lumped
 # scheme, each with a known hidden effect): one test per record, cdpm_compare run on the committed
 # CSV and judged by scripts/moordyn/matrix.py --check (numpy). Opt-in with the heavy tests
-# (-DCDPM_HEAVY_TESTS=ON, then ctest -L matrix: ~25 min on 2 cores).
+# (-DCDPM_HEAVY_TESTS=ON, then ctest -L matrix: ~10 min on 2 cores).
 if(CDPM_HEAVY_TESTS AND TARGET cdpm_compare)
   find_package(Python3 COMPONENTS Interpreter)
   set(cdpm_matrix_script "${PROJECT_SOURCE_DIR}/scripts/moordyn/matrix.py")
