@@ -38,10 +38,10 @@ namespace {
 //  - arkode_imex also whatever the tolerances when that stability step is below kImexStiffStep
 //    and is set by what the IMEX split treats implicitly (the axial modes, the Kelvin-Voigt
 //    cable_damping, pulley_friction's dashpot; not string_damping, which is explicit there): a
-//    stiff dashpot. ERK then costs its 35 us per step of a few microseconds (cable_damping
-//    1.2e5 N s, the top of cdpm_compare's range, on FAST 50 m at 21 nodes: step 6e-6 s, about
-//    two minutes per 20 s run, which made the global grid's last points most of a diagnosis),
-//    IMEX its accuracy-limited steps at 20 times ERK's cost each (~1e-4 s apart at rtol 1e-6);
+//    stiff dashpot. ERK then takes steps of a few microseconds (cable_damping 1.2e5 N s, the top
+//    of cdpm_compare's range, on FAST 50 m at 21 nodes: ~6e-6 s, 40-75 s per 20 s run, most of
+//    a diagnosis's time), IMEX steps set by accuracy (FAST 50 m, 11 nodes, 3e5 N s, 0.3 s at
+//    rtol 1e-6, atol 1e-9: 289 IMEX steps against 33 678 ERK steps; dynamics_test.cpp);
 //  - arkode_erk otherwise: below rtol 1e-5 the IMEX error test resolves the cables' transverse
 //    modes (41 nodes, rtol 1e-6: 22.9k steps, twice ERK's time on a loaded machine), and at 11
 //    nodes (0.96 ms) the two cost about the same.
