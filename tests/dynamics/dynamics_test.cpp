@@ -1140,9 +1140,11 @@ TEST_CASE("auto takes arkode_imex for a stiff cable dashpot whatever the toleran
   REQUIRE(erk.pose.rows() == imex.pose.rows());
   const double dp = (imex.pose.leftCols(3) - erk.pose.leftCols(3)).cwiseAbs().maxCoeff();
   const double moved = (erk.pose.leftCols(3).bottomRows(1) - erk.pose.leftCols(3).topRows(1)).norm();
-  const double dT = ((imex.T_anchor - erk.T_anchor).cwiseAbs().array() / erk.T_anchor.cwiseAbs().array()).maxCoeff();
-  INFO("body moved " << moved << " m; IMEX - ERK: pose " << dp << " m, tension " << dT << " (relative); steps IMEX "
-                     << imex.outcome.stats.steps << ", ERK " << erk.outcome.stats.steps);
+  const double dT =
+      ((imex.T_anchor - erk.T_anchor).cwiseAbs().array() / erk.T_anchor.cwiseAbs().array()).maxCoeff();
+  INFO("body moved " << moved << " m; IMEX - ERK: pose " << dp << " m, tension " << dT
+                     << " (relative); steps IMEX " << imex.outcome.stats.steps << ", ERK "
+                     << erk.outcome.stats.steps);
   CHECK(moved > 1e-3);
   CHECK(dp < 1e-3 * moved);
   CHECK(dT < 1e-4);
