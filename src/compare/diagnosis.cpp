@@ -645,7 +645,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
 // The continuation of the global refits left above the noise (ContinuationRefit), when no refit
 // reached it: a candidate that already explains the record down to error kContinuationError
 // leaves nothing that a narrower basin of another could explain much better (the FAST 50 m
-// benchmark, hidden damping found at error 0.71: 10 continuations of ~20 runs each saved). The
+// benchmark, hidden damping found at error 0.71: 11 continuations, 748 runs unfinished -> 334). The
 // mass +5 % matrix record, whose best usual refit stays at 1.38, keeps them.
 void ContinueRefits(Ranking& rk, const Evaluator& ev_main) {
   double best = kInf;
@@ -912,6 +912,25 @@ void StepErrors(const Case& c, const ResidualFunction& residuals, const std::vec
   }
 }
 
+// Puts pool[p] in step i's place (the old step goes to pool[p]) with the joint fit (v, se, r) of
+// the steps with it there; the step remembers what it was first added as.
+void ReplaceStep(size_t i, size_t p, const std::vector<double>& v, const std::vector<double>& se,
+                 const Eigen::VectorXd& r, std::vector<Candidate>& added, std::vector<double>& values,
+                 std::vector<Candidate>& pool, Diagnosis& d) {
+  DiagnosisStep& st = d.steps[i];
+  if (st.replaced.empty()) st.replaced = st.name + "." + st.parameter;
+  st.name = pool[p].name;
+  st.parameter = pool[p].parameter;
+  st.is_parameter = pool[p].is_parameter;
+  std::swap(added[i], pool[p]);
+  values = v;
+  for (size_t k = 0; k < added.size(); ++k) {
+    d.steps[k].value = values[k];
+    d.steps[k].stderr_ = se[k];
+  }
+  d.residual_after = r;
+}
+
 // Swaps (diagnosis.hpp): each step against its two closest rivals, by first-ranking signatures,
 // in the joint refit of all the steps; a rival that fits better takes the step's place.
 void SwapRivals(const Case& c, const ResidualFunction& residuals, const DiagnosisOptions& opt,
@@ -953,18 +972,7 @@ void SwapRivals(const Case& c, const ResidualFunction& residuals, const Diagnosi
         *live += d.model_evaluations - before;
         if (!ok || !(r.squaredNorm() < chi2)) continue;
         chi2 = r.squaredNorm();
-        DiagnosisStep& st = d.steps[i];
-        if (st.replaced.empty()) st.replaced = st.name + "." + st.parameter;
-        st.name = pool[p].name;
-        st.parameter = pool[p].parameter;
-        st.is_parameter = pool[p].is_parameter;
-        std::swap(added[i], pool[p]);
-        values = v;
-        for (size_t k = 0; k < added.size(); ++k) {
-          d.steps[k].value = values[k];
-          d.steps[k].stderr_ = se[k];
-        }
-        d.residual_after = r;
+        ReplaceStep(i, p, v, se, r, added, values, pool, d);
         swapped = true;
         ++swaps;
         break;  // the rivals were the old step's: the next step
@@ -1076,18 +1084,8 @@ void ResolveAmbiguous(const Case& c, const ResidualFunction& residuals, const Di
                               std::sqrt(chi2 / std::max(1, d.n))};
     const double within = d.significance_threshold * inflation;  // as Decide's
     if (best < rivals.size()) {
-      const size_t p = rivals[best];
-      if (st.replaced.empty()) st.replaced = st.name + "." + st.parameter;
-      st.name = pool[p].name;
-      st.parameter = pool[p].parameter;
-      st.is_parameter = pool[p].is_parameter;
-      std::swap(added[i], pool[p]);  // the old step is now pool[p], rival `best`'s slot
-      values = trials[best].v;
-      for (size_t k = 0; k < added.size(); ++k) {
-        d.steps[k].value = values[k];
-        d.steps[k].stderr_ = trials[best].se[k];
-      }
-      d.residual_after = trials[best].r;
+      // the old step is now pool[rivals[best]], rival `best`'s slot
+      ReplaceStep(i, rivals[best], trials[best].v, trials[best].se, trials[best].r, added, values, pool, d);
       chi2 = best_chi2;
       changed = true;
       if (chi2_own - chi2 < within) st.alternatives.push_back(own);

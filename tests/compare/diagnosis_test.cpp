@@ -515,3 +515,82 @@ TEST_CASE("diagnosis: the registry's structural effects and corrections are glob
   }
   CHECK(seen == structural);
 }
+
+namespace {
+
+// A frequency shift over 40 cycles: y(t) = sin(2 pi 40 (1 + x) t), 4000 samples of [0, 1) s, noise
+// 0.3, truth x = 0.03 in [-0.5, 0.5]. chi^2(x) has a basin every ~1 / 40 = 0.025 in x, narrower
+// than the global grid's steps (1/6): the grid's best point (0) is in the wrong basin. On the
+// first 1/8 of the record (5 cycles) the basins are 0.2 wide and 0 is in the truth's. Optional
+// candidate "c": m = (1 - c) sin(..x..) + c y_true, which at c = 1 explains the record to the noise.
+constexpr int kDriftN = 4000;
+constexpr double kDriftSigma = 0.3, kDriftTruth = 0.03;
+
+Eigen::VectorXd Drift(double x) {
+  Eigen::VectorXd v(kDriftN);
+  for (int i = 0; i < kDriftN; ++i) v(i) = std::sin(2.0 * M_PI * 40.0 * (1.0 + x) * i / kDriftN);
+  return v;
+}
+
+struct PhaseDrift {
+  Eigen::VectorXd truth = Drift(kDriftTruth), y;
+  explicit PhaseDrift(unsigned seed) : y(truth) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, kDriftSigma);
+    for (int i = 0; i < kDriftN; ++i) y(i) += n(rng);
+  }
+  ResidualFunction Residuals() const {
+    return [this](const Case& c) {
+      const double k = c.end_effector.pose(1);
+      ResidualSet rs;
+      rs.r = (y - (1.0 - k) * Drift(c.end_effector.pose(0)) - k * truth) / kDriftSigma;
+      return rs;
+    };
+  }
+  static std::vector<Candidate> Candidates(bool with_c) {
+    std::vector<Candidate> v = {
+        MakeCandidate("f", "x", -0.5, 0.5, true, 0.0, [](Case& c, double x) { c.end_effector.pose(0) = x; })};
+    v[0].global = true;
+    if (with_c)
+      v.push_back(MakeCandidate("c", "k", 0.0, 2.0, false, 0.0,
+                                [](Case& c, double x) { c.end_effector.pose(1) = x; }));
+    return v;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("diagnosis: continuation in record length finds a basin the grid steps over, and waits for it",
+          "[compare]") {
+  const PhaseDrift m(31);
+  DiagnosisOptions o;
+  o.global_grid = 6;
+  // Alone: the grid and Gauss-Newton stop in a wrong basin; the continuation finds the truth.
+  o.continuation = false;
+  const Diagnosis off = Diagnose(Case{}, PhaseDrift::Candidates(false), m.Residuals(), o);
+  o.continuation = true;
+  const Diagnosis on = Diagnose(Case{}, PhaseDrift::Candidates(false), m.Residuals(), o);
+  const CandidateFit* f_off = FindFit(off, "f");
+  const CandidateFit* f_on = FindFit(on, "f");
+  REQUIRE(f_off);
+  REQUIRE(f_on);
+  INFO("without " << f_off->value << " (error " << f_off->error_after << ", " << off.model_evaluations
+                  << " runs), with " << f_on->value << " +- " << f_on->stderr_ << " (error "
+                  << f_on->error_after << ", " << on.model_evaluations << " runs)");
+  CHECK(std::abs(f_off->value - kDriftTruth) > 0.01);
+  CHECK(f_off->error_after > 1.2);
+  CHECK(std::abs(f_on->value - kDriftTruth) < 3.0 * f_on->stderr_);
+  CHECK(f_on->error_after < 1.1);
+  CHECK(on.verdict == "f");
+  // With a candidate that explains the record to the noise, the continuation does not run: the
+  // same runs and the same fit of f as without it.
+  o.continuation = false;
+  const Diagnosis c_off = Diagnose(Case{}, PhaseDrift::Candidates(true), m.Residuals(), o);
+  o.continuation = true;
+  const Diagnosis c_on = Diagnose(Case{}, PhaseDrift::Candidates(true), m.Residuals(), o);
+  REQUIRE(FindFit(c_on, "c"));
+  CHECK(FindFit(c_on, "c")->error_after < 1.2);
+  CHECK(c_on.model_evaluations == c_off.model_evaluations);
+  CHECK(FindFit(c_on, "f")->value == FindFit(c_off, "f")->value);
+  CHECK(c_on.verdict == "c");
+}
