@@ -42,13 +42,13 @@ with open(measured, "w") as f:
 # start: where a slow diagnosis spends its time, also when it is stopped before the end.
 t0 = time.time()
 stdout_path = os.path.join(out, "stdout.txt")
-p = subprocess.Popen([os.path.join(build, "apps", "cdpm_compare"), base, "--measured", measured, "--out",
-                      os.path.join(out, "compare")], stdout=open(stdout_path, "w"), stderr=subprocess.PIPE, text=True)
-with open(os.path.join(out, "progress.log"), "w") as log:
+with open(stdout_path, "w") as so, open(os.path.join(out, "progress.log"), "w") as log:
+    p = subprocess.Popen([os.path.join(build, "apps", "cdpm_compare"), base, "--measured", measured, "--out",
+                          os.path.join(out, "compare")], stdout=so, stderr=subprocess.PIPE, text=True)
     for line in p.stderr:
         log.write("%8.1f s  %s" % (time.time() - t0, line))
         log.flush()
-p.wait()
+    p.wait()
 with open(stdout_path) as f:
     stdout = f.read()
 wall = time.time() - t0
