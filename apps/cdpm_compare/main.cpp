@@ -5,7 +5,7 @@
 //
 //   cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]
 //                [--stepwise] [--max-steps N] [--write-case OUT.yaml] [--no-modes] [--threads N]
-//                [--keep-outliers] [--no-numerics] [--global-grid N]
+//                [--keep-outliers] [--no-numerics] [--global-grid N] [--full-screening]
 //                [--auto-nodes MAX] [--auto-nodes-seconds S] --out DIR
 //   cdpm_compare CASE.yaml --modes [--t T] [--out DIR]      (modal analysis alone)
 //
@@ -29,6 +29,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -52,7 +53,8 @@ constexpr const char* kUsage =
     "usage: cdpm_compare CASE.yaml --measured FILE.csv [--noise col=sigma,...] [--candidates all|LIST]\n"
     "                    [--stepwise] [--max-steps N] [--write-case OUT.yaml] [--no-modes] [--threads N]\n"
     "                    [--progress-every SECONDS] [--keep-outliers] [--no-numerics]\n"
-    "                    [--global-grid N] [--auto-nodes MAX] [--auto-nodes-seconds S] --out DIR\n"
+    "                    [--global-grid N] [--full-screening] [--auto-nodes MAX] [--auto-nodes-seconds S]\n"
+    "                    --out DIR\n"
     "       cdpm_compare CASE.yaml --modes [--t T] [--out DIR]\n";
 
 using cdpm::SplitList;
@@ -84,7 +86,9 @@ class ProgressReporter {
   }
 
  private:
+  // Called from the diagnosis' threads (the candidates' and the numerics estimate's).
   void Report(const std::string& s) {
+    const std::lock_guard<std::mutex> lock(mutex_);
     if (tty_) {
       std::fprintf(stderr, "\r%-60.60s", s.c_str());
       return;
@@ -100,6 +104,7 @@ class ProgressReporter {
   double every_ = 5.0;
   bool any_ = false;
   std::chrono::steady_clock::time_point last_;
+  std::mutex mutex_;
 };
 
 // The outputs of a run, checked before any work and written at the end: the fitted case
@@ -175,7 +180,8 @@ int main(int argc, char** argv) {
   InstallSignalCleanup();
   std::map<std::string, double> noise;
   std::vector<std::string> candidates;
-  bool stepwise = false, modes_only = false, modes = true, keep_outliers = false, numerics = true;
+  bool stepwise = false, modes_only = false, modes = true, keep_outliers = false, numerics = true,
+       full_screening = false;
   double modes_t = 0.0, progress_every = 5.0;
   int threads = 0, max_steps = 5, global_grid = DynamicDiagnosisOptions{}.global_grid, auto_nodes = 0;
   double auto_nodes_seconds = DynamicDiagnosisOptions{}.auto_nodes_seconds;
@@ -202,6 +208,8 @@ int main(int argc, char** argv) {
         keep_outliers = true;
       else if (a == "--no-numerics")
         numerics = false;
+      else if (a == "--full-screening")
+        full_screening = true;
       else if (a == "--max-steps") {
         max_steps = static_cast<int>(IntegerOption(a, next(), 1, limits::kMaxDiagnosisSteps,
                                                    " (effects added stepwise, time series)"));
@@ -286,6 +294,7 @@ int main(int argc, char** argv) {
       opt.max_steps = max_steps;
       opt.modes = modes;
       opt.numerics = numerics;
+      opt.quasi_static_screening = !full_screening;
       opt.threads = threads;
       opt.global_grid = global_grid;
       opt.auto_nodes = auto_nodes;

@@ -22,6 +22,7 @@ std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx) 
       cd.discrete = f.discrete;
       cd.output_only = f.output_only;
       cd.global = spec.structural;
+      cd.surrogate = spec.quasi_static && !f.output_only;
       v.push_back(std::move(cd));
     }
   }
@@ -36,6 +37,7 @@ std::vector<Candidate> RegistryCandidates(const Case& c, const FitContext& ctx) 
       cd.discrete = f.discrete;
       cd.output_only = f.output_only;
       cd.global = spec.structural;
+      cd.surrogate = spec.quasi_static && !f.output_only;
       v.push_back(std::move(cd));
     }
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <future>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -68,16 +69,34 @@ struct Evaluator {
   const ResidualFunction* output = nullptr;  // for output_only candidates (may be empty)
   int* count = nullptr;
   std::atomic<int>* live = nullptr;  // every thread's runs as they happen (progress messages)
+  // DiagnosisOptions::surrogate for Candidate::surrogate ones (null: the full model for all):
+  // r0 + s(k) - s0, r0 the full model's residuals at *base and s0 the surrogate's.
+  const ResidualFunction* sur = nullptr;
+  const Eigen::VectorXd* sur0 = nullptr;
+  const Eigen::VectorXd* r0 = nullptr;
+  std::atomic<int>* sur_count = nullptr;
+  // GaussNewtonRefit may run the next Jacobian's point beside a trial step (more than one
+  // thread allowed: a long refit that runs alone then uses a second core).
+  bool speculate = false;
   // Residuals with the candidate at x (NaN-free or ok = false).
   ResidualSet At(const Candidate& cd, double x) const {
     Case k = *base;
     cd.apply(k, x);
     const bool shortcut = cd.output_only && output && *output;
-    if (!shortcut) {
+    const bool cheap = !shortcut && cd.surrogate && sur;
+    if (cheap) {
+      ++*sur_count;
+    } else if (!shortcut) {
       ++*count;
       if (live) ++*live;
     }
-    ResidualSet r = shortcut ? (*output)(k) : (*f)(k);
+    ResidualSet r = shortcut ? (*output)(k) : cheap ? (*sur)(k) : (*f)(k);
+    if (cheap && r.ok) {
+      if (r.r.size() == r0->size())
+        r.r = *r0 + (r.r - *sur0);
+      else
+        r = {{}, false, "the surrogate model's residuals have the wrong size"};
+    }
     if (r.ok && !r.r.allFinite()) {
       r.ok = false;
       r.message = "non-finite residuals";
@@ -87,6 +106,12 @@ struct Evaluator {
   double Chi2(const Candidate& cd, double x) const {
     const ResidualSet r = At(cd, x);
     return r.ok ? r.r.squaredNorm() : kInf;
+  }
+  // The same, with every candidate on the full model.
+  Evaluator Full() const {
+    Evaluator e = *this;
+    e.sur = nullptr;
+    return e;
   }
 };
 
@@ -159,41 +184,72 @@ void CheckFiniteResiduals(const Eigen::VectorXd& r) {
 
 namespace {
 
-// Bounded Gauss-Newton on several candidates at once (booleans held fixed), from `values`;
-// standard errors from (J^T J)^-1. False when no model run succeeded (values unchanged).
+// Bounded Gauss-Newton on several candidates at once (booleans held fixed), from `values`, at
+// most `iterations`; standard errors from (J^T J)^-1. False when no model run succeeded (values
+// unchanged). r_start (optional): the residuals at `values`, known already (one run saved).
+// held (optional, one flag per cell): those cells are left out of the fit (zero in the normal
+// equations and in chi^2), and *r_out still has them (the held-out check needs no further run).
 bool JointRefit(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
-                std::vector<double>* values, std::vector<double>* se, Eigen::VectorXd* r_out, int* count) {
+                std::vector<double>* values, std::vector<double>* se, Eigen::VectorXd* r_out, int* count,
+                int iterations = 4, const Eigen::VectorXd* r_start = nullptr,
+                const std::vector<char>* held = nullptr, const Eigen::MatrixXd* J_start = nullptr) {
   const size_t m = cands.size();
   auto build = [&](const std::vector<double>& x) {
     Case k = c;
     for (size_t i = 0; i < m; ++i) cands[i].apply(k, x[i]);
     return k;
   };
-  auto eval = [&](const std::vector<double>& x, Eigen::VectorXd* r) {
+  auto fitted = [&](Eigen::VectorXd r) {
+    if (held)
+      for (Eigen::Index q = 0; q < r.size(); ++q)
+        if ((*held)[static_cast<size_t>(q)]) r(q) = 0.0;
+    return r;
+  };
+  // *r: all the cells; *rf: those fitted.
+  auto eval = [&](const std::vector<double>& x, Eigen::VectorXd* r, Eigen::VectorXd* rf) {
     ++*count;
     const ResidualSet rs = residuals(build(x));
     if (!rs.ok || !rs.r.allFinite()) return false;
+    if (held && held->size() != static_cast<size_t>(rs.r.size())) return false;
     *r = rs.r;
+    *rf = fitted(rs.r);
     return true;
   };
   std::vector<double> x = *values;
-  Eigen::VectorXd r;
-  if (!eval(x, &r)) return false;
+  Eigen::VectorXd r, rf;
+  if (r_start && (!held || held->size() == static_cast<size_t>(r_start->size()))) {
+    r = *r_start;
+    rf = fitted(r);
+  } else if (!eval(x, &r, &rf)) {
+    return false;
+  }
   se->assign(m, NAN);
   Eigen::MatrixXd J;
-  for (int it = 0; it < 4; ++it) {
+  for (int it = 0; it < iterations; ++it) {
     J = Eigen::MatrixXd::Zero(r.size(), static_cast<Eigen::Index>(m));
-    for (size_t i = 0; i < m; ++i) {
-      const Candidate& cd = cands[i];
-      if (cd.discrete) continue;
-      const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
-      const double dir = x[i] + h <= cd.hi ? 1.0 : -1.0;
-      std::vector<double> xh = x;
-      xh[i] += dir * h;
-      Eigen::VectorXd rh;
-      if (eval(xh, &rh)) J.col(static_cast<Eigen::Index>(i)) = -(rh - r) / (dir * h);
+    if (it == 0 && J_start && J_start->rows() == r.size() &&
+        J_start->cols() == static_cast<Eigen::Index>(m)) {
+      J = *J_start;
+      if (held)
+        for (Eigen::Index q = 0; q < r.size(); ++q)
+          if ((*held)[static_cast<size_t>(q)]) J.row(q).setZero();
+    } else {
+      for (size_t i = 0; i < m; ++i) {
+        const Candidate& cd = cands[i];
+        if (cd.discrete) continue;
+        const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+        const double dir = x[i] + h <= cd.hi ? 1.0 : -1.0;
+        std::vector<double> xh = x;
+        xh[i] += dir * h;
+        Eigen::VectorXd rh, rhf;
+        if (eval(xh, &rh, &rhf)) J.col(static_cast<Eigen::Index>(i)) = -(rhf - rf) / (dir * h);
+      }
     }
-    const Eigen::VectorXd dx = J.colPivHouseholderQr().solve(r);
+    const Eigen::VectorXd dx = J.colPivHouseholderQr().solve(rf);
+    // As GaussNewtonRefit: a step predicted to move the model by less than tol (noise units,
+    // the square root of the chi^2 it would gain) is not run (the model's own noise decides it).
+    const double tol = std::max(0.05, std::sqrt(1e-6 * rf.squaredNorm()));
+    if ((J * dx).norm() < tol) break;
     bool improved = false;
     double scale = 1.0, moved = 0.0;
     for (int bt = 0; bt < 4 && !improved; ++bt, scale *= 0.5) {
@@ -202,17 +258,18 @@ bool JointRefit(const Case& c, const std::vector<Candidate>& cands, const Residu
         if (!cands[i].discrete)
           xn[i] = std::clamp(x[i] + scale * dx(static_cast<Eigen::Index>(i)), cands[i].lo, cands[i].hi);
       }
-      Eigen::VectorXd rn;
-      if (eval(xn, &rn) && rn.squaredNorm() < r.squaredNorm()) {
+      Eigen::VectorXd rn, rnf;
+      if (eval(xn, &rn, &rnf) && rnf.squaredNorm() < rf.squaredNorm()) {
         Eigen::VectorXd step(static_cast<Eigen::Index>(m));
         for (size_t i = 0; i < m; ++i) step(static_cast<Eigen::Index>(i)) = xn[i] - x[i];
         moved = (J * step).norm();
         x = xn;
         r = rn;
+        rf = rnf;
         improved = true;
       }
     }
-    if (!improved || moved < 0.05) break;
+    if (!improved || moved < tol) break;
   }
   const Eigen::MatrixXd JtJ = J.transpose() * J;
   const Eigen::MatrixXd cov = JtJ.completeOrthogonalDecomposition().pseudoInverse();
@@ -291,8 +348,15 @@ struct Ranking {
   // Global refits left above the noise: the continuation's start (ContinuationStart; see
   // ContinueRefits), one residual vector each.
   std::vector<std::pair<double, Eigen::VectorXd>> continuation_start;
+  // DiagnosisOptions::surrogate in use: leaders and global candidates get the cheap stage only
+  // (a fit on the surrogate, or the linear estimate of a candidate it does not model), `pending`
+  // until PromoteSurrogateFits refits the best of them with the full model.
+  bool cheap_stage = false;
+  std::vector<char> pending;
   std::mutex progress_mutex;
-  const std::atomic<int>* runs = nullptr;  // model runs of the whole diagnosis so far
+  const std::atomic<int>* runs = nullptr;      // model runs of the whole diagnosis so far
+  const std::atomic<int>* sur_runs = nullptr;  // surrogate runs of this ranking
+  int sur_before = 0;                          // and of the rankings before it
 
   Ranking(const std::vector<Candidate>& pool_, const Eigen::VectorXd& r0_, const DiagnosisOptions& opt_)
       : pool(pool_),
@@ -300,12 +364,16 @@ struct Ranking {
         opt(opt_),
         fits(pool_.size()),
         chi2_probe(pool_.size(), kInf),
-        continuation_start(pool_.size()) {}
+        continuation_start(pool_.size()),
+        pending(pool_.size(), 0) {}
 
   void Progress(const std::string& msg) {
     if (!opt.progress) return;
     const std::lock_guard<std::mutex> lock(progress_mutex);
-    opt.progress((runs ? std::to_string(runs->load()) + " model runs done; " : std::string()) + msg);
+    std::string done;
+    if (runs) done = std::to_string(runs->load()) + " model runs";
+    if (runs && sur_runs) done += " (+" + std::to_string(sur_before + sur_runs->load()) + " quasi-static)";
+    opt.progress((runs ? done + " done; " : std::string()) + msg);
   }
   Eigen::VectorXd Project(const Eigen::VectorXd& s) const { return s - Qb * (Qb.transpose() * s); }
   double ErrorOf(double chi2) const { return std::sqrt(chi2 / std::max(1, n)); }
@@ -367,6 +435,7 @@ void Screen(Ranking& rk, size_t i, const Evaluator& ev) {
   f.name = cd.name;
   f.parameter = cd.parameter;
   f.is_parameter = cd.is_parameter;
+  f.surrogate = cd.surrogate && ev.sur;
   f.value = cd.base;
   f.stderr_ = NAN;
   f.delta_chi2 = 0.0;
@@ -419,12 +488,36 @@ void KeepLinearEstimate(Ranking& rk, const Candidate& cd, CandidateFit& f) {
 // n >= 0: fitted on the first n cells only (*chi2_x is then their chi^2; the residuals and the
 // Jacobian stay whole), for the continuation of ContinuationRefit; J_final (optional) is then
 // the last Jacobian when it was taken at the final value, else empty (the next stage reuses it).
+constexpr double kJacobianMove = 30.0;  // noise units (norm): GaussNewtonRefit's difference steps
+
+// GaussNewtonRefit's run ahead: the model at from + step on a thread of its own, counted into the
+// evaluator's counter once it is done (also when it is not used).
+struct Ahead {
+  explicit Ahead(const Evaluator& ev) : mine(ev), into(ev.count) { mine.count = &count; }
+  Ahead(const Ahead&) = delete;
+  Ahead& operator=(const Ahead&) = delete;
+  ~Ahead() {
+    if (result.valid()) result.wait();
+    *into += count;
+  }
+  void Start(const Candidate& cd, double x, double h) {
+    from = x;
+    step = h;
+    result = std::async(std::launch::async, [this, &cd] { return mine.At(cd, from + step); });
+  }
+  Evaluator mine;
+  int* into;
+  int count = 0;
+  double from = NAN, step = 0.0;
+  std::future<ResidualSet> result;
+};
+
 void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev, const Eigen::VectorXd& J0,
                       double* x, double* chi2_x, Eigen::VectorXd* r_x, Eigen::Index n = -1,
                       Eigen::VectorXd* J_final = nullptr) {
   const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
   const Eigen::Index m = n < 0 ? r_x->size() : std::min(n, r_x->size());
-  Eigen::VectorXd J = J0;
+  Eigen::VectorXd J = J0, r_prev;
   double J_at = *x;
   for (int it = 0; it < 10; ++it) {
     if (J.size() != r_x->size()) break;
@@ -434,12 +527,22 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
     const double tol = std::max(0.05, std::sqrt(1e-6 * *chi2_x));
     if (std::abs(dx) * std::sqrt(jjx) < tol) break;
     bool improved = false;
+    // The difference step the next Jacobian would take (see below).
+    const double hj = std::clamp(kJacobianMove / std::sqrt(jjx), 1e-3 * h, h);
+    Ahead ahead(ev);  // the model at the first trial + hj, run beside it
     for (int bt = 0; bt < 8; ++bt, dx *= 0.5) {
       const double xn = std::clamp(*x + dx, cd.lo, cd.hi);
       if (xn == *x) break;
+      // A step shorter than hj will want the Jacobian at xn by a difference: run it now, on a
+      // second thread (a model run of its own; wasted when the trial fails).
+      if (bt == 0 && ev.speculate && !(cd.surrogate && ev.sur) && std::abs(dx) < hj) {
+        const double dir = xn + hj <= cd.hi ? 1.0 : -1.0;
+        if (dir > 0.0 || xn - hj >= cd.lo) ahead.Start(cd, xn, dir * hj);
+      }
       const ResidualSet rn = ev.At(cd, xn);
       if (rn.ok && rn.r.size() == r_x->size() && rn.r.head(m).squaredNorm() < *chi2_x) {
         const double step_taken = xn - *x;
+        r_prev = *r_x;
         *x = xn;
         *r_x = rn.r;
         *chi2_x = rn.r.head(m).squaredNorm();
@@ -449,13 +552,36 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
       }
     }
     if (!improved) break;
-    Eigen::VectorXd Jn = Signature(ev, cd, *x, *r_x, h);
-    if (Jn.size() == 0 || !(Jn.norm() > 0.0)) break;
-    J = Jn;
-    J_at = *x;
-    if (std::abs(dx) * std::sqrt(jjx) < tol) break;
+    if (std::abs(dx) * std::sqrt(jjx) < tol) {
+      // Converged on this step: a Jacobian at the fit for its standard error (SetFit takes one).
+      break;
+    }
+    // The next Jacobian: the secant of the step just taken when that step moved the model by
+    // kJacobianMove noise units or more (no run: a secant iteration), else a forward difference
+    // at the new point over a step that moves it by that much (at most h): a difference over h
+    // (1e-4 of the range) is the slope half a step away, and where the fit is decided within a
+    // small part of h that bias alone makes Gauss-Newton converge slowly (FAST 50 m, hidden
+    // damping: errors 5.5, 1.4, 0.31, 0.088, 0.022 N s over h = 12 N s, a standard error of 0.08).
+    if (std::abs(dx) >= hj) {
+      J = -(*r_x - r_prev) / dx;
+      J_at = NAN;
+    } else if (ahead.result.valid() && ahead.from == *x) {
+      const ResidualSet ra = ahead.result.get();
+      if (!ra.ok || ra.r.size() != r_x->size()) break;
+      J = -(ra.r - *r_x) / ahead.step;
+      if (!(J.norm() > 0.0)) break;
+      J_at = *x;
+    } else {
+      Eigen::VectorXd Jn = Signature(ev, cd, *x, *r_x, hj);
+      if (Jn.size() == 0 || !(Jn.norm() > 0.0)) break;
+      J = Jn;
+      J_at = *x;
+    }
   }
-  if (J_at == *x && J.size() == r_x->size()) f.stderr_ = 1.0 / J.head(m).norm();
+  if (J_at == *x && J.size() == r_x->size()) {
+    f.stderr_ = 1.0 / J.head(m).norm();
+    if (n < 0) f.jacobian = J;
+  }
   if (J_final) {
     if (J_at == *x && J.size() == r_x->size())
       *J_final = std::move(J);
@@ -496,13 +622,20 @@ void GlobalStart(Ranking& rk, size_t i, const Evaluator& ev, double* x, double* 
   const double linear = jj > 0.0 ? cd.base + f.signature.dot(rk.r0) / jj : cd.base;
   const std::vector<double> points = GlobalPoints(cd, linear, rk.opt.global_grid);
   const std::string label = cd.name + "." + cd.parameter;
-  for (size_t k = 0; k < points.size(); ++k) {
-    if (points[k] == cd.base) continue;  // the current model: chi2_0, r0
+  // The points on threads of their own too: a candidate whose runs are long (the full model's,
+  // the others' on the surrogate done) would otherwise leave the other cores idle.
+  std::vector<ResidualSet> at(points.size());
+  ParallelFor(points.size(), rk.opt.threads, ev, [&](size_t k, const Evaluator& e) {
+    if (points[k] == cd.base) return;  // the current model: chi2_0, r0
     rk.Progress("step " + std::to_string(rk.step) + ": global grid " + std::to_string(k + 1) + "/" +
                 std::to_string(points.size()) + " for " + label);
-    const ResidualSet rs = ev.At(cd, points[k]);
-    if (rs.ok) grid->emplace_back(points[k], rs.r);
-    if (rs.ok && rs.r.squaredNorm() < *chi2_x) {
+    at[k] = e.At(cd, points[k]);
+  });
+  for (size_t k = 0; k < points.size(); ++k) {
+    const ResidualSet& rs = at[k];
+    if (points[k] == cd.base || !rs.ok) continue;
+    grid->emplace_back(points[k], rs.r);
+    if (rs.r.squaredNorm() < *chi2_x) {
       *x = points[k];
       *chi2_x = rs.r.squaredNorm();
       *r_x = rs.r;
@@ -598,6 +731,14 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     KeepLinearEstimate(rk, cd, f);
     return;
   }
+  // The cheap stage of a candidate the surrogate does not model (a continuous one that runs the
+  // full model; a boolean's probe was its refit already): its linear estimate, pending. A global
+  // one keeps its global refit (its score is what misleads).
+  if (rk.cheap_stage && !f.surrogate && !cd.output_only && !cd.discrete && !global) {
+    KeepLinearEstimate(rk, cd, f);
+    rk.pending[i] = 1;
+    return;
+  }
   if (leader) {
     rk.Progress("step " + std::to_string(rk.step) + ": refitting leader " + std::to_string(k + 1) +
                 " of at most " + std::to_string(std::min(cap, order.size())) + ": " + cd.name + "." +
@@ -609,6 +750,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
   f.refitted = true;
   double x = cd.base, chi2_x = rk.chi2_0;
   Eigen::VectorXd r_x = rk.r0;
+  Evaluator ev_fit = ev;  // the global refit's: the full model's
   if (cd.discrete) {
     if (rk.chi2_probe[i] < rk.chi2_0) {
       x = cd.hi;
@@ -622,14 +764,25 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     if (rs.ok) r_x = rs.r;
   } else if (global) {
     f.global = true;
+    // On the full model, also for a candidate screened on the surrogate: far from the case's value
+    // the surrogate's chi^2 is not the full model's even where their signatures agree at it (the
+    // MoorDyn matrix's 10 m behind the anchor: the quasi-static grid put EA at -1 %, the full
+    // model's at -25.5 %, error 1.006). Its signature is then taken again on the full model.
+    if (f.surrogate) {
+      ev_fit = ev.Full();
+      f.surrogate = false;
+      const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+      Eigen::VectorXd s = Signature(ev_fit, cd, cd.base, rk.r0, h);
+      if (s.size() == rk.r0.size()) f.signature = std::move(s);
+    }
     Eigen::VectorXd J;
     std::vector<std::pair<double, Eigen::VectorXd>> grid;
-    GlobalStart(rk, i, ev, &x, &chi2_x, &r_x, &J, &grid);
+    GlobalStart(rk, i, ev_fit, &x, &chi2_x, &r_x, &J, &grid);
     // A candidate that is not a leader by score and whose best point on the whole range drops
     // chi^2 by less than the leaders' screen is not refined further (saves the Gauss-Newton runs
     // on a record at the noise level); the standard error is the one at that point.
     if (leader || rk.chi2_0 - chi2_x >= opt.leader_fraction * rk.significance_threshold)
-      GaussNewtonRefit(cd, f, ev, J, &x, &chi2_x, &r_x);
+      GaussNewtonRefit(cd, f, ev_fit, J, &x, &chi2_x, &r_x);
     else if (J.size() && J.norm() > 0.0)
       f.stderr_ = 1.0 / J.norm();
     // Only where the usual refit left the error above the noise (a null record costs nothing),
@@ -639,7 +792,8 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
   } else {
     GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x);
   }
-  SetFit(rk, cd, f, ev, x, chi2_x, r_x);
+  SetFit(rk, cd, f, ev_fit, x, chi2_x, r_x);
+  if (f.surrogate) rk.pending[i] = 1;
 }
 
 // The continuation of the global refits left above the noise (ContinuationRefit), when no refit
@@ -650,7 +804,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
 void ContinueRefits(Ranking& rk, const Evaluator& ev_main) {
   double best = kInf;
   for (const CandidateFit& f : rk.fits)
-    if (f.refitted) best = std::min(best, f.error_after);
+    if (f.refitted && !f.surrogate) best = std::min(best, f.error_after);
   std::vector<size_t> todo;
   for (size_t i = 0; i < rk.continuation_start.size(); ++i)
     if (rk.continuation_start[i].second.size() == rk.r0.size()) todo.push_back(i);
@@ -664,7 +818,8 @@ void ContinueRefits(Ranking& rk, const Evaluator& ev_main) {
       double x = f.value, chi2_x = rk.chi2_0 - f.delta_chi2;
       Eigen::VectorXd r_x = f.residual_after;
       const auto& [xc, rc] = rk.continuation_start[i];
-      if (ContinuationRefit(rk, cd, f, ev, xc, rc, &x, &chi2_x, &r_x)) SetFit(rk, cd, f, ev, x, chi2_x, r_x);
+      const Evaluator e = f.surrogate ? ev : ev.Full();  // a global refit's runs are the full model's
+      if (ContinuationRefit(rk, cd, f, e, xc, rc, &x, &chi2_x, &r_x)) SetFit(rk, cd, f, e, x, chi2_x, r_x);
     });
   for (auto& st : rk.continuation_start) Eigen::VectorXd().swap(st.second);
 }
@@ -684,7 +839,95 @@ void SetFit(Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& 
     const Eigen::VectorXd Jf = Signature(ev, cd, x, r_x, h);
     const double nj = Jf.size() ? Jf.norm() : 0.0;
     f.stderr_ = nj > 0.0 ? 1.0 / nj : NAN;
+    if (nj > 0.0) f.jacobian = Jf;
   }
+}
+
+// A candidate fitted on the surrogate, refitted with the full model: from the surrogate's value
+// when the full model agrees that it lowers chi^2 there (else from the base value), Gauss-Newton
+// with the full model's Jacobian. Its signature stays the surrogate's (one run saved; it serves
+// the confounding and the projection of later rankings, where every surrogate candidate's is).
+void FullRefit(Ranking& rk, size_t i, const Evaluator& ev) {
+  const Candidate& cd = rk.pool[i];
+  CandidateFit& f = rk.fits[i];
+  char from[96];
+  std::snprintf(from, sizeof from, "%.6g", f.value);
+  rk.Progress("step " + std::to_string(rk.step) + ": refitting " + cd.name + "." + cd.parameter +
+              " with the full model from " +
+              (f.surrogate ? "the quasi-static fit's " : "its linear estimate ") + from);
+  const double xs = f.value;
+  const bool full_signature = !f.surrogate;                 // the screening ran the full model
+  Eigen::VectorXd().swap(rk.continuation_start[i].second);  // its start was the cheap stage's
+  f.surrogate = false;
+  f.refitted = true;
+  f.at_bound = false;
+  f.stderr_ = NAN;
+  f.jacobian.resize(0);
+  double x = cd.base, chi2_x = rk.chi2_0;
+  Eigen::VectorXd r_x = rk.r0;
+  if (xs != cd.base) {
+    const ResidualSet rs = ev.At(cd, xs);
+    if (rs.ok && rs.r.squaredNorm() < chi2_x) {
+      x = xs;
+      chi2_x = rs.r.squaredNorm();
+      r_x = rs.r;
+    }
+  }
+  if (!cd.discrete) {
+    const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+    const Eigen::VectorXd J = x == cd.base && full_signature ? f.signature : Signature(ev, cd, x, r_x, h);
+    if (J.size() == r_x.size()) GaussNewtonRefit(cd, f, ev, J, &x, &chi2_x, &r_x);
+  }
+  SetFit(rk, cd, f, ev, x, chi2_x, r_x);
+}
+
+// The cheap stage's fits (Ranking::pending: on the surrogate, or linear estimates) that could lead
+// or rival the leader, refitted with the full model in rounds of one per thread (at least 2),
+// best first by their estimated delta chi^2: while that is at least half the significance
+// threshold (less could not pass it) and within max(2 x threshold, 25 %) of the best full-model
+// delta chi^2 so far (the two models' estimates of one effect differ by the cables' own dynamics,
+// which the surrogate lacks); the first round whatever the latter when no full-model fit is there
+// yet. At most opt.surrogate_refits. The others stay CandidateFit::surrogate or linear estimates,
+// never significant.
+void PromoteSurrogateFits(Ranking& rk, const Evaluator& ev_full, double threshold) {
+  const DiagnosisOptions& opt = rk.opt;
+  std::vector<size_t> sur;
+  double best_full = -kInf;
+  for (size_t i = 0; i < rk.fits.size(); ++i) {
+    if (rk.pending[i])
+      sur.push_back(i);
+    else if (rk.fits[i].refitted)
+      best_full = std::max(best_full, rk.fits[i].delta_chi2);
+  }
+  std::stable_sort(sur.begin(), sur.end(),
+                   [&](size_t a, size_t b) { return rk.fits[a].delta_chi2 > rk.fits[b].delta_chi2; });
+  const size_t per_round = std::max<size_t>(
+      2, opt.threads > 0 ? static_cast<size_t>(opt.threads) : std::thread::hardware_concurrency());
+  const size_t cap = std::min(sur.size(), static_cast<size_t>(std::max(0, opt.surrogate_refits)));
+  const double screen = 0.5 * threshold;
+  size_t k = 0;
+  while (k < cap) {
+    std::vector<size_t> batch;
+    for (; k < cap && batch.size() < per_round; ++k) {
+      const double dc = rk.fits[sur[k]].delta_chi2;
+      const double margin = std::max(2.0 * threshold, 0.25 * std::abs(best_full));
+      if (!(dc >= screen) || (best_full > -kInf && dc < best_full - margin)) {
+        k = cap;  // sorted: no later one qualifies either
+        break;
+      }
+      batch.push_back(sur[k]);
+    }
+    if (batch.empty()) break;
+    ParallelFor(batch.size(), opt.threads, ev_full,
+                [&](size_t b, const Evaluator& ev) { FullRefit(rk, batch[b], ev); });
+    for (const size_t i : batch) {
+      best_full = std::max(best_full, rk.fits[i].delta_chi2);
+      rk.pending[i] = 0;
+    }
+  }
+  // What stays pending: a quasi-static fit (CandidateFit::surrogate) or a linear estimate.
+  for (size_t i = 0; i < rk.fits.size(); ++i)
+    if (rk.pending[i] && !rk.fits[i].surrogate) rk.fits[i].refitted = false;
 }
 
 // The pseudo-candidate "discretisation": the part of the residual that the model's own change on
@@ -742,12 +985,94 @@ void MarkConfounding(std::vector<CandidateFit>& fits, Eigen::Index rows) {
   }
 }
 
+constexpr double kSurrogateFidelity = 0.9;  // cos^2 its probes' signatures must reach
+
+// Whether the surrogate's signatures are the full model's on this record (DiagnosisOptions::
+// surrogate): the full model's signature of its probes, the max(2, threads) continuous surrogate
+// candidates with the largest score, against the surrogate's (cos^2 >= kSurrogateFidelity and
+// norms within a factor 1.5). They are not everywhere: a long record whose model rings at a
+// lightly damped mode has signatures dominated by the phase of that ringing, which a model
+// without the cables' own dynamics (or a coarser one) does not share (FAST 50 m, 20 s, the
+// benchmark: cos^2 below 0.02 for all but a static offset; one 30 m cable bouncing for 7 s:
+// 0.99 and more). When they differ, the surrogate candidates are screened again on the full
+// model and the ranking goes on without the surrogate (ev_main then is ev_full).
+void CheckSurrogate(Ranking& rk, Evaluator& ev_main, const Evaluator& ev_full, Diagnosis& d) {
+  const DiagnosisOptions& opt = rk.opt;
+  std::vector<size_t> probes;
+  for (size_t i = 0; i < rk.pool.size(); ++i)
+    if (rk.fits[i].surrogate && !rk.pool[i].discrete && rk.fits[i].signature.norm() > 0.0)
+      probes.push_back(i);
+  std::stable_sort(probes.begin(), probes.end(),
+                   [&](size_t a, size_t b) { return rk.fits[a].score > rk.fits[b].score; });
+  const size_t n_probes = std::max<size_t>(
+      2, opt.threads > 0 ? static_cast<size_t>(opt.threads) : std::thread::hardware_concurrency());
+  if (probes.size() > n_probes) probes.resize(n_probes);
+  std::vector<Eigen::VectorXd> full(probes.size());
+  ParallelFor(probes.size(), opt.threads, ev_full, [&](size_t k, const Evaluator& ev) {
+    const Candidate& cd = rk.pool[probes[k]];
+    rk.Progress("step " + std::to_string(rk.step) + ": checking the quasi-static signature of " + cd.name +
+                "." + cd.parameter + " against the full model's");
+    const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
+    full[k] = Signature(ev, cd, cd.base, rk.r0, h);
+  });
+  double fidelity = probes.empty() ? NAN : 1.0;
+  std::string names;
+  for (size_t k = 0; k < probes.size(); ++k) {
+    const Eigen::VectorXd& sq = rk.fits[probes[k]].signature;
+    const Eigen::VectorXd& sf = full[k];
+    double c2 = 0.0;
+    if (sf.size() == sq.size() && sf.norm() > 0.0) {
+      const double ratio = sf.norm() / sq.norm();
+      c2 = std::pow(sf.dot(sq) / (sf.norm() * sq.norm()), 2);
+      if (ratio > 1.5 || ratio < 1.0 / 1.5) c2 = std::min(c2, 0.0);
+    }
+    fidelity = std::min(fidelity, c2);
+    names += (k ? ", " : "") + rk.pool[probes[k]].name + "." + rk.pool[probes[k]].parameter;
+  }
+  const bool used = fidelity >= kSurrogateFidelity;
+  if (rk.step == 1) {
+    d.surrogate_fidelity = fidelity;
+    d.surrogate_probes = names;
+    d.surrogate_used = used;
+  }
+  char msg[64];
+  std::snprintf(msg, sizeof msg, "%.3g", fidelity);
+  rk.Progress("step " + std::to_string(rk.step) + ": quasi-static signatures of " + names +
+              " against the full " + "model's: cos^2 " + msg +
+              (used ? ", screening on it" : ", every candidate on the full model"));
+  if (used) return;
+  ev_main = ev_full;
+  rk.cheap_stage = false;
+  std::vector<size_t> again;
+  for (size_t i = 0; i < rk.pool.size(); ++i)
+    if (rk.fits[i].surrogate && std::find(probes.begin(), probes.end(), i) == probes.end())
+      again.push_back(i);
+  ParallelFor(again.size(), opt.threads, ev_full,
+              [&](size_t k, const Evaluator& ev) { Screen(rk, again[k], ev); });
+  for (size_t k = 0; k < probes.size(); ++k) {  // their full signatures are there: as Screen
+    CandidateFit& f = rk.fits[probes[k]];
+    f.surrogate = false;
+    if (full[k].size() != rk.r0.size()) {
+      Screen(rk, probes[k], ev_full);
+      continue;
+    }
+    f.signature = full[k];
+    const Eigen::VectorXd sp = rk.Project(f.signature);
+    const double jj = sp.squaredNorm();
+    f.score = jj > 0.0 ? std::pow(sp.dot(rk.r0), 2) / jj : 0.0;
+  }
+}
+
+// opt.numerical_signature, or opt.numerics' result once it is there (waits for it).
+using NumericalSignature = std::function<const Eigen::VectorXd&()>;
+
 // One ranking: screen every candidate, refit the leaders, mark significance and confounding,
 // sort by delta chi^2. `fitted_sigs` are the signatures of what has been fitted already.
 std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>& pool,
                                const Eigen::VectorXd& r0, const std::vector<Eigen::VectorXd>& fitted_sigs,
                                int step, size_t n_candidates, const ResidualFunction& residuals,
-                               const DiagnosisOptions& opt, Diagnosis& d, std::atomic<int>* live) {
+                               const DiagnosisOptions& opt, Diagnosis& d, std::atomic<int>* live,
+                               const NumericalSignature& numerical_signature) {
   Ranking rk(pool, r0, opt);
   rk.runs = live;
   rk.chi2_0 = r0.squaredNorm();
@@ -756,11 +1081,36 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   rk.significance_threshold = d.significance_threshold;
   rk.step = step;
   if (opt.set_physics) opt.set_physics(current);
-  const Evaluator ev_main{&current, &residuals, &opt.output_residuals, &d.model_evaluations, live};
+  Evaluator ev_full{&current, &residuals, &opt.output_residuals, &d.model_evaluations, live};
+  ev_full.speculate = opt.threads != 1;
+  Evaluator ev_main = ev_full;
+  // The surrogate's own residuals at the current model: the zero of its corrections.
+  std::atomic<int> sur_runs{0};
+  Eigen::VectorXd sur0;
+  if (opt.surrogate &&
+      std::any_of(pool.begin(), pool.end(), [](const Candidate& cd) { return cd.surrogate; })) {
+    rk.sur_runs = &sur_runs;
+    rk.sur_before = d.surrogate_evaluations;
+    ++sur_runs;
+    const ResidualSet s0 = opt.surrogate(current);
+    if (s0.ok && s0.r.size() == r0.size() && s0.r.allFinite()) {
+      sur0 = s0.r;
+      ev_main.sur = &opt.surrogate;
+      ev_main.sur0 = &sur0;
+      ev_main.r0 = &r0;
+      ev_main.sur_count = &sur_runs;
+      rk.cheap_stage = true;
+    } else {
+      rk.Progress("the quasi-static model cannot run the current model (" +
+                  (s0.ok ? std::string("non-finite or missing residuals") : s0.message) +
+                  "): every candidate on the full model");
+    }
+  }
   rk.Qb = OrthonormalBasis(fitted_sigs, r0.size());
 
   ParallelFor(pool.size(), opt.threads, ev_main, [&](size_t i, const Evaluator& ev) { Screen(rk, i, ev); });
 
+  if (ev_main.sur) CheckSurrogate(rk, ev_main, ev_full, d);
   // Leaders by score.
   std::vector<size_t> order(pool.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -769,19 +1119,25 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
   ParallelFor(order.size(), opt.threads, ev_main,
               [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k, ev); });
-  ContinueRefits(rk, ev_main);
   // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
   // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
   const double threshold = SignificanceThreshold(static_cast<int>(n_candidates) * step);
+  // The cheap stage's best on the full model first: the continuation runs only when no full-model
+  // fit reached the noise; what it changes of the cheap stage's fits may promote more.
+  if (ev_main.sur) PromoteSurrogateFits(rk, ev_full, threshold);
+  ContinueRefits(rk, ev_main);
+  if (ev_main.sur) PromoteSurrogateFits(rk, ev_full, threshold);
+  d.surrogate_evaluations += sur_runs.load();
   // Only what passes against white noise can pass against the residual's own scatter (>= 1).
   ParallelFor(rk.fits.size(), opt.threads, ev_main, [&](size_t i, const Evaluator&) {
     CandidateFit& f = rk.fits[i];
-    if (f.refitted && f.delta_chi2 > threshold && f.residual_after.size() == r0.size())
+    if (f.refitted && !f.surrogate && f.delta_chi2 > threshold && f.residual_after.size() == r0.size())
       f.inflation = Inflation(rk.Project(f.signature), f.residual_after, opt.series);
   });
-  for (CandidateFit& f : rk.fits) f.significant = f.refitted && f.delta_chi2 / f.inflation > threshold;
-  if (opt.numerical_signature.size() == r0.size())
-    rk.fits.push_back(NumericalRival(rk, opt.numerical_signature, threshold));
+  for (CandidateFit& f : rk.fits)
+    f.significant = f.refitted && !f.surrogate && f.delta_chi2 / f.inflation > threshold;
+  const Eigen::VectorXd& numerical = numerical_signature();
+  if (numerical.size() == r0.size()) rk.fits.push_back(NumericalRival(rk, numerical, threshold));
 
   MarkConfounding(rk.fits, r0.size());
   // Significant ones first (a candidate that explains more but leaves a correlated rest must not
@@ -855,37 +1211,30 @@ void CheckHoldout(const Case& c, const std::vector<Candidate>& added, const std:
     }
     return std::make_pair(s, n);
   };
-  // Not a structured binding: the lambda below uses n_held, and clang (C++20 mode) does not
-  // capture structured bindings.
-  const std::pair<double, int> before_part = part(d.residual, true);
-  const double s_before = before_part.first;
-  const int n_held = before_part.second;
+  const auto [s_before, n_held] = part(d.residual, true);
   if (n_held == 0 || n_held == d.residual.size()) return;
-  const ResidualFunction fit_part = [&](const Case& k) {
-    ResidualSet rs = residuals(k);
-    if (!rs.ok) return rs;
-    Eigen::VectorXd r(rs.r.size() - n_held);
-    Eigen::Index m = 0;
-    for (Eigen::Index q = 0; q < rs.r.size(); ++q)
-      if (!h[static_cast<size_t>(q)]) r(m++) = rs.r(q);
-    rs.r = r;
-    return rs;
-  };
   if (opt.progress)
     opt.progress(std::to_string(live->load()) + " model runs done; out-of-sample check of " +
                  std::to_string(added.size()) + " step(s)");
   std::vector<double> v = values, se;
-  Eigen::VectorXd r_fit;
+  Eigen::VectorXd r_all;
   const int before = d.model_evaluations;
-  const bool ok = JointRefit(c, added, fit_part, &v, &se, &r_fit, &d.model_evaluations);
-  Case k = c;
-  for (size_t i = 0; i < added.size(); ++i) added[i].apply(k, v[i]);
-  ++d.model_evaluations;
-  const ResidualSet all = ok ? residuals(k) : ResidualSet{};
+  // From the steps' fit to all the cells (its residuals known), two Gauss-Newton iterations: the
+  // fit to 70 % of them lies within a few standard errors of it (one iteration lands there for a
+  // quadratic chi^2, the second checks it). The held-out cells stay in the residuals it returns.
+  // A single step starts from the Jacobian its refit took at the same value (one run saved).
+  Eigen::MatrixXd J0;
+  if (added.size() == 1)
+    for (const CandidateFit& f : d.ranking)
+      if (f.name == added[0].name && f.parameter == added[0].parameter && f.value == values[0] &&
+          f.jacobian.size() == d.residual_after.size())
+        J0 = f.jacobian;
+  const bool ok = JointRefit(c, added, residuals, &v, &se, &r_all, &d.model_evaluations, 2, &d.residual_after,
+                             &h, J0.size() ? &J0 : nullptr);
   *live += d.model_evaluations - before;
   d.holdout_cells = n_held;
   d.holdout_error_before = std::sqrt(s_before / n_held);
-  d.holdout_error_after = ok && all.ok ? std::sqrt(part(all.r, true).first / n_held) : NAN;
+  d.holdout_error_after = ok ? std::sqrt(part(r_all, true).first / n_held) : NAN;
   if (!(d.holdout_error_after < d.holdout_error_before)) {
     d.holdout_rejected = true;
     d.verdict = "none";
@@ -1128,7 +1477,8 @@ void RemovalCosts(const Case& c, const ResidualFunction& residuals, const Diagno
 // Adds the significant leader (stepwise: and the next ones, re-ranked after each addition,
 // everything added refitted jointly) to d.fitted, d.steps and d.residual_after.
 void AddSteps(const Case& c, const std::vector<Candidate>& cands, const ResidualFunction& residuals,
-              const DiagnosisOptions& opt, Diagnosis& d, std::atomic<int>* live) {
+              const DiagnosisOptions& opt, Diagnosis& d, std::atomic<int>* live,
+              const NumericalSignature& numerical_signature) {
   Case current = c;
   std::vector<CandidateFit> fits = d.ranking;
   std::vector<Candidate> pool = cands;
@@ -1202,7 +1552,7 @@ void AddSteps(const Case& c, const std::vector<Candidate>& cands, const Residual
     if (!opt.stepwise || pool.empty() || static_cast<int>(d.steps.size()) >= opt.max_steps) break;
     // The other candidates' bases stay where they were (nothing else was changed).
     fits = Rank(current, pool, d.residual_after, fitted_sigs, static_cast<int>(d.steps.size()) + 1,
-                cands.size(), residuals, opt, d, live);
+                cands.size(), residuals, opt, d, live, numerical_signature);
   }
   if (opt.stepwise && added.size() >= 2) {
     SwapRivals(c, residuals, opt, added, values, pool, current, d, live);
@@ -1237,6 +1587,14 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   Diagnosis d;
   const std::vector<Candidate> cands = SelectCandidates(candidates, opt.candidates);
   d.significance_threshold = SignificanceThreshold(static_cast<int>(cands.size()));
+  // opt.numerics runs beside the baseline and the first ranking (which do not need it).
+  Eigen::VectorXd numerical = opt.numerical_signature;
+  std::future<Eigen::VectorXd> pending;
+  if (opt.numerics) pending = std::async(std::launch::async, opt.numerics);
+  const NumericalSignature numerical_signature = [&]() -> const Eigen::VectorXd& {
+    if (pending.valid()) numerical = pending.get();
+    return numerical;
+  };
   ++d.model_evaluations;
   std::atomic<int> live{1};
   const ResidualSet base = residuals(c);
@@ -1249,7 +1607,7 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   d.n = static_cast<int>(base.r.size());
   d.error = std::sqrt(d.chi2 / std::max(1, d.n));
 
-  d.ranking = Rank(c, cands, base.r, {}, 1, cands.size(), residuals, opt, d, &live);
+  d.ranking = Rank(c, cands, base.r, {}, 1, cands.size(), residuals, opt, d, &live, numerical_signature);
   DecideWithNumerics(d.ranking, d.significance_threshold, &d.verdict, &d.alternatives, &d.numerics_limited);
   if (!d.ranking.empty() && d.ranking[0].significant && d.ranking[0].at_bound)
     d.bound_limited = FitLabel(d.ranking[0]);
@@ -1258,7 +1616,8 @@ Diagnosis Diagnose(const Case& c, const std::vector<Candidate>& candidates, cons
   // Stepwise, an ambiguous first ranking adds its leader too: the effects still missing are what
   // can tell its rivals apart.
   if (d.verdict != "none" && (d.verdict != "ambiguous" || opt.stepwise))
-    AddSteps(c, cands, residuals, opt, d, &live);
+    AddSteps(c, cands, residuals, opt, d, &live, numerical_signature);
+  numerical_signature();  // opt.numerics has finished (also with no ranking to wait for it)
   return d;
 }
 

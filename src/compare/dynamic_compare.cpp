@@ -5,6 +5,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <future>
 #include <limits>
 
 #include "cdpm/core/error.hpp"
@@ -759,8 +760,32 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
     }
     return r;
   };
+  DynamicPrediction before;  // the case as given (run below): Diagnose's first calls are with c itself
   const ResidualFunction residuals = [&](const Case& k) {
+    if (&k == &c && before.ok) return ResidualSet{whiten(before.values), true, {}};
     const DynamicPrediction p = PredictDynamic(k, t, s);
+    ResidualSet rs;
+    rs.ok = p.ok;
+    rs.message = p.message;
+    if (p.ok) rs.r = whiten(p.values);
+    return rs;
+  };
+
+  // The surrogate of the screening (DiagnosisOptions::surrogate): the same case on the
+  // quasi_static scheme, its own integrator choice. Only the changes a candidate makes are taken
+  // from it, so the losses it cannot run (on cable nodes it does not have) are left out of it.
+  SimulationSettings s_qs = s;
+  s_qs.integrator = "auto";
+  const ResidualFunction quasi_static = [&](const Case& k) {
+    Case q = k;
+    q.discretization.scheme = Scheme::kQuasiStatic;
+    auto strip = [](CableEffects& e) {
+      e.string_damping.listed = false;
+      e.pulley_friction.listed = false;
+    };
+    strip(q.effects.cable);
+    for (CableType& ty : q.cable_types) strip(ty.effects);
+    const DynamicPrediction p = PredictDynamic(q, t, s_qs);
     ResidualSet rs;
     rs.ok = p.ok;
     rs.message = p.message;
@@ -773,6 +798,11 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   bool physics_ok = false;
   std::string physics_message;
   auto set_physics = [&](const Case& k) {
+    if (&k == &c && before.ok) {
+      physics_ok = true;
+      physics = before.trajectory;
+      return;
+    }
     const DynamicPrediction p = PredictDynamic(k, t, s);
     physics_ok = p.ok;
     physics_message = p.message;
@@ -788,12 +818,22 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
 
   DynamicDiagnosis d;
   auto run0 = std::chrono::steady_clock::now();
-  DynamicPrediction before = PredictDynamic(c, t, s);
+  before = PredictDynamic(c, t, s);
   double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - run0).count();
   if (!before.ok)
     throw Error(c.path, 0, "", "a model run of the case as given", before.message,
                 ErrorCategory::kSolverFailure);
-  if (opt.numerics) {
+  DiagnosisOptions o;
+  if (opt.numerics && opt.auto_nodes <= 0) {
+    // Beside the first ranking, on a thread of its own (DiagnosisOptions::numerics).
+    o.numerics = [&, progress = opt.progress]() -> Eigen::VectorXd {
+      if (progress)
+        progress("numerics: the baseline again with twice the nodes and rtol / 10 (beside the screening)");
+      d.numerics = EstimateNumerics(c, t, sigma, s, before, cells);
+      if (progress) progress("numerics: done");
+      return d.numerics.ok ? d.numerics.signature : Eigen::VectorXd();
+    };
+  } else if (opt.numerics) {
     if (opt.progress) opt.progress("numerics: the baseline again with twice the nodes and rtol / 10");
     d.numerics = EstimateNumerics(c, t, sigma, s, before, cells);
     // --auto-nodes: refine to the suggested resolution (within the node and time limits), re-estimate.
@@ -844,7 +884,6 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
       d.numerics.auto_stop = stop;
     }
   }
-  DiagnosisOptions o;
   if (d.numerics.ok) o.numerical_signature = d.numerics.signature;
   // Out of sample: the steps are refitted on the first 70 % of the record and must predict the rest.
   const double t_split = t.t(0) + 0.7 * (t.t(K - 1) - t.t(0));
@@ -863,13 +902,20 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   o.global_grid = opt.global_grid;
   o.continuation = true;  // the cells are sample-major
   o.threads = opt.threads;
+  if (opt.quasi_static_screening && c.discretization.scheme != Scheme::kQuasiStatic)
+    o.surrogate = quasi_static;
   static_cast<Diagnosis&>(d) = Diagnose(c, DynamicCandidates(c, t), residuals, o);  // d.numerics stays
   d.channels = t.channels;
   d.sigma = sigma;
 
   d.model = before.values;
-  const DynamicPrediction after = PredictDynamic(d.fitted, t, s);
-  d.model_after = after.ok ? after.values : Eigen::MatrixXd::Constant(K, C, NAN);
+  // The fitted model's readings (every cell, the unmeasured ones too), beside the analyses below;
+  // with no step it is the case as given.
+  std::future<DynamicPrediction> after;
+  if (!d.steps.empty())
+    after = std::async(std::launch::async, [&] { return PredictDynamic(d.fitted, t, s); });
+  else
+    d.model_after = before.values;
 
   // ---- where it fails.
   const Eigen::MatrixXd R = WhitenedResiduals(t, d.model, sigma);
@@ -891,6 +937,10 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
   ResidualSpectrum(R, dt, d.n, d.modes.ok ? BodyModes(d.modes) : std::vector<Mode>{}, &d.bands, &d.peaks);
   EvidenceTimeline(cells, K, d);
   d.dominance = Dominate(R, forced, d);
+  if (after.valid()) {
+    const DynamicPrediction a = after.get();
+    d.model_after = a.ok ? a.values : Eigen::MatrixXd::Constant(K, C, NAN);
+  }
   d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return d;
 }

@@ -57,6 +57,10 @@ void CheckFinite(const Diagnosis& d) {
 void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
   w.Key("significance_delta_chi2").Value(d.significance_threshold);
   w.Key("model_evaluations").Value(d.model_evaluations);
+  w.Key("quasi_static_evaluations").Value(d.surrogate_evaluations);
+  w.Key("quasi_static_fidelity").Value(d.surrogate_fidelity);
+  w.Key("quasi_static_probes").Value(d.surrogate_probes);
+  w.Key("quasi_static_used").Value(d.surrogate_used);
   w.Key("ranking").BeginArray();
   for (const CandidateFit& f : d.ranking) {
     w.BeginObject().Key("effect").Value(f.name).Key("parameter").Value(f.parameter);
@@ -71,6 +75,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
         .Key("score")
         .Value(f.score);
     w.Key("refitted").Value(f.refitted).Key("probe").Value(f.probe).Key("global").Value(f.global);
+    w.Key("quasi_static").Value(f.surrogate);
     w.Key("bic")
         .Value(f.bic)
         .Key("confounding")
@@ -127,7 +132,10 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
   for (const CandidateFit& f : d.ranking) {
     Appendf(o, "%-28s %12.5g %10.3g %8.3f %10.2f %4s %-5s %.2f %s; %.2f\n",
             (Label(f) + (f.is_parameter ? " (param)" : "")).c_str(), f.value, f.stderr_, f.error_after,
-            f.delta_chi2, f.significant ? "yes" : "no", f.refitted ? (f.probe ? "probe" : "refit") : "lin",
+            f.delta_chi2, f.significant ? "yes" : "no",
+            f.surrogate  ? "qs"
+            : f.refitted ? (f.probe ? "probe" : "refit")
+                         : "lin",
             f.confounding, f.confounded_with.c_str(), f.absorbed);
     if (f.at_bound) Appendf(o, "%-28s   ^ at a bound of its range\n", "");
   }
@@ -494,7 +502,15 @@ CompareReport MakeDynamicReport(const Case& /*c*/, const DynamicTable& table, co
   if (d.numerics_limited && ne.suggested_nodes > ne.nodes)
     Appendf(o, "  refine to about %d nodes per cable (discretization.nodes) and compare again\n",
             ne.suggested_nodes);
-  Appendf(o, "diagnosis: %d model runs, %.1f s\n", d.model_evaluations, d.seconds);
+  if (std::isfinite(d.surrogate_fidelity))
+    Appendf(o,
+            "quasi-static screening: %s (the signatures of %s agree with the full model's to cos^2 %.3g; "
+            "needed: 0.9)\n",
+            d.surrogate_used ? "used" : "not used, every candidate on the full model",
+            d.surrogate_probes.c_str(), d.surrogate_fidelity);
+  Appendf(o, "diagnosis: %d model runs", d.model_evaluations);
+  if (d.surrogate_evaluations > 0) Appendf(o, " (+%d of the quasi-static model)", d.surrogate_evaluations);
+  Appendf(o, ", %.1f s\n", d.seconds);
   return rep;
 }
 

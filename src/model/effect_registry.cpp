@@ -86,6 +86,10 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "cable_damping";
+    // Not screened on the quasi_static scheme (quasi_static stays false): the damping it gives
+    // there, along each chord, misses the cables' own axial modes, where it acts. On the FAST
+    // 50 m benchmark (scripts/bench_compare.py, hidden 200 N s) its quasi-static fit lowered
+    // chi^2 by nothing; the full model's takes the error from 20.7 to 0.71.
     s.structural = true;  // refitted globally (a large value is plausible)
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kDynamics;
@@ -229,7 +233,8 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "external_wrench";
-    s.structural = true;  // refitted globally (a large value is plausible)
+    s.quasi_static = true;  // screened on the quasi_static scheme (the body feels all of it)
+    s.structural = true;    // refitted globally (a large value is plausible)
     s.subsystems = kStatics | kDynamics;
     s.params = {Vector("force", "[Fx, Fy, Fz]", "N", R::kFinite, "force, world frame"),
                 Vector("torque", "[Mx, My, Mz]", "N m", R::kFinite,
@@ -261,6 +266,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "body_damping";
+    s.quasi_static = true;  // screened on the quasi_static scheme (the body feels all of it)
     s.subsystems = kDynamics;
     s.params = {Vector("translational", "[cx, cy, cz]", "N s/m", R::kNonNegative,
                        "viscous coefficients of the body-frame origin's velocity along the body axes"),
@@ -344,7 +350,8 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "extra_length";
-    s.structural = true;  // refitted globally (a large value is plausible)
+    s.quasi_static = true;  // screened on the quasi_static scheme (the body feels all of it)
+    s.structural = true;    // refitted globally (a large value is plausible)
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kStatics | kDynamics;
     s.params = {Number("length", "m", R::kNonNegative, true, "unstretched length behind the anchor")};
@@ -363,6 +370,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "pulley";
+    s.quasi_static = true;  // screened on the quasi_static scheme (the body feels all of it)
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kDynamics;
     EffectParam axis;
@@ -408,7 +416,8 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "length_offset";
-    s.structural = true;  // refitted globally (a large value is plausible)
+    s.quasi_static = true;  // screened on the quasi_static scheme (the body feels all of it)
+    s.structural = true;    // refitted globally (a large value is plausible)
     s.subsystems = kDynamics;
     s.params = {Map("Lj", ParamKind::kCableMap, "m", "offset of cable j, e.g. `{L1: 0.0, L3: 0.0}`")};
     s.physics =

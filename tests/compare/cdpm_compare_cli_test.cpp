@@ -299,8 +299,12 @@ TEST_CASE("cdpm_compare: progress lines on stderr when it is a file", "[compare]
     const std::vector<std::string> lines = lines_of(Slurp(log));
     INFO(Slurp(log));
     REQUIRE(lines.size() >= 2);
-    // The first update: the numerical-error run before the candidates.
-    CHECK(lines.front() == "cdpm_compare: numerics: the baseline again with twice the nodes and rtol / 10");
+    // The first update: the numerical-error run, which starts beside the first candidate's (on a
+    // thread of its own), or that candidate's screening, whichever reports first.
+    const std::string& first = lines.front();
+    CHECK((first.rfind("cdpm_compare: numerics: the baseline again with twice the nodes and rtol / 10", 0) ==
+               0 ||
+           first.find("model runs done; step 1: screening 1/8") != std::string::npos));
     CHECK(lines.back().rfind("cdpm_compare: fits done, ", 0) == 0);
   }
   SECTION("a negative interval is bad input") {

@@ -594,3 +594,96 @@ TEST_CASE("diagnosis: continuation in record length finds a basin the grid steps
   CHECK(FindFit(c_on, "f")->value == FindFit(c_off, "f")->value);
   CHECK(c_on.verdict == "c");
 }
+
+namespace {
+
+// Six candidates, each a sine of its own frequency read off the case's pose(k), k < 6; the
+// measurement holds 3 of the first. The surrogate is the same model with every signature either
+// scaled by 1.05 (faithful: the shape is the full model's) or replaced by a sine of another
+// frequency (unfaithful).
+struct Six {
+  std::vector<Eigen::VectorXd> s, s_sur;
+  Eigen::VectorXd y;
+  Six(bool faithful, unsigned seed) {
+    for (int k = 0; k < 6; ++k) {
+      s.push_back(Signature(0.011 + 0.007 * k, 0.3 * k));
+      s_sur.push_back(faithful ? Eigen::VectorXd(1.05 * s.back()) : Signature(0.053 + 0.005 * k, 1.0 + k));
+    }
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, 1.0);
+    y = 3.0 * s[0];
+    for (int i = 0; i < kN; ++i) y(i) += n(rng);
+  }
+  ResidualFunction Model(const std::vector<Eigen::VectorXd>& sig, int* runs) const {
+    return [this, &sig, runs](const Case& c) {
+      if (runs) ++*runs;
+      ResidualSet rs;
+      rs.r = y;
+      for (int k = 0; k < 6; ++k) rs.r -= c.end_effector.pose(k) * sig[static_cast<size_t>(k)];
+      return rs;
+    };
+  }
+  static std::vector<Candidate> Candidates() {
+    std::vector<Candidate> v;
+    for (int k = 0; k < 6; ++k) {
+      v.push_back(MakeCandidate(std::string(1, static_cast<char>('a' + k)), "p", -10.0, 10.0, false, 0.0,
+                                [k](Case& c, double x) { c.end_effector.pose(k) = x; }));
+      v.back().surrogate = true;
+    }
+    return v;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("diagnosis: a surrogate whose signatures are the full model's screens, the full model decides",
+          "[compare]") {
+  for (const unsigned seed : {3u, 4u, 5u}) {
+    INFO("seed " << seed);
+    const Six m(true, seed);
+    int full_plain = 0, full_sur = 0, sur_runs = 0;
+    DiagnosisOptions o;
+    o.global_grid = 6;
+    const Diagnosis plain = Diagnose(Case{}, Six::Candidates(), m.Model(m.s, &full_plain), o);
+    o.surrogate = m.Model(m.s_sur, &sur_runs);
+    const Diagnosis d = Diagnose(Case{}, Six::Candidates(), m.Model(m.s, &full_sur), o);
+    CHECK(d.surrogate_used);
+    CHECK(d.surrogate_fidelity > 0.99);
+    REQUIRE_FALSE(d.ranking.empty());
+    CHECK(d.verdict == "a");
+    CHECK(plain.verdict == "a");
+    // The leader is the full model's refit: the same value as without the surrogate, within
+    // its standard error (a fit at 1.05x the signature would be 5 % low: 3 / 1.05).
+    CHECK_FALSE(d.ranking[0].surrogate);
+    CHECK(std::abs(d.ranking[0].value - plain.ranking[0].value) < 0.1 * d.ranking[0].stderr_);
+    CHECK(std::abs(d.ranking[0].value - 3.0) < 3.0 * d.ranking[0].stderr_);
+    // The others stay on the surrogate, never significant; the full model ran less.
+    for (const CandidateFit& f : d.ranking)
+      if (f.surrogate) CHECK_FALSE(f.significant);
+    CHECK(d.surrogate_evaluations > 0);
+    CHECK(full_sur < full_plain);
+    CHECK(d.model_evaluations < plain.model_evaluations);
+  }
+}
+
+TEST_CASE("diagnosis: a surrogate whose signatures differ is checked and not used", "[compare]") {
+  const Six m(false, 6);
+  int sur_runs = 0;
+  DiagnosisOptions o;
+  o.global_grid = 6;
+  const Diagnosis plain = Diagnose(Case{}, Six::Candidates(), m.Model(m.s, nullptr), o);
+  o.surrogate = m.Model(m.s_sur, &sur_runs);
+  const Diagnosis d = Diagnose(Case{}, Six::Candidates(), m.Model(m.s, nullptr), o);
+  CHECK_FALSE(d.surrogate_used);
+  CHECK(d.surrogate_fidelity < 0.5);
+  CHECK(d.surrogate_probes.find(", ") != std::string::npos);  // two probes (one per thread, at least 2)
+  // Every candidate then on the full model: the same ranking, values and verdict as without it.
+  REQUIRE(d.ranking.size() == plain.ranking.size());
+  CHECK(d.verdict == plain.verdict);
+  CHECK(d.verdict == "a");
+  for (size_t i = 0; i < d.ranking.size(); ++i) {
+    CHECK(d.ranking[i].name == plain.ranking[i].name);
+    CHECK(d.ranking[i].value == Approx(plain.ranking[i].value).margin(1e-9));
+    CHECK_FALSE(d.ranking[i].surrogate);
+  }
+}

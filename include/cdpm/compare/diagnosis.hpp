@@ -35,6 +35,10 @@
 ///    their leaders locally). Other candidates keep the score screen and the cap: a loose screen
 ///    (refit everything with a score > 1) would cost a refit for most of the ~30 candidates of a
 ///    time series and catch none of the large effects, whose score is what misleads.
+///  - Cheap stage (DiagnosisOptions::surrogate): a cheaper model of the same case screens and
+///    fits the candidates it models, once a check on the record shows its signatures are the full
+///    model's; only the best of its fits are refitted with the full model, the others are never
+///    significant (see the option).
 ///  - Significant: delta chi^2 / inflation (see CandidateFit::inflation: the scatter the residual's
 ///    correlation puts along the candidate's signature, from its autocorrelation per series; 1 for
 ///    white residuals) above the 95 % point of chi^2(1), Bonferroni-corrected over the
@@ -97,6 +101,9 @@ struct Candidate {
   /// Refitted globally whatever its score (see the file comment and DiagnosisOptions::global_grid):
   /// EffectSpec::structural / CorrectionSpec::structural for the registry's candidates.
   bool global = false;
+  /// Screened and first fitted on DiagnosisOptions::surrogate when that is set (EffectSpec::
+  /// quasi_static / CorrectionSpec::quasi_static for the registry's candidates).
+  bool surrogate = false;
   std::function<void(Case&, double)> apply;  ///< set the value on a case
 };
 
@@ -134,8 +141,14 @@ struct CandidateFit {
   /// autocorrelation per series, DiagnosisOptions::series; 1 without series). Significance is
   /// judged on delta_chi2 / inflation: the effective number of independent cells is N / inflation.
   double inflation = 1.0;
+  /// Fitted on DiagnosisOptions::surrogate only (value, delta_chi2 and error_after are that
+  /// model's estimates; the signature is its, also once refitted): never significant.
+  bool surrogate = false;
   Eigen::VectorXd signature;       ///< whitened d(model)/dx at the base value (the probe's secant)
   Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
+  /// Whitened d(model)/dx at the fit when the refit took one there (else empty); the
+  /// out-of-sample refit of a single step starts from it.
+  Eigen::VectorXd jacobian;
 };
 
 /// Stepwise: a rival for a step's signature that the data cannot tell from it (see the file
@@ -192,12 +205,35 @@ struct DiagnosisOptions {
   /// that differ from it in output-side effects only (a time series reuses the simulation).
   std::function<void(const Case&)> set_physics;
   ResidualFunction output_residuals;
+  /// Optional: a cheaper model of the same case (cdpm_compare: the quasi_static scheme), whitened
+  /// against the same cells. Candidate::surrogate ones are screened and refitted (grid,
+  /// Gauss-Newton, continuation) on r0 + s(k) - s(current), r0 the full model's residuals at the
+  /// current model and s this function: only the change a candidate makes comes from the cheap
+  /// model (an additive correction, exact to first order where the two models' responses to it
+  /// agree). Checked on every ranking first: the full model's signatures of the max(2, threads)
+  /// surrogate candidates with the largest score against the surrogate's (Diagnosis::
+  /// surrogate_fidelity, 2 full runs); below cos^2 0.9 (or norms 1.5x apart) the surrogate
+  /// candidates are screened again on the full model and the ranking goes on without it. When it
+  /// is used, those fits are CandidateFit::surrogate, never significant; the leaders by score that
+  /// it does not model get their linear estimate only (global ones keep their global refit on the
+  /// full model). Then the best of these cheap estimates by delta chi^2 are refitted with the full
+  /// model (from the estimate's value, Gauss-Newton there), in rounds of `threads` (at least 2),
+  /// while the next estimate is above half the significance threshold and within max(2 x the
+  /// threshold, 25 %) of the best full-model delta chi^2 of the ranking so far (it could lead or
+  /// rival the leader), at most surrogate_refits. Empty: every candidate on the full model.
+  /// Called concurrently.
+  ResidualFunction surrogate;
+  int surrogate_refits = 6;
   /// Optional: the whitened change of the model on refinement (NumericsEstimate::signature), in
   /// the residuals' cell order. It competes in every ranking as the pseudo-candidate
   /// "discretisation" (parameter "fraction": how much of that change the residual holds, fitted
   /// linearly within [0, 3], no model runs). It is never a step: when it leads, or rivals the
   /// leader as "ambiguous" would, the verdict is "none" and Diagnosis::numerics_limited is set.
   Eigen::VectorXd numerical_signature;
+  /// Optional, in place of numerical_signature: computes it on a thread of its own, beside the
+  /// first ranking's screening and refits (the refined model run is long and has one thread);
+  /// each ranking waits for it before its decision. An empty result: no pseudo-candidate.
+  std::function<Eigen::VectorXd()> numerics;
   /// Optional, one flag per residual cell (1 = held out): out-of-sample check of the steps. The
   /// steps are refitted jointly on the other cells only and must lower the error on the held-out
   /// ones (Diagnosis::holdout_error_*); when they do not, the verdict is "none".
@@ -222,6 +258,14 @@ struct Diagnosis {
   Eigen::VectorXd residual_after;       ///< whitened residuals of `fitted`
   double significance_threshold = 0.0;  ///< delta chi^2 needed
   int model_evaluations = 0;
+  int surrogate_evaluations = 0;  ///< runs of DiagnosisOptions::surrogate
+  /// DiagnosisOptions::surrogate, first ranking: the smallest cos^2 between the surrogate's and the
+  /// full model's signatures of its probes (the surrogate candidates with the largest score; 0
+  /// also when their norms differ by more than 1.5x), which they are, and whether it was used
+  /// (cos^2 >= 0.9; else every candidate ran on the full model). NaN: no surrogate.
+  double surrogate_fidelity = NAN;
+  std::string surrogate_probes;
+  bool surrogate_used = false;
   /// The misfit (or the rest of it, stepwise) is what refinement of the model itself changes:
   /// no effect named for it (see DiagnosisOptions::numerical_signature).
   bool numerics_limited = false;

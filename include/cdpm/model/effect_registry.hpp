@@ -125,6 +125,11 @@ struct EffectSpec {
   /// range. cdpm_compare refits its candidates globally (a coarse grid over the range, then
   /// Gauss-Newton: DiagnosisOptions::global_grid), whatever their local score (Candidate::global).
   bool structural = false;
+  /// The quasi_static scheme models the effect's action on the body whole (no cable nodes: not
+  /// their vibration, drag or string damping). cdpm_compare screens and first fits its candidates
+  /// on that scheme, ~20x cheaper per run, and refits only the best of them with the case's own
+  /// (DiagnosisOptions::surrogate, Candidate::surrogate).
+  bool quasi_static = false;
   /// Checks beyond the parameters' ranges (e.g. a cable type needs a diameter).
   void (*check)(const Case&, const EffectProblems&) = nullptr;
 };
@@ -164,6 +169,9 @@ struct CorrectionSpec {
   void (*apply)(Case& k, const Case& base, const std::string& parameter, double x) = nullptr;
   /// Refitted globally whatever its local score, as EffectSpec::structural.
   bool structural = false;
+  /// As EffectSpec::quasi_static (every correction is a parameter of the body or the cables that
+  /// the quasi_static scheme has).
+  bool quasi_static = true;
 };
 const std::vector<CorrectionSpec>& CorrectionRegistry();
 const CorrectionSpec* FindCorrection(const std::string& name);
