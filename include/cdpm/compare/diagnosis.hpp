@@ -206,8 +206,9 @@ struct DiagnosisOptions {
   std::function<void(const Case&)> set_physics;
   ResidualFunction output_residuals;
   /// Optional: a cheaper model of the same case (cdpm_compare: the quasi_static scheme), whitened
-  /// against the same cells. Candidate::surrogate ones are screened and refitted (grid,
-  /// Gauss-Newton, continuation) on r0 + s(k) - s(current), r0 the full model's residuals at the
+  /// against the same cells. Candidate::surrogate ones are screened, and their leaders that are
+  /// not Candidate::global refitted (Gauss-Newton), on r0 + s(k) - s(current), r0 the full model's
+  /// residuals at the
   /// current model and s this function: only the change a candidate makes comes from the cheap
   /// model (an additive correction, exact to first order where the two models' responses to it
   /// agree). Checked on every ranking first: the full model's signatures of the max(2, threads)
@@ -215,13 +216,14 @@ struct DiagnosisOptions {
   /// surrogate_fidelity, 2 full runs); below cos^2 0.9 (or norms 1.5x apart) the surrogate
   /// candidates are screened again on the full model and the ranking goes on without it. When it
   /// is used, those fits are CandidateFit::surrogate, never significant; the leaders by score that
-  /// it does not model get their linear estimate only (global ones keep their global refit on the
-  /// full model). Then the best of these cheap estimates by delta chi^2 are refitted with the full
-  /// model (from the estimate's value, Gauss-Newton there), in rounds of `threads` (at least 2),
-  /// while the next estimate is above half the significance threshold and within max(2 x the
-  /// threshold, 25 %) of the best full-model delta chi^2 of the ranking so far (it could lead or
-  /// rival the leader), at most surrogate_refits. Empty: every candidate on the full model.
-  /// Called concurrently.
+  /// it does not model get their linear estimate only. Global candidates keep their global refit
+  /// on the full model (its signature taken again there): far from the case's value the
+  /// surrogate's chi^2 is not the full model's even where the signatures agree at it. Then the best of these
+  /// cheap estimates by delta chi^2 are refitted with the full model (from the estimate's value, Gauss-Newton
+  /// there), in rounds of `threads` (at least 2), while the next estimate is above half the significance
+  /// threshold and within max(2 x the threshold, 25 %) of the best full-model delta chi^2 of the ranking so
+  /// far (it could lead or rival the leader), at most surrogate_refits. Empty: every candidate on the full
+  /// model. Called concurrently.
   ResidualFunction surrogate;
   int surrogate_refits = 6;
   /// Optional: the whitened change of the model on refinement (NumericsEstimate::signature), in
