@@ -183,9 +183,10 @@ struct DynamicDiagnosisOptions {
   /// auto_nodes_seconds. The diagnosis then runs at the refined resolution.
   int auto_nodes = 0;
   double auto_nodes_seconds = 30.0;
-  /// Screen and first fit the candidates whose effect the quasi_static scheme models
-  /// (EffectSpec::quasi_static) on that scheme, ~20x cheaper per run, and refit the best with
-  /// the case's own (DiagnosisOptions::surrogate); false: every run on the case's scheme.
+  /// Screen the candidates whose effect the quasi_static scheme models (EffectSpec::quasi_static)
+  /// on that scheme, ~15x cheaper per run, where a check on the record finds its signatures the
+  /// case's own, and refit the best with the case's scheme (DiagnosisOptions::surrogate); false:
+  /// every run on the case's scheme.
   bool quasi_static_screening = true;
   std::function<void(const std::string&)> progress;
 };

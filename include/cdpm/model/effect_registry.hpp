@@ -126,8 +126,9 @@ struct EffectSpec {
   /// Gauss-Newton: DiagnosisOptions::global_grid), whatever their local score (Candidate::global).
   bool structural = false;
   /// The quasi_static scheme models the effect's action on the body whole (no cable nodes: not
-  /// their vibration, drag or string damping). cdpm_compare screens and first fits its candidates
-  /// on that scheme, ~20x cheaper per run, and refits only the best of them with the case's own
+  /// their vibration, drag or string damping). cdpm_compare screens its candidates on that scheme,
+  /// ~15x cheaper per run, and fits the non-structural leaders there, when a check on the record
+  /// finds the two models' signatures alike; only the best are refitted with the case's own
   /// (DiagnosisOptions::surrogate, Candidate::surrogate).
   bool quasi_static = false;
   /// Checks beyond the parameters' ranges (e.g. a cable type needs a diameter).
