@@ -760,15 +760,16 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
     }
     return r;
   };
-  DynamicPrediction before;  // the case as given (run below): Diagnose's first calls are with c itself
-  const ResidualFunction residuals = [&](const Case& k) {
-    if (&k == &c && before.ok) return ResidualSet{whiten(before.values), true, {}};
-    const DynamicPrediction p = PredictDynamic(k, t, s);
+  auto residuals_of = [&](const DynamicPrediction& p) {
     ResidualSet rs;
     rs.ok = p.ok;
     rs.message = p.message;
     if (p.ok) rs.r = whiten(p.values);
     return rs;
+  };
+  DynamicPrediction before;  // the case as given (run below): Diagnose's first calls are with c itself
+  const ResidualFunction residuals = [&](const Case& k) {
+    return residuals_of(&k == &c && before.ok ? before : PredictDynamic(k, t, s));
   };
 
   // The surrogate of the screening (DiagnosisOptions::surrogate): the same case on the
@@ -785,12 +786,7 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
     };
     strip(q.effects.cable);
     for (CableType& ty : q.cable_types) strip(ty.effects);
-    const DynamicPrediction p = PredictDynamic(q, t, s_qs);
-    ResidualSet rs;
-    rs.ok = p.ok;
-    rs.message = p.message;
-    if (p.ok) rs.r = whiten(p.values);
-    return rs;
+    return residuals_of(PredictDynamic(q, t, s_qs));
   };
 
   // Sensor candidates reuse the current model's trajectory: only the readings change.
