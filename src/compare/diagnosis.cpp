@@ -353,6 +353,9 @@ struct Ranking {
   // until PromoteSurrogateFits refits the best of them with the full model.
   bool cheap_stage = false;
   std::vector<char> pending;
+  // The leader with the largest delta chi^2 of those whose full-model refit explains the record
+  // (error <= kExplainedError); -1: none (or not known yet: the leaders are refitted first).
+  int explainer = -1;
   std::mutex progress_mutex;
   const std::atomic<int>* runs = nullptr;      // model runs of the whole diagnosis so far
   const std::atomic<int>* sur_runs = nullptr;  // surrogate runs of this ranking
@@ -710,9 +713,27 @@ bool ContinuationRefit(const Ranking& rk, const Candidate& cd, CandidateFit& f, 
   return true;
 }
 
-constexpr double kContinuationError = 1.2;  // error above which a global refit tries the continuation
+// The error at which a refit explains the record to the noise: above it a global refit tries the
+// continuation (ContinueRefits), and at or below it the global searches of candidates that cannot
+// be its alternative are not run (Refit).
+constexpr double kExplainedError = 1.2;
+// cos^2 between two signatures above which the data may not tell the two apart (Decide names such
+// a rival within the threshold as an alternative; Refit keeps its global search).
+constexpr double kAlternativeCos2 = 0.5;
+
+double Cos2(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const double na = a.norm(), nb = b.norm();
+  if (!(na > 0.0 && nb > 0.0) || a.size() != b.size()) return 0.0;
+  return std::pow(a.dot(b) / (na * nb), 2);
+}
 void SetFit(Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& ev, double x, double chi2_x,
             const Eigen::VectorXd& r_x);
+
+// The k-th candidate by score (fit f) is a leader: refitted whatever it is.
+bool IsLeader(const Ranking& rk, size_t cap, size_t k, const CandidateFit& f) {
+  return k < cap && (k < static_cast<size_t>(rk.opt.min_refits) ||
+                     f.score >= rk.opt.leader_fraction * rk.significance_threshold);
+}
 
 // Refit of the k-th candidate by score (a leader, or a global candidate), or its linear
 // estimate (neither).
@@ -721,8 +742,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
   const Candidate& cd = rk.pool[i];
   CandidateFit& f = rk.fits[i];
   const DiagnosisOptions& opt = rk.opt;
-  const bool leader = k < cap && (k < static_cast<size_t>(opt.min_refits) ||
-                                  f.score >= opt.leader_fraction * rk.significance_threshold);
+  const bool leader = IsLeader(rk, cap, k, f);
   // Global searches in the first ranking only: a large structural effect dominates the misfit
   // there, and later rankings start from the joint fit of what has been added (rig4: 1818 runs,
   // 445 s, with them in every stepwise ranking; the same steps with them in the first only).
@@ -730,6 +750,25 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
   if (!leader && !global) {
     KeepLinearEstimate(rk, cd, f);
     return;
+  }
+  // A global search is for a large effect the score misses. When a leader's full-model refit
+  // explains the record to the noise already (Ranking::explainer), none is left: the search runs
+  // only if Decide could name the candidate as that leader's alternative (cos^2), or if, to first
+  // order, it would be significant on the residual that leader leaves (a second effect;
+  // stepwise, the next ranking refits it from there as a leader). Neither: its linear estimate.
+  // FAST 50 m benchmark, hidden damping found at error 0.71 by the first leader: 12 searches
+  // skipped, 308 -> 138 runs.
+  if (global && !leader && rk.explainer >= 0 && !cd.output_only) {
+    const CandidateFit& e = rk.fits[static_cast<size_t>(rk.explainer)];
+    const Eigen::VectorXd sp = rk.Project(f.signature);
+    const double jj = sp.squaredNorm();
+    const double rest =
+        jj > 0.0 && e.residual_after.size() == sp.size() ? std::pow(sp.dot(e.residual_after), 2) / jj : kInf;
+    if (Cos2(f.signature, e.signature) <= kAlternativeCos2 && rest < rk.significance_threshold) {
+      KeepLinearEstimate(rk, cd, f);
+      f.refit_skipped = true;
+      return;
+    }
   }
   // The cheap stage of a candidate the surrogate does not model (a continuous one that runs the
   // full model; a boolean's probe was its refit already): its linear estimate, pending. A global
@@ -787,7 +826,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
       f.stderr_ = 1.0 / J.norm();
     // Only where the usual refit left the error above the noise (a null record costs nothing),
     // and only once every refit is done (Rank): none when another candidate reaches the noise.
-    if (opt.continuation && rk.ErrorOf(chi2_x) > kContinuationError)
+    if (opt.continuation && rk.ErrorOf(chi2_x) > kExplainedError)
       ContinuationStart(rk, cd, grid, &rk.continuation_start[i].first, &rk.continuation_start[i].second);
   } else {
     GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x);
@@ -797,7 +836,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
 }
 
 // The continuation of the global refits left above the noise (ContinuationRefit), when no refit
-// reached it: a candidate that already explains the record down to error kContinuationError
+// reached it: a candidate that already explains the record down to error kExplainedError
 // leaves nothing that a narrower basin of another could explain much better (the FAST 50 m
 // benchmark, hidden damping found at error 0.71: 11 continuations, 748 runs unfinished -> 334). The
 // mass +5 % matrix record, whose best usual refit stays at 1.38, keeps them.
@@ -808,7 +847,7 @@ void ContinueRefits(Ranking& rk, const Evaluator& ev_main) {
   std::vector<size_t> todo;
   for (size_t i = 0; i < rk.continuation_start.size(); ++i)
     if (rk.continuation_start[i].second.size() == rk.r0.size()) todo.push_back(i);
-  if (best > kContinuationError)
+  if (best > kExplainedError)
     ParallelFor(todo.size(), rk.opt.threads, ev_main, [&](size_t k, const Evaluator& ev) {
       const size_t i = todo[k];
       const Candidate& cd = rk.pool[i];
@@ -1117,8 +1156,26 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return rk.fits[a].score > rk.fits[b].score; });
   const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
-  ParallelFor(order.size(), opt.threads, ev_main,
+  // The leaders first (a prefix of the order, in parallel), then the global searches of the
+  // others, which depend on whether a leader explained the record (Refit): the same answer for
+  // any number of threads.
+  size_t leaders = 0;
+  while (leaders < order.size() && IsLeader(rk, cap, leaders, rk.fits[order[leaders]])) ++leaders;
+  ParallelFor(leaders, opt.threads, ev_main,
               [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k, ev); });
+  for (size_t k = 0; k < leaders; ++k) {
+    const CandidateFit& f = rk.fits[order[k]];
+    if (!f.refitted || f.surrogate || !(f.error_after <= kExplainedError)) continue;
+    if (rk.explainer < 0 || f.delta_chi2 > rk.fits[static_cast<size_t>(rk.explainer)].delta_chi2)
+      rk.explainer = static_cast<int>(order[k]);
+  }
+  ParallelFor(order.size() - leaders, opt.threads, ev_main,
+              [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, leaders + k, ev); });
+  if (step == 1) {
+    d.explained_by = rk.explainer >= 0 ? FitLabel(rk.fits[static_cast<size_t>(rk.explainer)]) : std::string();
+    d.refit_skipped = static_cast<int>(
+        std::count_if(rk.fits.begin(), rk.fits.end(), [](const CandidateFit& f) { return f.refit_skipped; }));
+  }
   // Each ranking is one more family of tests: the k-th step needs Bonferroni over k times the
   // candidates, so the whole stepwise procedure keeps its 5 % chance of a false addition.
   const double threshold = SignificanceThreshold(static_cast<int>(n_candidates) * step);
@@ -1158,16 +1215,12 @@ void Decide(const std::vector<CandidateFit>& fits, double significance_threshold
     return;
   }
   *v = fits[0].name;
-  const double n0 = fits[0].signature.norm();
   for (size_t k = 1; k < fits.size(); ++k) {
     if (fits[k].name == fits[0].name || !fits[k].significant) continue;
     // The leader must beat a rival for the same signature by as much as an effect must beat
     // the noise to count: otherwise the data cannot tell the two apart.
     if ((fits[0].delta_chi2 - fits[k].delta_chi2) / fits[0].inflation >= significance_threshold) break;
-    const double nk = fits[k].signature.norm();
-    const double c2 =
-        n0 > 0.0 && nk > 0.0 ? std::pow(fits[0].signature.dot(fits[k].signature) / (n0 * nk), 2) : 0.0;
-    if (c2 > 0.5) {
+    if (Cos2(fits[0].signature, fits[k].signature) > kAlternativeCos2) {
       if (alts->empty()) alts->push_back(fits[0].name);
       if (std::find(alts->begin(), alts->end(), fits[k].name) == alts->end()) alts->push_back(fits[k].name);
     }
@@ -1302,8 +1355,8 @@ void SwapRivals(const Case& c, const ResidualFunction& residuals, const Diagnosi
       for (size_t p = 0; p < pool.size(); ++p) {
         const Eigen::VectorXd* sp = signature_of(pool[p]);
         if (!sp || !(sp->norm() > 0.0) || pool[p].discrete) continue;
-        const double c2 = std::pow(si->dot(*sp) / (si->norm() * sp->norm()), 2);
-        if (c2 > 0.5) rivals.emplace_back(c2, p);
+        const double c2 = Cos2(*si, *sp);
+        if (c2 > kAlternativeCos2) rivals.emplace_back(c2, p);
       }
       std::sort(rivals.begin(), rivals.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
       if (rivals.size() > 2) rivals.resize(2);

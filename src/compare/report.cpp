@@ -61,6 +61,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
   w.Key("quasi_static_fidelity").Value(d.surrogate_fidelity);
   w.Key("quasi_static_probes").Value(d.surrogate_probes);
   w.Key("quasi_static_used").Value(d.surrogate_used);
+  w.Key("explained_by").Value(d.explained_by).Key("refit_skipped").Value(d.refit_skipped);
   w.Key("ranking").BeginArray();
   for (const CandidateFit& f : d.ranking) {
     w.BeginObject().Key("effect").Value(f.name).Key("parameter").Value(f.parameter);
@@ -75,7 +76,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
         .Key("score")
         .Value(f.score);
     w.Key("refitted").Value(f.refitted).Key("probe").Value(f.probe).Key("global").Value(f.global);
-    w.Key("quasi_static").Value(f.surrogate);
+    w.Key("quasi_static").Value(f.surrogate).Key("refit_skipped").Value(f.refit_skipped);
     w.Key("bic")
         .Value(f.bic)
         .Key("confounding")
@@ -126,18 +127,33 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
   w.Key("error_after").Value(std::sqrt(d.residual_after.squaredNorm() / std::max(1, d.n)));
 }
 
+// The ranking table's fit column: how the candidate's value and delta chi^2 were obtained.
+const char* FitColumn(const CandidateFit& f) {
+  if (f.surrogate) return "qs";
+  if (f.refit_skipped) return "skip";
+  if (f.refitted) return f.probe ? "probe" : "refit";
+  return "lin";
+}
+
 void PrintDiagnosis(std::string& o, const Diagnosis& d) {
   Appendf(o, "\n%-28s %12s %10s %8s %10s %4s %-5s %s\n", "candidate", "value", "stderr", "error", "dchi2",
           "sig", "fit", "confounding (cos^2, with; absorbed by all)");
   for (const CandidateFit& f : d.ranking) {
     Appendf(o, "%-28s %12.5g %10.3g %8.3f %10.2f %4s %-5s %.2f %s; %.2f\n",
             (Label(f) + (f.is_parameter ? " (param)" : "")).c_str(), f.value, f.stderr_, f.error_after,
-            f.delta_chi2, f.significant ? "yes" : "no",
-            f.surrogate  ? "qs"
-            : f.refitted ? (f.probe ? "probe" : "refit")
-                         : "lin",
-            f.confounding, f.confounded_with.c_str(), f.absorbed);
+            f.delta_chi2, f.significant ? "yes" : "no", FitColumn(f), f.confounding,
+            f.confounded_with.c_str(), f.absorbed);
     if (f.at_bound) Appendf(o, "%-28s   ^ at a bound of its range\n", "");
+  }
+  if (d.refit_skipped > 0) {
+    double e = NAN;
+    for (const CandidateFit& f : d.ranking)
+      if (Label(f) == d.explained_by) e = f.error_after;
+    Appendf(o,
+            "(skip: %d global searches not run: %s explains the record to error %.3f; their signatures are "
+            "not within "
+            "cos^2 0.5 of its, and none is significant on the residual it leaves)\n",
+            d.refit_skipped, d.explained_by.c_str(), e);
   }
   Appendf(o, "\nverdict: %s", d.verdict.c_str());
   if (d.verdict != "none" && d.verdict != "ambiguous" && !d.ranking.empty())

@@ -687,3 +687,88 @@ TEST_CASE("diagnosis: a surrogate whose signatures differ is checked and not use
     CHECK_FALSE(d.ranking[i].surrogate);
   }
 }
+
+TEST_CASE(
+    "diagnosis: once a leader explains the record, global searches run only for its rivals and second "
+    "effects",
+    "[compare]") {
+  // Six linear signatures; a..f global, one leader allowed (a, by score). "g" moves a and c
+  // together (signature s0 + 0.7 s2: cos^2 0.67 with a's), a possible alternative of a.
+  auto candidates = [] {
+    std::vector<Candidate> v = Six::Candidates();
+    v.push_back(MakeCandidate("g", "p", -10.0, 10.0, false, 0.0, [](Case& c, double x) {
+      c.end_effector.pose(0) = x;
+      c.end_effector.pose(2) = 0.7 * x;
+    }));
+    for (Candidate& cd : v) {
+      cd.surrogate = false;
+      cd.global = true;
+    }
+    return v;
+  };
+  DiagnosisOptions o;
+  o.global_grid = 6;
+  o.max_refits = 1;
+  o.min_refits = 1;
+  for (const int threads : {1, 2}) {
+    INFO("threads " << threads);
+    o.threads = threads;
+    // The record is 3 s0 + noise: a's refit explains it to the noise.
+    const Six m(true, 7);
+    int runs = 0;
+    const Diagnosis d = Diagnose(Case{}, candidates(), m.Model(m.s, &runs), o);
+    CHECK(d.verdict == "a");
+    CHECK(d.explained_by == "a.p");
+    CHECK(d.refit_skipped == 5);
+    for (const CandidateFit& f : d.ranking) {
+      INFO(f.name << ": refitted " << f.refitted << ", skipped " << f.refit_skipped);
+      if (f.name == "a" || f.name == "g") {
+        CHECK(f.refitted);  // the leader, and the one that could be its alternative
+        CHECK_FALSE(f.refit_skipped);
+      } else if (f.name != "discretisation") {
+        CHECK(f.refit_skipped);
+        CHECK_FALSE(f.refitted);
+        CHECK_FALSE(f.significant);
+      }
+    }
+    const CandidateFit* a = FindFit(d, "a");
+    REQUIRE(a != nullptr);
+    CHECK(std::abs(a->value - 3.0) < 3.0 * a->stderr_);
+    // Two searches ran (7 grid points, the base value's known, and Gauss-Newton's few), not six:
+    // the case, the screening's 7 runs, then at most 2 x 10.
+    CHECK(runs <= 1 + 7 + 2 * 10);
+    // Leaders are always refitted (all of them leaders here): nothing skipped, the same answer.
+    o.max_refits = -1;
+    o.leader_fraction = 0.0;
+    const Diagnosis all = Diagnose(Case{}, candidates(), m.Model(m.s, nullptr), o);
+    o.max_refits = 1;
+    o.leader_fraction = 0.2;
+    CHECK(all.refit_skipped == 0);
+    CHECK(all.explained_by == "a.p");
+    CHECK(all.verdict == "a");
+    CHECK(FindFit(all, "a")->value == Approx(a->value).epsilon(1e-6));
+    // A second effect (2 s1, delta chi^2 ~160 against a threshold of ~11): the leader a explains
+    // the record to error ~1.04, but b would be significant on what a leaves: b keeps its search.
+    Six two(true, 8);
+    two.y += 2.0 * two.s[1];
+    const Diagnosis t = Diagnose(Case{}, candidates(), two.Model(two.s, nullptr), o);
+    CHECK(t.explained_by == "a.p");
+    CHECK(t.refit_skipped == 4);
+    const CandidateFit* b = FindFit(t, "b");
+    REQUIRE(b != nullptr);
+    CHECK(b->refitted);
+    CHECK(b->global);
+    CHECK_FALSE(b->refit_skipped);
+    CHECK(b->significant);
+    CHECK(std::abs(b->value - 2.0) < 3.0 * b->stderr_);
+    // A leader that leaves the record above the noise (3 s0 + 8 s1 + 8 s2: b or c leads and leaves
+    // error ~1.57) explains nothing: no search is skipped.
+    Six three(true, 9);
+    three.y += 8.0 * three.s[1] + 8.0 * three.s[2];
+    const Diagnosis u = Diagnose(Case{}, candidates(), three.Model(three.s, nullptr), o);
+    CHECK(u.explained_by.empty());
+    CHECK(u.refit_skipped == 0);
+    for (const CandidateFit& f : u.ranking)
+      if (f.name != "discretisation") CHECK(f.refitted);
+  }
+}

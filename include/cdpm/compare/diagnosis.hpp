@@ -144,6 +144,13 @@ struct CandidateFit {
   /// Fitted on DiagnosisOptions::surrogate only (value, delta_chi2 and error_after are that
   /// model's estimates; the signature is its, also once refitted): never significant.
   bool surrogate = false;
+  /// A global candidate (Candidate::global), not a leader, whose global search was not run: a
+  /// leader's full-model refit explained the record to the noise (error <= 1.2,
+  /// Diagnosis::explained_by), this one's signature is not within cos^2 0.5 of that leader's (it cannot be
+  /// the leader's alternative) and its score on the residual that leader leaves is below the significance
+  /// threshold (it explains nothing significant of the rest, to first order). Its value and delta
+  /// chi^2 are the linear estimates.
+  bool refit_skipped = false;
   Eigen::VectorXd signature;       ///< whitened d(model)/dx at the base value (the probe's secant)
   Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
   /// Whitened d(model)/dx at the fit when the refit took one there (else empty); the
@@ -268,6 +275,12 @@ struct Diagnosis {
   double surrogate_fidelity = NAN;
   std::string surrogate_probes;
   bool surrogate_used = false;
+  /// First ranking: the leader whose full-model refit explained the record to the noise (error
+  /// <= 1.2; the one with the largest delta chi^2 of them; name.parameter, empty: none did) before
+  /// the global searches of the others, and how many of those it made unnecessary
+  /// (CandidateFit::refit_skipped).
+  std::string explained_by;
+  int refit_skipped = 0;
   /// The misfit (or the rest of it, stepwise) is what refinement of the model itself changes:
   /// no effect named for it (see DiagnosisOptions::numerical_signature).
   bool numerics_limited = false;
