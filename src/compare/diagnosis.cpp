@@ -7,6 +7,7 @@
 #include <exception>
 #include <future>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -63,6 +64,19 @@ double MinimiseOnGrid(const std::function<double(double)>& f, double lo, double 
   return best_x;
 }
 
+// The model runs of a ranking that failed (a solver failure, non-finite residuals), by candidate:
+// reported (CandidateFit::failed_runs), never silent. Shared by the threads' evaluators.
+struct FailureLog {
+  std::mutex m;
+  std::map<std::string, std::pair<int, std::string>> by_label;  // name.parameter -> count, last message
+  void Add(const std::string& label, const std::string& message) {
+    const std::lock_guard<std::mutex> lock(m);
+    auto& [count, last] = by_label[label];
+    ++count;
+    last = message;
+  }
+};
+
 struct Evaluator {
   const Case* base = nullptr;
   const ResidualFunction* f = nullptr;
@@ -78,6 +92,7 @@ struct Evaluator {
   // GaussNewtonRefit may run the next Jacobian's point beside a trial step (more than one
   // thread allowed: a long refit that runs alone then uses a second core).
   bool speculate = false;
+  FailureLog* failures = nullptr;
   // Residuals with the candidate at x (NaN-free or ok = false).
   ResidualSet At(const Candidate& cd, double x) const {
     Case k = *base;
@@ -101,6 +116,9 @@ struct Evaluator {
       r.ok = false;
       r.message = "non-finite residuals";
     }
+    if (!r.ok && failures)
+      failures->Add(cd.name + "." + cd.parameter,
+                    (cheap ? "quasi-static model at " : "at ") + std::to_string(x) + ": " + r.message);
     return r;
   }
   double Chi2(const Candidate& cd, double x) const {
@@ -1122,6 +1140,8 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   if (opt.set_physics) opt.set_physics(current);
   Evaluator ev_full{&current, &residuals, &opt.output_residuals, &d.model_evaluations, live};
   ev_full.speculate = opt.threads != 1;
+  FailureLog failures;
+  ev_full.failures = &failures;
   Evaluator ev_main = ev_full;
   // The surrogate's own residuals at the current model: the zero of its corrections.
   std::atomic<int> sur_runs{0};
@@ -1196,6 +1216,13 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   const Eigen::VectorXd& numerical = numerical_signature();
   if (numerical.size() == r0.size()) rk.fits.push_back(NumericalRival(rk, numerical, threshold));
 
+  for (CandidateFit& f : rk.fits) {
+    const auto it = failures.by_label.find(FitLabel(f));
+    if (it == failures.by_label.end()) continue;
+    f.failed_runs = it->second.first;
+    f.failure = it->second.second;
+    d.failed_runs += f.failed_runs;
+  }
   MarkConfounding(rk.fits, r0.size());
   // Significant ones first (a candidate that explains more but leaves a correlated rest must not
   // hide one that passes), each group by delta chi^2.

@@ -62,6 +62,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
   w.Key("quasi_static_probes").Value(d.surrogate_probes);
   w.Key("quasi_static_used").Value(d.surrogate_used);
   w.Key("explained_by").Value(d.explained_by).Key("refit_skipped").Value(d.refit_skipped);
+  w.Key("failed_runs").Value(d.failed_runs);
   w.Key("ranking").BeginArray();
   for (const CandidateFit& f : d.ranking) {
     w.BeginObject().Key("effect").Value(f.name).Key("parameter").Value(f.parameter);
@@ -77,6 +78,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
         .Value(f.score);
     w.Key("refitted").Value(f.refitted).Key("probe").Value(f.probe).Key("global").Value(f.global);
     w.Key("quasi_static").Value(f.surrogate).Key("refit_skipped").Value(f.refit_skipped);
+    w.Key("failed_runs").Value(f.failed_runs).Key("failure").Value(f.failure);
     w.Key("bic")
         .Value(f.bic)
         .Key("confounding")
@@ -129,6 +131,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
 
 // The ranking table's fit column: how the candidate's value and delta chi^2 were obtained.
 const char* FitColumn(const CandidateFit& f) {
+  if (f.failed_runs > 0 && !f.refitted && !(f.signature.norm() > 0.0)) return "fail";
   if (f.surrogate) return "qs";
   if (f.refit_skipped) return "skip";
   if (f.refitted) return f.probe ? "probe" : "refit";
@@ -154,6 +157,20 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
             "not within "
             "cos^2 0.5 of its, and none is significant on the residual it leaves)\n",
             d.refit_skipped, d.explained_by.c_str(), e);
+  }
+  if (d.failed_runs > 0) {
+    Appendf(o, "model runs that failed: %d (", d.failed_runs);
+    int shown = 0;
+    for (const CandidateFit& f : d.ranking) {
+      if (f.failed_runs == 0) continue;
+      if (shown++ == 4) {
+        Appendf(o, "; ...");
+        break;
+      }
+      Appendf(o, "%s%s %d, last %s", shown > 1 ? "; " : "", Label(f).c_str(), f.failed_runs,
+              f.failure.c_str());
+    }
+    Appendf(o, "); a candidate whose screening run failed is not ranked (fit `fail`)\n");
   }
   Appendf(o, "\nverdict: %s", d.verdict.c_str());
   if (d.verdict != "none" && d.verdict != "ambiguous" && !d.ranking.empty())

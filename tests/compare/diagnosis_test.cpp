@@ -772,3 +772,30 @@ TEST_CASE(
       if (f.name != "discretisation") CHECK(f.refitted);
   }
 }
+
+TEST_CASE("diagnosis: a candidate whose model runs fail is reported with the failure, not ranked silently",
+          "[compare]") {
+  // Six::Model, but any run with c's parameter set fails as a solver would.
+  const Six m(true, 10);
+  const ResidualFunction full = m.Model(m.s, nullptr);
+  const ResidualFunction failing = [&](const Case& c) {
+    if (c.end_effector.pose(2) != 0.0) return ResidualSet{{}, false, "the integrator failed at t = 1.5 s"};
+    return full(c);
+  };
+  DiagnosisOptions o;
+  o.global_grid = 6;
+  std::vector<Candidate> cands = Six::Candidates();
+  for (Candidate& cd : cands) cd.surrogate = false;
+  cands[2].global = true;  // its grid's points fail too
+  const Diagnosis d = Diagnose(Case{}, cands, failing, o);
+  CHECK(d.verdict == "a");
+  const CandidateFit* c = FindFit(d, "c");
+  REQUIRE(c != nullptr);
+  CHECK(c->failed_runs >= 2);  // the screening's step and its 10 % probe at least
+  CHECK(c->failure.find("the integrator failed at t = 1.5 s") != std::string::npos);
+  CHECK(c->signature.norm() == 0.0);
+  CHECK_FALSE(c->significant);
+  CHECK(d.failed_runs >= c->failed_runs);
+  for (const CandidateFit& f : d.ranking)
+    if (f.name != "c") CHECK(f.failed_runs == 0);
+}

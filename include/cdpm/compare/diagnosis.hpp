@@ -151,6 +151,11 @@ struct CandidateFit {
   /// threshold (it explains nothing significant of the rest, to first order). Its value and delta
   /// chi^2 are the linear estimates.
   bool refit_skipped = false;
+  /// Model runs of this candidate that failed in this ranking (the solver, or non-finite
+  /// residuals): a failed screening run leaves a zero signature (it never leads), a failed grid
+  /// point or trial step is left out. `failure`: the last one's value and message.
+  int failed_runs = 0;
+  std::string failure;
   Eigen::VectorXd signature;       ///< whitened d(model)/dx at the base value (the probe's secant)
   Eigen::VectorXd residual_after;  ///< whitened residuals at the fit (refitted ones only)
   /// Whitened d(model)/dx at the fit when the refit took one there (else empty); the
@@ -281,6 +286,8 @@ struct Diagnosis {
   /// (CandidateFit::refit_skipped).
   std::string explained_by;
   int refit_skipped = 0;
+  /// Candidates' model runs that failed, over every ranking (CandidateFit::failed_runs).
+  int failed_runs = 0;
   /// The misfit (or the rest of it, stepwise) is what refinement of the model itself changes:
   /// no effect named for it (see DiagnosisOptions::numerical_signature).
   bool numerics_limited = false;
