@@ -13,6 +13,7 @@
 #include "cdpm/dynamics/length_schedule.hpp"
 #include "cdpm/dynamics/sensor.hpp"
 #include "cdpm/io/csv.hpp"
+#include "cdpm/model/effect_registry.hpp"
 
 namespace cdpm {
 namespace {
@@ -774,18 +775,13 @@ DynamicDiagnosis DiagnoseDynamic(const Case& c_in, const DynamicTable& t, const 
 
   // The surrogate of the screening (DiagnosisOptions::surrogate): the same case on the
   // quasi_static scheme, its own integrator choice. Only the changes a candidate makes are taken
-  // from it, so the losses it cannot run (on cable nodes it does not have) are left out of it.
+  // from it, so the effects it cannot run (EffectSpec::cable_nodes_only) are left out of it.
   SimulationSettings s_qs = s;
   s_qs.integrator = "auto";
   const ResidualFunction quasi_static = [&](const Case& k) {
     Case q = k;
     q.discretization.scheme = Scheme::kQuasiStatic;
-    auto strip = [](CableEffects& e) {
-      e.string_damping.listed = false;
-      e.pulley_friction.listed = false;
-    };
-    strip(q.effects.cable);
-    for (CableType& ty : q.cable_types) strip(ty.effects);
+    RemoveCableNodeEffects(q);
     return residuals_of(PredictDynamic(q, t, s_qs));
   };
 

@@ -75,7 +75,8 @@ CableSystem::CableSystem(const Case& c, LengthSchedule schedule, const DynamicOp
       d.friction = d.fric_v > 0.0 || d.fric_c > 0.0;
     }
     if (quasi_static_ && (d.string_c > 0.0 || d.friction)) {
-      // The quasi_static scheme has no cable nodes: neither loss has anything to act on.
+      // The quasi_static scheme has no cable nodes: neither loss has anything to act on (the
+      // registry's EffectSpec::cable_nodes_only; a test keeps the two lists the same).
       throw Error(
           c.path, 0, d.string_c > 0.0 ? "effects.string_damping" : "effects.pulley_friction",
           "scheme du2012 or lumped (the quasi_static scheme has no cable nodes and does not model it)",

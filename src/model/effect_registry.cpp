@@ -109,6 +109,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "string_damping";
+    s.cable_nodes_only = true;  // the quasi_static scheme has no nodes to damp
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kDynamics;
     s.params = {Number("coefficient", "N s/m^2", R::kNonNegative, true,
@@ -142,6 +143,7 @@ std::vector<EffectSpec> BuildRegistry() {
   {
     EffectSpec s;
     s.key = "pulley_friction";
+    s.cable_nodes_only = true;  // acts on the anchor-side element's outer node
     s.scope = EffectScope::kCaseOrCableType;
     s.subsystems = kDynamics;
     s.params = {Number("viscous", "N s/m", R::kNonNegative, false, "viscous friction coefficient"),
@@ -921,6 +923,20 @@ std::vector<std::string> StaticsIgnoredEffects(const Case& c) {
     }
   }
   return lines;
+}
+
+void RemoveCableNodeEffects(Case& c) {
+  for (const EffectSpec& s : EffectRegistry()) {
+    if (!s.cable_nodes_only) continue;
+    CDPM_DEMAND(s.cable_fields != nullptr, s.key + ": cable_nodes_only is for cable effects");
+    auto unlist = [&](CableEffects& e) {
+      const EffectFields f = s.cable_fields(e);
+      CDPM_DEMAND(f.listed != nullptr, s.key + ": cable_nodes_only needs a listed flag");
+      *f.listed = false;
+    };
+    unlist(c.effects.cable);
+    for (CableType& t : c.cable_types) unlist(t.effects);
+  }
 }
 
 std::string EffectsMarkdown() {

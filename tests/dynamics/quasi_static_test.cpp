@@ -13,6 +13,7 @@
 #include "cdpm/dynamics/modal.hpp"
 #include "cdpm/dynamics/simulation.hpp"
 #include "cdpm/io/case_reader.hpp"
+#include "cdpm/model/effect_registry.hpp"
 #include "cdpm/statics/inverse_statics.hpp"
 
 using namespace cdpm;
@@ -344,4 +345,44 @@ TEST_CASE(
   // Both vibrate about the same static path (du2012's discretised equilibrium tends to the
   // catenary's under refinement: 5e-5 m / rad at 81 nodes).
   CHECK((q.static_pose - d.static_pose).cwiseAbs().maxCoeff() < 1e-4);
+}
+
+TEST_CASE(
+    "quasi_static: it refuses exactly the registry's cable-node effects, and RemoveCableNodeEffects drops "
+    "them",
+    "[quasi_static][dynamics]") {
+  // Every cable effect of the dynamics switched on, one at a time, on a quasi_static case.
+  const Case base = PointMass(1e5, 0.1, 10.0, {{0, 0, 0}}, {0, 0, -10.0}, 10.0, 9.81, "none");
+  int refused = 0;
+  for (const EffectSpec& spec : EffectRegistry()) {
+    if (!spec.cable_fields || (spec.subsystems & kDynamics) == 0) continue;
+    INFO(spec.key);
+    Case c = base;
+    const EffectFields f = spec.cable_fields(c.effects.cable);
+    if (f.listed) *f.listed = true;
+    for (const EffectField& p : f.params) {
+      if (auto* d = std::get_if<double*>(&p)) **d = 1.0;
+      if (auto* v = std::get_if<Eigen::Vector3d*>(&p)) **v = Eigen::Vector3d(0.1, 0.0, 0.0);
+      if (auto* b = std::get_if<bool*>(&p)) **b = true;
+    }
+    std::string message;
+    try {
+      const CableSystem sys(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, 10.0)));
+    } catch (const Error& e) {
+      message = e.what();
+    }
+    INFO(message);
+    const bool no_nodes = message.find("no cable nodes") != std::string::npos;
+    CHECK(no_nodes == spec.cable_nodes_only);
+    if (!spec.cable_nodes_only) continue;
+    ++refused;
+    CHECK(message.find("effects." + spec.key) != std::string::npos);
+    // Listed per cable type too: both go.
+    c.cable_types[0].effects = c.effects.cable;
+    RemoveCableNodeEffects(c);
+    CHECK_NOTHROW(CableSystem(c, MakeLengthSchedule(c, Eigen::VectorXd::Constant(1, 10.0))));
+    CHECK_FALSE(IsListed(spec.cable_fields(c.effects.cable)));
+    CHECK_FALSE(IsListed(spec.cable_fields(c.cable_types[0].effects)));
+  }
+  CHECK(refused == 2);  // string_damping, pulley_friction
 }

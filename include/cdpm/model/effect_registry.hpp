@@ -131,6 +131,10 @@ struct EffectSpec {
   /// finds the two models' signatures alike; only the best are refitted with the case's own
   /// (DiagnosisOptions::surrogate, Candidate::surrogate).
   bool quasi_static = false;
+  /// Acts on the cable nodes only (a cable effect): the quasi_static scheme, which has none, does
+  /// not model it (CableSystem refuses such a case with it active), and WithoutCableNodeEffects
+  /// removes it from a case that is to run on that scheme.
+  bool cable_nodes_only = false;
   /// Checks beyond the parameters' ranges (e.g. a cable type needs a diameter).
   void (*check)(const Case&, const EffectProblems&) = nullptr;
 };
@@ -187,6 +191,10 @@ void ApplyChange(Case& k, const Case& base, const std::string& name, const std::
 /// "effects.pulley is not modelled by the statics; cable c1: leaves its anchor as a fixed point
 /// (only cdpm_dyn models it)".
 std::vector<std::string> StaticsIgnoredEffects(const Case& c);
+
+/// Unlists every EffectSpec::cable_nodes_only effect, case-wide and per cable type: the case as
+/// the quasi_static scheme can run it (cdpm_compare's quasi-static screening model).
+void RemoveCableNodeEffects(Case& c);
 
 /// docs/effects.md, generated from the table (a test keeps the file in step).
 std::string EffectsMarkdown();
