@@ -533,9 +533,13 @@ struct Ahead {
   std::future<ResidualSet> result;
 };
 
+// out_of_reach: a chi^2 that the fit is of no use above (a rival that cannot come near the fit
+// that explains the record, Refit); from the second iteration on, when Gauss-Newton's own
+// prediction of the minimum, chi^2 - (J.r)^2 / |J|^2, stays above it, the refit stops there
+// (f.out_of_reach; the standard error is the last Jacobian's).
 void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev, const Eigen::VectorXd& J0,
                       double* x, double* chi2_x, Eigen::VectorXd* r_x, Eigen::Index n = -1,
-                      Eigen::VectorXd* J_final = nullptr) {
+                      Eigen::VectorXd* J_final = nullptr, double out_of_reach = kInf) {
   const double h = cd.step > 0.0 ? cd.step : 1e-4 * (cd.hi - cd.lo);
   const Eigen::Index m = n < 0 ? r_x->size() : std::min(n, r_x->size());
   Eigen::VectorXd J = J0, r_prev;
@@ -547,6 +551,11 @@ void GaussNewtonRefit(const Candidate& cd, CandidateFit& f, const Evaluator& ev,
     double dx = J.head(m).dot(r_x->head(m)) / jjx;
     const double tol = std::max(0.05, std::sqrt(1e-6 * *chi2_x));
     if (std::abs(dx) * std::sqrt(jjx) < tol) break;
+    if (it > 0 && *chi2_x - dx * dx * jjx > out_of_reach) {
+      f.out_of_reach = true;
+      f.stderr_ = 1.0 / std::sqrt(jjx);
+      break;
+    }
     bool improved = false;
     // The difference step the next Jacobian would take (see below).
     const double hj = std::clamp(kJacobianMove / std::sqrt(jjx), 1e-3 * h, h);
@@ -747,6 +756,17 @@ double Cos2(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 void SetFit(Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& ev, double x, double chi2_x,
             const Eigen::VectorXd& r_x);
 
+// For the k-th leader by score, once the first leader explains the record (Ranking::explainer):
+// the chi^2 above which it could neither rival that fit in Decide (within the significance
+// threshold of it) nor lead, with a margin for Gauss-Newton's prediction (twice the explainer's
+// chi^2 plus 100 thresholds; FAST 50 m: error ~1.03, the rivals it stops sit at 7-16).
+// kInf otherwise.
+double OutOfReach(const Ranking& rk, size_t k) {
+  if (k == 0 || rk.explainer < 0) return kInf;
+  const CandidateFit& e = rk.fits[static_cast<size_t>(rk.explainer)];
+  return 2.0 * (rk.chi2_0 - e.delta_chi2) + 100.0 * rk.significance_threshold;
+}
+
 // The k-th candidate by score (fit f) is a leader: refitted whatever it is.
 bool IsLeader(const Ranking& rk, size_t cap, size_t k, const CandidateFit& f) {
   return k < cap && (k < static_cast<size_t>(rk.opt.min_refits) ||
@@ -839,7 +859,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     // chi^2 by less than the leaders' screen is not refined further (saves the Gauss-Newton runs
     // on a record at the noise level); the standard error is the one at that point.
     if (leader || rk.chi2_0 - chi2_x >= opt.leader_fraction * rk.significance_threshold)
-      GaussNewtonRefit(cd, f, ev_fit, J, &x, &chi2_x, &r_x);
+      GaussNewtonRefit(cd, f, ev_fit, J, &x, &chi2_x, &r_x, -1, nullptr, leader ? OutOfReach(rk, k) : kInf);
     else if (J.size() && J.norm() > 0.0)
       f.stderr_ = 1.0 / J.norm();
     // Only where the usual refit left the error above the noise (a null record costs nothing),
@@ -847,7 +867,7 @@ void Refit(Ranking& rk, const std::vector<size_t>& order, size_t cap, size_t k, 
     if (opt.continuation && rk.ErrorOf(chi2_x) > kExplainedError)
       ContinuationStart(rk, cd, grid, &rk.continuation_start[i].first, &rk.continuation_start[i].second);
   } else {
-    GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x);
+    GaussNewtonRefit(cd, f, ev, f.signature, &x, &chi2_x, &r_x, -1, nullptr, OutOfReach(rk, k));
   }
   SetFit(rk, cd, f, ev_fit, x, chi2_x, r_x);
   if (f.surrogate) rk.pending[i] = 1;
@@ -1176,13 +1196,20 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return rk.fits[a].score > rk.fits[b].score; });
   const size_t cap = opt.max_refits < 0 ? order.size() : static_cast<size_t>(opt.max_refits);
-  // The leaders first (a prefix of the order, in parallel), then the global searches of the
-  // others, which depend on whether a leader explained the record (Refit): the same answer for
-  // any number of threads.
+  // The first leader alone (its own runs in parallel), then the other leaders, whose refits stop
+  // early once it explains the record (OutOfReach), then the global searches of the others, which
+  // depend on whether a leader explained it (Refit): the same answer for any number of threads.
   size_t leaders = 0;
   while (leaders < order.size() && IsLeader(rk, cap, leaders, rk.fits[order[leaders]])) ++leaders;
-  ParallelFor(leaders, opt.threads, ev_main,
-              [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k, ev); });
+  if (leaders > 0) {
+    Refit(rk, order, cap, 0, ev_main);
+    const CandidateFit& f = rk.fits[order[0]];
+    if (f.refitted && !f.surrogate && f.error_after <= kExplainedError)
+      rk.explainer = static_cast<int>(order[0]);
+  }
+  if (leaders > 1)
+    ParallelFor(leaders - 1, opt.threads, ev_main,
+                [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k + 1, ev); });
   for (size_t k = 0; k < leaders; ++k) {
     const CandidateFit& f = rk.fits[order[k]];
     if (!f.refitted || f.surrogate || !(f.error_after <= kExplainedError)) continue;

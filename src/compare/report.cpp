@@ -79,6 +79,7 @@ void WriteDiagnosis(JsonWriter& w, const Diagnosis& d) {
     w.Key("refitted").Value(f.refitted).Key("probe").Value(f.probe).Key("global").Value(f.global);
     w.Key("quasi_static").Value(f.surrogate).Key("refit_skipped").Value(f.refit_skipped);
     w.Key("failed_runs").Value(f.failed_runs).Key("failure").Value(f.failure);
+    w.Key("out_of_reach").Value(f.out_of_reach);
     w.Key("bic")
         .Value(f.bic)
         .Key("confounding")
@@ -134,6 +135,7 @@ const char* FitColumn(const CandidateFit& f) {
   if (f.failed_runs > 0 && !f.refitted && !(f.signature.norm() > 0.0)) return "fail";
   if (f.surrogate) return "qs";
   if (f.refit_skipped) return "skip";
+  if (f.out_of_reach) return "stop";
   if (f.refitted) return f.probe ? "probe" : "refit";
   return "lin";
 }

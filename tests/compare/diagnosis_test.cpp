@@ -799,3 +799,42 @@ TEST_CASE("diagnosis: a candidate whose model runs fail is reported with the fai
   for (const CandidateFit& f : d.ranking)
     if (f.name != "c") CHECK(f.failed_runs == 0);
 }
+
+TEST_CASE("diagnosis: a rival leader that cannot come near the fit that explains the record stops early",
+          "[compare]") {
+  // Record 30 s0 (+ noise; optionally + 30 s2, which no candidate explains). Candidates: a (the
+  // amplitude of s0, linear) and r, a nonlinear one, 0.3 p s0 + p^2 s1: the same signature at
+  // p = 0 (score as high: the second leader), but it can take out a few % of the misfit at most.
+  for (const bool explained : {true, false}) {
+    INFO("explained " << explained);
+    Six m(true, 11);
+    m.y += 27.0 * m.s[0] + (explained ? 0.0 : 30.0) * m.s[2];  // Six puts 3 s0 in already
+    const ResidualFunction model = [&](const Case& c) {
+      const double a = c.end_effector.pose(0), p = c.end_effector.pose(3);
+      ResidualSet rs;
+      rs.r = m.y - (a + 0.3 * p) * m.s[0] - p * p * m.s[1];
+      return rs;
+    };
+    const std::vector<Candidate> cands = {
+        MakeCandidate("a", "p", -100.0, 100.0, false, 0.0,
+                      [](Case& c, double x) { c.end_effector.pose(0) = x; }),
+        MakeCandidate("r", "p", -10.0, 10.0, false, 0.0,
+                      [](Case& c, double x) { c.end_effector.pose(3) = x; })};
+    DiagnosisOptions o;
+    o.threads = 2;
+    const Diagnosis d = Diagnose(Case{}, cands, model, o);
+    const CandidateFit *a = FindFit(d, "a"), *r = FindFit(d, "r");
+    REQUIRE(a != nullptr);
+    REQUIRE(r != nullptr);
+    INFO("a " << a->value << " error " << a->error_after << "; r " << r->value << " error "
+              << r->error_after);
+    CHECK(a->refitted);
+    CHECK(r->refitted);
+    CHECK(d.verdict == "a");
+    if (explained) CHECK(std::abs(a->value - 30.0) < 3.0 * a->stderr_);  // (30 s2 leaks into it else)
+    CHECK(d.explained_by == (explained ? "a.p" : ""));
+    CHECK(r->out_of_reach == explained);
+    CHECK_FALSE(a->out_of_reach);
+    CHECK(r->error_after > 3.0);  // far from the noise where it stopped, and where it converged
+  }
+}

@@ -151,6 +151,12 @@ struct CandidateFit {
   /// threshold (it explains nothing significant of the rest, to first order). Its value and delta
   /// chi^2 are the linear estimates.
   bool refit_skipped = false;
+  /// A leader (not the first) whose Gauss-Newton refit stopped after its first step: the first
+  /// leader's refit had explained the record (Diagnosis::explained_by) and Gauss-Newton's own
+  /// prediction of this one's minimum stayed above twice that fit's chi^2 plus 100 significance
+  /// thresholds (it can neither lead nor be named as the alternative). Value and delta chi^2 are
+  /// where it stopped (delta chi^2 a lower bound); the standard error is the last Jacobian's.
+  bool out_of_reach = false;
   /// Model runs of this candidate that failed in this ranking (the solver, or non-finite
   /// residuals): a failed screening run leaves a zero signature (it never leads), a failed grid
   /// point or trial step is left out. `failure`: the last one's value and message.
