@@ -116,9 +116,11 @@ struct Evaluator {
       r.ok = false;
       r.message = "non-finite residuals";
     }
-    if (!r.ok && failures)
-      failures->Add(cd.name + "." + cd.parameter,
-                    (cheap ? "quasi-static model at " : "at ") + std::to_string(x) + ": " + r.message);
+    if (!r.ok && failures) {
+      char at[64];
+      std::snprintf(at, sizeof at, "%s%.6g: ", cheap ? "quasi-static model at " : "at ", x);
+      failures->Add(cd.name + "." + cd.parameter, at + r.message);
+    }
     return r;
   }
   double Chi2(const Candidate& cd, double x) const {

@@ -155,11 +155,18 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
     for (const CandidateFit& f : d.ranking)
       if (Label(f) == d.explained_by) e = f.error_after;
     Appendf(o,
-            "(skip: %d global searches not run: %s explains the record to error %.3f; their signatures are "
-            "not within "
-            "cos^2 0.5 of its, and none is significant on the residual it leaves)\n",
+            "(skip: %d global searches not run: %s explains the record to error %.3f; their "
+            "signatures are not within cos^2 0.5 of its, and none is significant on the residual it "
+            "leaves)\n",
             d.refit_skipped, d.explained_by.c_str(), e);
   }
+  const auto stopped =
+      std::count_if(d.ranking.begin(), d.ranking.end(), [](const CandidateFit& f) { return f.out_of_reach; });
+  if (stopped > 0)
+    Appendf(o,
+            "(stop: %d leaders' refits stopped after their first step: they cannot come near the first "
+            "leader's fit, which explains the record; their delta chi^2 is a lower bound)\n",
+            static_cast<int>(stopped));
   if (d.failed_runs > 0) {
     Appendf(o, "model runs that failed: %d (", d.failed_runs);
     int shown = 0;
@@ -169,10 +176,13 @@ void PrintDiagnosis(std::string& o, const Diagnosis& d) {
         Appendf(o, "; ...");
         break;
       }
-      Appendf(o, "%s%s %d, last %s", shown > 1 ? "; " : "", Label(f).c_str(), f.failed_runs,
-              f.failure.c_str());
+      // The message's start (report.json has all of it): a solver's can run to a paragraph.
+      const std::string msg = f.failure.size() > 120 ? f.failure.substr(0, 117) + "..." : f.failure;
+      Appendf(o, "%s%s %d, last %s", shown > 1 ? "; " : "", Label(f).c_str(), f.failed_runs, msg.c_str());
     }
-    Appendf(o, "); a candidate whose screening run failed is not ranked (fit `fail`)\n");
+    Appendf(o,
+            "; all of each in report.json); a candidate whose screening run failed is not ranked (fit "
+            "`fail`)\n");
   }
   Appendf(o, "\nverdict: %s", d.verdict.c_str());
   if (d.verdict != "none" && d.verdict != "ambiguous" && !d.ranking.empty())

@@ -146,10 +146,10 @@ struct CandidateFit {
   bool surrogate = false;
   /// A global candidate (Candidate::global), not a leader, whose global search was not run: a
   /// leader's full-model refit explained the record to the noise (error <= 1.2,
-  /// Diagnosis::explained_by), this one's signature is not within cos^2 0.5 of that leader's (it cannot be
-  /// the leader's alternative) and its score on the residual that leader leaves is below the significance
-  /// threshold (it explains nothing significant of the rest, to first order). Its value and delta
-  /// chi^2 are the linear estimates.
+  /// Diagnosis::explained_by), this one's signature is not within cos^2 0.5 of that leader's (it
+  /// cannot be the leader's alternative) and its score on the residual that leader leaves is
+  /// below the significance threshold (it explains nothing significant of the rest, to first
+  /// order). Its value and delta chi^2 are the linear estimates.
   bool refit_skipped = false;
   /// A leader (not the first) whose Gauss-Newton refit stopped after its first step: the first
   /// leader's refit had explained the record (Diagnosis::explained_by) and Gauss-Newton's own

@@ -132,7 +132,7 @@ struct EffectSpec {
   /// (DiagnosisOptions::surrogate, Candidate::surrogate).
   bool quasi_static = false;
   /// Acts on the cable nodes only (a cable effect): the quasi_static scheme, which has none, does
-  /// not model it (CableSystem refuses such a case with it active), and WithoutCableNodeEffects
+  /// not model it (CableSystem refuses such a case with it active), and RemoveCableNodeEffects
   /// removes it from a case that is to run on that scheme.
   bool cable_nodes_only = false;
   /// Checks beyond the parameters' ranges (e.g. a cable type needs a diameter).
