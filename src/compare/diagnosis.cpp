@@ -763,6 +763,8 @@ void SetFit(Ranking& rk, const Candidate& cd, CandidateFit& f, const Evaluator& 
 // threshold of it) nor lead, with a margin for Gauss-Newton's prediction (twice the explainer's
 // chi^2 plus 100 thresholds; FAST 50 m: error ~1.03, the rivals it stops sit at 7-16).
 // kInf otherwise.
+constexpr double kAloneError = 2.0;  // Rank: the first leader is refitted alone above it
+
 double OutOfReach(const Ranking& rk, size_t k) {
   if (k == 0 || rk.explainer < 0) return kInf;
   const CandidateFit& e = rk.fits[static_cast<size_t>(rk.explainer)];
@@ -1201,17 +1203,20 @@ std::vector<CandidateFit> Rank(const Case& current, const std::vector<Candidate>
   // The first leader alone (its own runs in parallel), then the other leaders, whose refits stop
   // early once it explains the record (OutOfReach), then the global searches of the others, which
   // depend on whether a leader explained it (Refit): the same answer for any number of threads.
+  // The first leader goes alone only where the stop can pay, a misfit far above the noise
+  // (error > kAloneError): a core idles meanwhile, and near the noise (rig4's later stepwise
+  // rankings: 139 s -> 170 s with it always alone) nothing stops.
   size_t leaders = 0;
   while (leaders < order.size() && IsLeader(rk, cap, leaders, rk.fits[order[leaders]])) ++leaders;
-  if (leaders > 0) {
+  const size_t alone = leaders > 0 && rk.ErrorOf(rk.chi2_0) > kAloneError ? 1 : 0;
+  if (alone) {
     Refit(rk, order, cap, 0, ev_main);
     const CandidateFit& f = rk.fits[order[0]];
     if (f.refitted && !f.surrogate && f.error_after <= kExplainedError)
       rk.explainer = static_cast<int>(order[0]);
   }
-  if (leaders > 1)
-    ParallelFor(leaders - 1, opt.threads, ev_main,
-                [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k + 1, ev); });
+  ParallelFor(leaders - alone, opt.threads, ev_main,
+              [&](size_t k, const Evaluator& ev) { Refit(rk, order, cap, k + alone, ev); });
   for (size_t k = 0; k < leaders; ++k) {
     const CandidateFit& f = rk.fits[order[k]];
     if (!f.refitted || f.surrogate || !(f.error_after <= kExplainedError)) continue;
