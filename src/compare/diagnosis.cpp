@@ -119,7 +119,8 @@ struct Evaluator {
     if (!r.ok && failures) {
       char at[64];
       std::snprintf(at, sizeof at, "%s%.6g: ", cheap ? "quasi-static model at " : "at ", x);
-      failures->Add(cd.name + "." + cd.parameter, at + r.message);
+      // The key FitLabel gives the candidate's fit (Rank matches the two).
+      failures->Add(cd.parameter.empty() ? cd.name : cd.name + "." + cd.parameter, at + r.message);
     }
     return r;
   }
